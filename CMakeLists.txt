@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.21)
+
+project(rotkit
+  VERSION 0.1.0
+  DESCRIPTION "Header-only C++17 library for 3D rotations after Förstner (1999), with legoland camera rotation from lines"
+  LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(ROTKIT_BUILD_TESTS "Build rotkit's tests" ${PROJECT_IS_TOP_LEVEL})
+option(ROTKIT_BUILD_BENCHMARKS "Build rotkit's Google Benchmark suites" ${PROJECT_IS_TOP_LEVEL})
+option(ROTKIT_BUILD_EXAMPLES "Build the examples and the rotkit-legoland command line" ${PROJECT_IS_TOP_LEVEL})
+option(ROTKIT_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+option(ROTKIT_INSTALL "Generate rotkit's install rules" ${PROJECT_IS_TOP_LEVEL})
+option(ROTKIT_WITH_OPENCV "Provide rotkit::opencv (LSD detection, overlays) when OpenCV is found" ON)
+option(ROTKIT_SANITIZE "Build the project's own targets with AddressSanitizer and UBSan" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# --- the libraries: header-only INTERFACE targets ---------------------------
+add_library(rotkit INTERFACE)
+add_library(rotkit::rotkit ALIAS rotkit)
+target_include_directories(rotkit INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(rotkit INTERFACE Eigen3::Eigen)
+target_compile_features(rotkit INTERFACE cxx_std_17)
+
+add_library(rotkit_legoland INTERFACE)
+add_library(rotkit::legoland ALIAS rotkit_legoland)
+set_target_properties(rotkit_legoland PROPERTIES EXPORT_NAME legoland)
+target_link_libraries(rotkit_legoland INTERFACE rotkit)
+
+set(ROTKIT_HAVE_OPENCV OFF)
+if(ROTKIT_WITH_OPENCV)
+  find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
+  if(OpenCV_FOUND)
+    set(ROTKIT_HAVE_OPENCV ON)
+    add_library(rotkit_opencv INTERFACE)
+    add_library(rotkit::opencv ALIAS rotkit_opencv)
+    set_target_properties(rotkit_opencv PROPERTIES EXPORT_NAME opencv)
+    target_link_libraries(rotkit_opencv INTERFACE rotkit_legoland opencv_core opencv_imgproc opencv_imgcodecs)
+  else()
+    message(STATUS "rotkit: OpenCV not found; rotkit::opencv and the rotkit-legoland CLI are not built")
+  endif()
+endif()
+
+# --- the project's own targets: warnings as errors, optional sanitizers ----
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(RotkitProjectOptions)
+
+if(ROTKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ROTKIT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(ROTKIT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(ROTKIT_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
+
+# --- install and package ------------------------------------------------------
+if(ROTKIT_INSTALL)
+  set(ROTKIT_CMAKE_DIR "${CMAKE_INSTALL_DATADIR}/cmake/rotkit")
+  install(DIRECTORY include/rotkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS rotkit rotkit_legoland EXPORT rotkitTargets)
+  install(EXPORT rotkitTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  if(ROTKIT_HAVE_OPENCV)
+    install(TARGETS rotkit_opencv EXPORT rotkitOpenCVTargets)
+    install(EXPORT rotkitOpenCVTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  endif()
+  configure_package_config_file(cmake/rotkitConfig.cmake.in
+    "${CMAKE_CURRENT_BINARY_DIR}/rotkitConfig.cmake"
+    INSTALL_DESTINATION ${ROTKIT_CMAKE_DIR})
+  write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/rotkitConfigVersion.cmake"
+    COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+  install(FILES
+    "${CMAKE_CURRENT_BINARY_DIR}/rotkitConfig.cmake"
+    "${CMAKE_CURRENT_BINARY_DIR}/rotkitConfigVersion.cmake"
+    DESTINATION ${ROTKIT_CMAKE_DIR})
+endif()

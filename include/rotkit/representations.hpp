@@ -1,0 +1,422 @@
+#pragma once
+// rotkit — representations of 3D rotations and the conversions between them
+// (Förstner 1999, sec. 2.1, Table 1, eqs. 1–6).
+//
+// Conventions (normative, see DESIGN.md):
+//  * Rotations are active, y = R x.
+//  * Quaternions are (w, x, y, z) = (q0, q1, q2, q3); Eigen::Quaternion's
+//    constructor takes them in that order. The canonical sign is w ≥ 0, and for
+//    w = 0 (exactly 180°) the first non-zero of x, y, z is positive.
+//  * Rotation vector v = r φ (the exp map), axis-angle (r, φ) with φ ∈ [0, π],
+//    Rodrigues vector m = 2 r tan(φ/2) (eq. 3), Cayley vector
+//    u = r tan(φ/2) (eq. 5). m and u do not exist at φ = π.
+//  * Euler angles follow scipy's Rotation.from_euler: a three-letter sequence,
+//    upper case intrinsic (axes move with the body), lower case extrinsic
+//    (fixed axes); see EulerSequence.
+//
+// The functions here work on raw Eigen types and assume valid input (unit
+// quaternions, rotation matrices); rotkit::Rotation validates and calls them.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <string_view>
+
+#include "rotkit/detail/checks.hpp"
+#include "rotkit/errors.hpp"
+#include "rotkit/tolerances.hpp"
+
+namespace rotkit {
+
+template <typename S>
+using Vector3 = Eigen::Matrix<S, 3, 1>;
+template <typename S>
+using Vector4 = Eigen::Matrix<S, 4, 1>;
+template <typename S>
+using Matrix3 = Eigen::Matrix<S, 3, 3>;
+template <typename S>
+using Quaternion = Eigen::Quaternion<S>;
+
+/// Axis-angle pair (r, φ): unit axis, angle in [0, π] when produced by rotkit.
+template <typename S>
+struct AxisAngle {
+  Vector3<S> axis;
+  S angle;
+};
+
+/// The skew-symmetric matrix S(v) of the paper's notation: S(a) b = a × b.
+template <typename Derived>
+Matrix3<typename Derived::Scalar> skew(const Eigen::MatrixBase<Derived>& v) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  using S = typename Derived::Scalar;
+  Matrix3<S> m;
+  m << S(0), -v(2), v(1),  //
+      v(2), S(0), -v(0),   //
+      -v(1), v(0), S(0);
+  return m;
+}
+
+/// Quaternion with the canonical sign: w ≥ 0; at w = 0 exactly, the first
+/// non-zero of x, y, z is made positive (so ±q of a half turn agree too).
+template <typename S>
+Quaternion<S> canonical(const Quaternion<S>& q) {
+  bool flip = q.w() < S(0);
+  if (q.w() == S(0)) {
+    flip = q.x() < S(0) || (q.x() == S(0) && (q.y() < S(0) || (q.y() == S(0) && q.z() < S(0))));
+  }
+  return flip ? Quaternion<S>(-q.w(), -q.x(), -q.y(), -q.z()) : q;
+}
+
+/// Rotation matrix of a unit quaternion, eq. 2, in the form
+/// R = I + 2w S(q) + 2 S(q)² whose diagonal 1 − 2(y² + z²) keeps full
+/// relative accuracy near the identity.
+template <typename S>
+Matrix3<S> matrix_from_unit_quaternion(const Quaternion<S>& q) {
+  const S x2 = q.x() + q.x(), y2 = q.y() + q.y(), z2 = q.z() + q.z();
+  const S wx = q.w() * x2, wy = q.w() * y2, wz = q.w() * z2;
+  const S xx = q.x() * x2, xy = q.x() * y2, xz = q.x() * z2;
+  const S yy = q.y() * y2, yz = q.y() * z2, zz = q.z() * z2;
+  Matrix3<S> r;
+  r << S(1) - (yy + zz), xy - wz, xz + wy,  //
+      xy + wz, S(1) - (xx + zz), yz - wx,   //
+      xz - wy, yz + wx, S(1) - (xx + yy);
+  return r;
+}
+
+/// Quaternion of a rotation matrix (Shepperd 1978, as in Markley 2008): of
+/// 4w² = 1 + tr R and 4q_i² = 1 + 2 r_ii − tr R, the largest is computed by a
+/// square root and the other three components from the off-diagonal sums and
+/// differences divided by it. The divisor is at least 1/2, so the result is
+/// accurate at every angle (the textbook w = √(1 + tr R)/2 alone loses all
+/// accuracy near 180°, where w → 0). Not normalised; sign not canonical.
+template <typename S>
+Quaternion<S> quaternion_from_rotation_matrix(const Matrix3<S>& r) {
+  using std::sqrt;
+  const S r00 = r(0, 0), r11 = r(1, 1), r22 = r(2, 2);
+  const S trace = r00 + r11 + r22;
+  if (trace >= r00 && trace >= r11 && trace >= r22) {  // |w| is the largest
+    const S w = S(0.5) * sqrt(S(1) + trace);
+    const S f = S(0.25) / w;
+    return Quaternion<S>(w, (r(2, 1) - r(1, 2)) * f, (r(0, 2) - r(2, 0)) * f, (r(1, 0) - r(0, 1)) * f);
+  }
+  if (r00 >= r11 && r00 >= r22) {  // |x| is the largest
+    const S x = S(0.5) * sqrt(S(1) + r00 - r11 - r22);
+    const S f = S(0.25) / x;
+    return Quaternion<S>((r(2, 1) - r(1, 2)) * f, x, (r(0, 1) + r(1, 0)) * f, (r(0, 2) + r(2, 0)) * f);
+  }
+  if (r11 >= r22) {  // |y| is the largest
+    const S y = S(0.5) * sqrt(S(1) - r00 + r11 - r22);
+    const S f = S(0.25) / y;
+    return Quaternion<S>((r(0, 2) - r(2, 0)) * f, (r(0, 1) + r(1, 0)) * f, y, (r(1, 2) + r(2, 1)) * f);
+  }
+  const S z = S(0.5) * sqrt(S(1) - r00 - r11 + r22);  // |z| is the largest
+  const S f = S(0.25) / z;
+  return Quaternion<S>((r(1, 0) - r(0, 1)) * f, (r(0, 2) + r(2, 0)) * f, (r(1, 2) + r(2, 1)) * f, z);
+}
+
+namespace detail {
+
+/// q / |q| for any finite non-zero q, also when |q|² would overflow or
+/// underflow (norms from 1e-300 to 1e300 are legal input).
+template <typename S>
+Quaternion<S> normalized_robust(const Quaternion<S>& q, const char* where) {
+  using std::sqrt;
+  require_finite(q.coeffs(), where, "quaternion");
+  const S n2 = q.coeffs().squaredNorm();
+  // Fast path: |q|² is a normal number and not near overflow.
+  if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) {
+    return Quaternion<S>(q.coeffs() / sqrt(n2));
+  }
+  const S largest = q.coeffs().cwiseAbs().maxCoeff();
+  if (largest == S(0)) {
+    fail(where, "the zero quaternion is not a rotation");
+  }
+  const Vector4<S> scaled = q.coeffs() / largest;
+  return Quaternion<S>(scaled / scaled.norm());
+}
+
+/// |v| without overflow or underflow of |v|².
+template <typename S>
+S norm_robust(const Vector3<S>& v) {
+  const S n2 = v.squaredNorm();
+  if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) {
+    using std::sqrt;
+    return sqrt(n2);
+  }
+  return v.stableNorm();
+}
+
+}  // namespace detail
+
+/// Quaternion of the rotation by `angle` about the unit vector `axis`
+/// (Table 1: q = (cos φ/2, r sin φ/2)).
+template <typename S>
+Quaternion<S> quaternion_from_axis_angle(const Vector3<S>& unit_axis, S angle) {
+  using std::cos;
+  using std::sin;
+  const S half = S(0.5) * angle;
+  const S s = sin(half);
+  return Quaternion<S>(cos(half), s * unit_axis.x(), s * unit_axis.y(), s * unit_axis.z());
+}
+
+/// Quaternion of the rotation vector v = r φ (exp map). Below
+/// Tolerances::series_threshold() in φ² the Taylor series of cos(φ/2) and
+/// sin(φ/2)/φ are used: exact to working precision there, and no 0/0 at v = 0.
+template <typename S>
+Quaternion<S> quaternion_from_rotation_vector(const Vector3<S>& v) {
+  using std::cos;
+  using std::sin;
+  const S theta2 = v.squaredNorm();
+  if (theta2 < Tolerances<S>::series_threshold()) {
+    const S w = S(1) - theta2 / S(8);
+    const S k = S(0.5) - theta2 / S(48);
+    return Quaternion<S>(w, k * v.x(), k * v.y(), k * v.z());
+  }
+  const S theta = detail::norm_robust(v);  // |v|² may overflow for absurd vectors
+  const S half = S(0.5) * theta;
+  const S k = sin(half) / theta;
+  return Quaternion<S>(cos(half), k * v.x(), k * v.y(), k * v.z());
+}
+
+/// Rotation vector of a unit quaternion, φ ∈ [0, π]. φ = 2 atan2(|q|, |w|)
+/// is accurate at every angle (acos(w) loses half the digits near 0 and
+/// asin(|q|) near π). For |q|² below the series threshold,
+/// 2 atan(s/w)/s = (2/w)(1 − s²/(3w²)), which also survives |q|² underflow.
+template <typename S>
+Vector3<S> rotation_vector_from_unit_quaternion(const Quaternion<S>& q_in) {
+  using std::atan2;
+  using std::sqrt;
+  const Quaternion<S> q = canonical(q_in);
+  const Vector3<S> vec = q.vec();
+  const S s2 = vec.squaredNorm();
+  S factor;
+  if (s2 < Tolerances<S>::series_threshold()) {
+    // w ≥ 1 − s²/2 here, far from 0.
+    factor = S(2) / q.w() * (S(1) - s2 / (S(3) * q.w() * q.w()));
+  } else {
+    const S s = sqrt(s2);
+    factor = S(2) * atan2(s, q.w()) / s;
+  }
+  return factor * vec;
+}
+
+/// Axis and angle of a unit quaternion, angle in [0, π] (eq. 6 / Table 1:
+/// φ = 2 atan2(|q|, q0), r = N(q)). At φ = 0 the axis is not defined; rotkit
+/// returns (1, 0, 0) there.
+template <typename S>
+AxisAngle<S> axis_angle_from_unit_quaternion(const Quaternion<S>& q_in) {
+  using std::atan2;
+  const Quaternion<S> q = canonical(q_in);
+  const Vector3<S> vec = q.vec();
+  const S s = detail::norm_robust(vec);  // exact axis also for φ ~ 1e-300
+  if (s == S(0)) {
+    return {Vector3<S>::UnitX(), S(0)};
+  }
+  return {vec / s, S(2) * atan2(s, q.w())};
+}
+
+/// Rodrigues vector m = 2 q/q0 of a unit quaternion (Table 1). Throws at 180°
+/// (q0 = 0), where m does not exist, and where m would overflow.
+template <typename S>
+Vector3<S> rodrigues_from_unit_quaternion(const Quaternion<S>& q_in) {
+  const Quaternion<S> q = canonical(q_in);
+  if (q.w() == S(0)) {
+    detail::fail("Rotation::as_rodrigues",
+                 "a rotation by 180° has no Rodrigues vector (m = 2 r tan(φ/2) is infinite)");
+  }
+  const Vector3<S> m = (S(2) / q.w()) * q.vec();
+  if (!m.allFinite()) {
+    detail::fail("Rotation::as_rodrigues",
+                 "the rotation is too close to 180° for a finite Rodrigues vector");
+  }
+  return m;
+}
+
+/// Cayley vector u = q/q0 of a unit quaternion (Table 1, eq. 5). Throws at
+/// 180° (q0 = 0), where u does not exist, and where u would overflow.
+template <typename S>
+Vector3<S> cayley_from_unit_quaternion(const Quaternion<S>& q_in) {
+  const Quaternion<S> q = canonical(q_in);
+  if (q.w() == S(0)) {
+    detail::fail("Rotation::as_cayley",
+                 "a rotation by 180° has no Cayley vector (u = r tan(φ/2) is infinite)");
+  }
+  const Vector3<S> u = q.vec() / q.w();
+  if (!u.allFinite()) {
+    detail::fail("Rotation::as_cayley", "the rotation is too close to 180° for a finite Cayley vector");
+  }
+  return u;
+}
+
+// ---------------------------------------------------------------------------
+// Euler angles
+// ---------------------------------------------------------------------------
+
+/// An Euler axis sequence in scipy's notation: three letters from x, y, z,
+/// all lower case (extrinsic: rotations about the fixed axes, applied left to
+/// right) or all upper case (intrinsic: about the moving axes). Consecutive
+/// axes must differ; "xyz"-type sequences are Tait–Bryan, "zxz"-type proper
+/// Euler. Photogrammetry's omega-phi-kappa, R = R_x(ω) R_y(φ) R_z(κ), is
+/// the intrinsic sequence "XYZ" with angles (ω, φ, κ).
+///
+/// For angles (a, b, c) and axes (i, j, k):
+///   extrinsic "ijk":  R = R_k(c) R_j(b) R_i(a)
+///   intrinsic "IJK":  R = R_i(a) R_j(b) R_k(c)
+class EulerSequence {
+ public:
+  /// Parses a sequence; throws invalid_input for anything but 3 letters of
+  /// x/y/z in one case with no two equal consecutive axes.
+  static EulerSequence parse(std::string_view text) {
+    const char* where = "EulerSequence";
+    auto bad = [&](const std::string& why) {
+      detail::fail(where, "invalid Euler sequence \"" + std::string(text) + "\": " + why +
+                              " (expected 3 letters of x/y/z, all lower case = extrinsic or all "
+                              "upper case = intrinsic, e.g. \"xyz\", \"ZYX\", \"zxz\")");
+    };
+    if (text.size() != 3) bad("it must have exactly 3 letters");
+    EulerSequence seq;
+    int upper = 0;
+    for (std::size_t n = 0; n < 3; ++n) {
+      const char c = text[n];
+      if (c >= 'x' && c <= 'z') {
+        seq.axes_[n] = c - 'x';
+      } else if (c >= 'X' && c <= 'Z') {
+        seq.axes_[n] = c - 'X';
+        ++upper;
+      } else {
+        bad(std::string("'") + c + "' is not an axis");
+      }
+    }
+    if (upper != 0 && upper != 3) bad("mixed upper and lower case");
+    if (seq.axes_[0] == seq.axes_[1] || seq.axes_[1] == seq.axes_[2]) bad("two consecutive axes are equal");
+    seq.intrinsic_ = upper == 3;
+    return seq;
+  }
+
+  /// Axis indices (0 = x, 1 = y, 2 = z) in the order written.
+  const std::array<int, 3>& axes() const { return axes_; }
+  bool intrinsic() const { return intrinsic_; }
+  /// Proper Euler (first axis = last axis), as opposed to Tait–Bryan.
+  bool proper() const { return axes_[0] == axes_[2]; }
+
+  std::string str() const {
+    std::string s(3, ' ');
+    for (std::size_t n = 0; n < 3; ++n) s[n] = static_cast<char>((intrinsic_ ? 'X' : 'x') + axes_[n]);
+    return s;
+  }
+
+ private:
+  EulerSequence() = default;
+  std::array<int, 3> axes_{{0, 1, 2}};
+  bool intrinsic_ = false;
+};
+
+namespace detail {
+
+template <typename S>
+Quaternion<S> elementary_quaternion(int axis, S angle) {
+  using std::cos;
+  using std::sin;
+  const S half = S(0.5) * angle;
+  Quaternion<S> q(cos(half), S(0), S(0), S(0));
+  q.vec()(axis) = sin(half);
+  return q;
+}
+
+/// Wraps an angle into [−π, π].
+template <typename S>
+S wrap_angle(S a) {
+  using std::remainder;
+  const S two_pi = S(2) * S(EIGEN_PI);
+  if (a >= -S(EIGEN_PI) && a <= S(EIGEN_PI)) return a;
+  return remainder(a, two_pi);
+}
+
+}  // namespace detail
+
+/// Quaternion of Euler angles (angles in the order of the sequence's letters).
+template <typename S>
+Quaternion<S> quaternion_from_euler(const EulerSequence& seq, const Vector3<S>& angles) {
+  const auto& ax = seq.axes();
+  const Quaternion<S> q1 = detail::elementary_quaternion(ax[0], angles(0));
+  const Quaternion<S> q2 = detail::elementary_quaternion(ax[1], angles(1));
+  const Quaternion<S> q3 = detail::elementary_quaternion(ax[2], angles(2));
+  return seq.intrinsic() ? (q1 * q2) * q3 : (q3 * q2) * q1;
+}
+
+/// Euler angles of a unit quaternion, in scipy's canonical ranges: first and
+/// third in [−π, π], the middle one in [−π/2, π/2] (Tait–Bryan) or [0, π]
+/// (proper Euler). At gimbal lock (middle angle within
+/// Tolerances::gimbal_lock() of its singular value) the third angle is 0 and
+/// the first carries the whole rotation about the locked axis.
+///
+/// Method of Bernardes & Viollet (2022, "Quaternion to Euler angles
+/// conversion: a direct, general and computationally efficient method"): all
+/// angles come from atan2 of quaternion components, so there is no loss of
+/// accuracy near the singularities, unlike the asin of the matrix method.
+template <typename S>
+Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequence& seq) {
+  using std::atan2;
+  using std::hypot;
+  const S pi = S(EIGEN_PI);
+  // Work on the extrinsic form: intrinsic "IJK" (a, b, c) equals extrinsic
+  // "kji" (c, b, a).
+  const auto& written = seq.axes();
+  const bool intrinsic = seq.intrinsic();
+  const int i = intrinsic ? written[2] : written[0];
+  const int j = written[1];
+  const bool proper = written[0] == written[2];
+  const int k = proper ? 3 - i - j : (intrinsic ? written[0] : written[2]);
+  // Levi-Civita sign of (i, j, k).
+  const S sign = ((j - i + 3) % 3 == 1) ? S(1) : S(-1);
+
+  const S qw = q.w(), qi = q.vec()(i), qj = q.vec()(j), qk = q.vec()(k) * sign;
+  // For a proper sequence (i, j, i): w = cos(b/2) cos Σ, q_i = cos(b/2) sin Σ,
+  // q_j = sin(b/2) cos Δ, ε q_k = −sin(b/2) sin Δ, Σ = (a+c)/2, Δ = (a−c)/2.
+  // A Tait–Bryan sequence is turned into that form by a fixed 90° rotation
+  // about j, which shifts the middle angle by π/2.
+  S a, b, c, d;
+  if (proper) {
+    a = qw, b = qi, c = qj, d = qk;
+  } else {
+    a = qw - qj, b = qi + qk, c = qj + qw, d = qk - qi;
+  }
+  const S hcd = hypot(c, d), hab = hypot(a, b);
+  S middle = S(2) * atan2(hcd, hab);  // in [0, π]
+  const S half_sum = atan2(b, a);
+  const S half_diff = atan2(d, c);
+
+  // first/third in the extrinsic order (first = applied first).
+  S first, third;
+  const S lock = Tolerances<S>::gimbal_lock();
+  const bool lock_zero = middle <= lock;
+  const bool lock_pi = pi - middle <= lock;
+  if (!lock_zero && !lock_pi) {
+    first = half_sum - half_diff;
+    third = half_sum + half_diff;
+  } else {
+    // Only Σ (middle = 0) or Δ (middle = π) is determined. The user's third
+    // angle is set to 0: that is the extrinsic third for a lower-case
+    // sequence and the extrinsic first for an upper-case one.
+    const S sum = S(2) * half_sum, diff = -S(2) * half_diff;  // a + c, a − c
+    if (!intrinsic) {
+      third = S(0);
+      first = lock_zero ? sum : diff;
+    } else {
+      first = S(0);
+      third = lock_zero ? sum : -diff;
+    }
+  }
+  if (!proper) {
+    third *= sign;
+    middle -= pi / S(2);
+  }
+  first = detail::wrap_angle(first);
+  third = detail::wrap_angle(third);
+  return intrinsic ? Vector3<S>(third, middle, first) : Vector3<S>(first, middle, third);
+}
+
+}  // namespace rotkit

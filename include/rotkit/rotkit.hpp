@@ -1,0 +1,9 @@
+#pragma once
+// rotkit — umbrella header: representations, Rotation, composition, finite
+// groups and estimators. Eigen only. See DESIGN.md for the conventions.
+
+#include "rotkit/compose.hpp"
+#include "rotkit/errors.hpp"
+#include "rotkit/representations.hpp"
+#include "rotkit/rotation.hpp"
+#include "rotkit/tolerances.hpp"
