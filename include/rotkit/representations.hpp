@@ -73,8 +73,11 @@ Quaternion<S> canonical(const Quaternion<S>& q) {
 /// Rotation matrix of a unit quaternion, eq. 2, in the form
 /// R = I + 2w S(q) + 2 S(q)² whose diagonal 1 − 2(y² + z²) keeps full
 /// relative accuracy near the identity.
+// Small and hot: forced inline so that the result stays in registers
+// (an out-of-line call returns it through memory, and the next vector load
+// of it stalls on store forwarding).
 template <typename S>
-Matrix3<S> matrix_from_unit_quaternion(const Quaternion<S>& q) {
+EIGEN_STRONG_INLINE Matrix3<S> matrix_from_unit_quaternion(const Quaternion<S>& q) {
   const S x2 = q.x() + q.x(), y2 = q.y() + q.y(), z2 = q.z() + q.z();
   const S wx = q.w() * x2, wy = q.w() * y2, wz = q.w() * z2;
   const S xx = q.x() * x2, xy = q.x() * y2, xz = q.x() * z2;
@@ -86,35 +89,40 @@ Matrix3<S> matrix_from_unit_quaternion(const Quaternion<S>& q) {
   return r;
 }
 
-/// Quaternion of a rotation matrix (Shepperd 1978, as in Markley 2008): of
-/// 4w² = 1 + tr R and 4q_i² = 1 + 2 r_ii − tr R, the largest is computed by a
-/// square root and the other three components from the off-diagonal sums and
-/// differences divided by it. The divisor is at least 1/2, so the result is
-/// accurate at every angle (the textbook w = √(1 + tr R)/2 alone loses all
-/// accuracy near 180°, where w → 0). Not normalised; sign not canonical.
+/// Quaternion of a rotation matrix (Shepperd 1978): one component is taken
+/// from a square root, the other three from the off-diagonal sums and
+/// differences divided by it. With 4w² = 1 + tr R and
+/// 4q_i² = 1 + 2 r_ii − tr R: when tr R > 0, |w| > 1/2; otherwise the
+/// largest diagonal entry gives q_i² ≥ (1 − w²)/3 ≥ 1/4. Either way the divisor
+/// is at least 1/2, so the result is accurate at every angle (the textbook
+/// w = √(1 + tr R)/2 alone loses all accuracy near 180°, where w → 0).
+/// Not normalised; sign not canonical.
 template <typename S>
-Quaternion<S> quaternion_from_rotation_matrix(const Matrix3<S>& r) {
+EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_matrix(const Matrix3<S>& r) {
   using std::sqrt;
   const S r00 = r(0, 0), r11 = r(1, 1), r22 = r(2, 2);
   const S trace = r00 + r11 + r22;
-  if (trace >= r00 && trace >= r11 && trace >= r22) {  // |w| is the largest
-    const S w = S(0.5) * sqrt(S(1) + trace);
-    const S f = S(0.25) / w;
-    return Quaternion<S>(w, (r(2, 1) - r(1, 2)) * f, (r(0, 2) - r(2, 0)) * f, (r(1, 0) - r(0, 1)) * f);
+  // Each branch builds the result from four scalars: runtime-indexed writes
+  // would go through memory and stall the next vector load of it.
+  if (trace > S(0)) {  // |w| > 1/2
+    const S t = sqrt(S(1) + trace);
+    const S f = S(0.5) / t;
+    return Quaternion<S>(S(0.5) * t, (r(2, 1) - r(1, 2)) * f, (r(0, 2) - r(2, 0)) * f, (r(1, 0) - r(0, 1)) * f);
   }
-  if (r00 >= r11 && r00 >= r22) {  // |x| is the largest
-    const S x = S(0.5) * sqrt(S(1) + r00 - r11 - r22);
-    const S f = S(0.25) / x;
-    return Quaternion<S>((r(2, 1) - r(1, 2)) * f, x, (r(0, 1) + r(1, 0)) * f, (r(0, 2) + r(2, 0)) * f);
+  // Otherwise the largest diagonal entry r_ii gives the largest of |x|, |y|, |z| (≥ 1/2).
+  if (r00 >= r11 && r00 >= r22) {
+    const S t = sqrt(S(1) + r00 - r11 - r22);
+    const S f = S(0.5) / t;
+    return Quaternion<S>((r(2, 1) - r(1, 2)) * f, S(0.5) * t, (r(0, 1) + r(1, 0)) * f, (r(0, 2) + r(2, 0)) * f);
   }
-  if (r11 >= r22) {  // |y| is the largest
-    const S y = S(0.5) * sqrt(S(1) - r00 + r11 - r22);
-    const S f = S(0.25) / y;
-    return Quaternion<S>((r(0, 2) - r(2, 0)) * f, (r(0, 1) + r(1, 0)) * f, y, (r(1, 2) + r(2, 1)) * f);
+  if (r11 >= r22) {
+    const S t = sqrt(S(1) - r00 + r11 - r22);
+    const S f = S(0.5) / t;
+    return Quaternion<S>((r(0, 2) - r(2, 0)) * f, (r(0, 1) + r(1, 0)) * f, S(0.5) * t, (r(1, 2) + r(2, 1)) * f);
   }
-  const S z = S(0.5) * sqrt(S(1) - r00 - r11 + r22);  // |z| is the largest
-  const S f = S(0.25) / z;
-  return Quaternion<S>((r(1, 0) - r(0, 1)) * f, (r(0, 2) + r(2, 0)) * f, (r(1, 2) + r(2, 1)) * f, z);
+  const S t = sqrt(S(1) - r00 - r11 + r22);
+  const S f = S(0.5) / t;
+  return Quaternion<S>((r(1, 0) - r(0, 1)) * f, (r(0, 2) + r(2, 0)) * f, (r(1, 2) + r(2, 1)) * f, S(0.5) * t);
 }
 
 namespace detail {
@@ -124,18 +132,38 @@ namespace detail {
 template <typename S>
 Quaternion<S> normalized_robust(const Quaternion<S>& q, const char* where) {
   using std::sqrt;
-  require_finite(q.coeffs(), where, "quaternion");
   const S n2 = q.coeffs().squaredNorm();
-  // Fast path: |q|² is a normal number and not near overflow.
+  // Fast path: |q|² is a normal number and not near overflow. NaN and ±inf
+  // components make n2 NaN or inf, which fail this test too. A quaternion
+  // that is unit to working precision is kept bit for bit: renormalising it
+  // would only add a rounding.
   if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) {
+    using std::abs;
+    if (abs(n2 - S(1)) <= S(2) * Tolerances<S>::epsilon()) return q;
     return Quaternion<S>(q.coeffs() / sqrt(n2));
   }
+  require_finite(q.coeffs(), where, "quaternion");
   const S largest = q.coeffs().cwiseAbs().maxCoeff();
   if (largest == S(0)) {
     fail(where, "the zero quaternion is not a rotation");
   }
   const Vector4<S> scaled = q.coeffs() / largest;
   return Quaternion<S>(scaled / scaled.norm());
+}
+
+/// q / |q| for a q known to be within √ε of unit norm: one Newton step for
+/// 1/√(q·q), q (3 − q·q)/2, leaves |q|² − 1 at about (3/4)(q·q − 1)², i.e.
+/// unit to working precision, without a square root or a division. Farther
+/// from unit norm it normalises exactly.
+template <typename S>
+EIGEN_STRONG_INLINE Quaternion<S> renormalized_near_unit(const Quaternion<S>& q) {
+  using std::abs;
+  using std::sqrt;
+  const S n2 = q.coeffs().squaredNorm();
+  if (abs(n2 - S(1)) > Tolerances<S>::series_threshold()) {
+    return Quaternion<S>(q.coeffs() / sqrt(n2));
+  }
+  return Quaternion<S>(q.coeffs() * (S(1.5) - S(0.5) * n2));
 }
 
 /// |v| without overflow or underflow of |v|².
@@ -154,7 +182,7 @@ S norm_robust(const Vector3<S>& v) {
 /// Quaternion of the rotation by `angle` about the unit vector `axis`
 /// (Table 1: q = (cos φ/2, r sin φ/2)).
 template <typename S>
-Quaternion<S> quaternion_from_axis_angle(const Vector3<S>& unit_axis, S angle) {
+EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_axis_angle(const Vector3<S>& unit_axis, S angle) {
   using std::cos;
   using std::sin;
   const S half = S(0.5) * angle;
@@ -166,7 +194,7 @@ Quaternion<S> quaternion_from_axis_angle(const Vector3<S>& unit_axis, S angle) {
 /// Tolerances::series_threshold() in φ² the Taylor series of cos(φ/2) and
 /// sin(φ/2)/φ are used: exact to working precision there, and no 0/0 at v = 0.
 template <typename S>
-Quaternion<S> quaternion_from_rotation_vector(const Vector3<S>& v) {
+EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_vector(const Vector3<S>& v) {
   using std::cos;
   using std::sin;
   const S theta2 = v.squaredNorm();
@@ -316,14 +344,31 @@ class EulerSequence {
 
 namespace detail {
 
+/// q e_n(θ) with the elementary quaternion e_n(θ) = (cos θ/2, sin θ/2 ê_n).
 template <typename S>
-Quaternion<S> elementary_quaternion(int axis, S angle) {
+Quaternion<S> times_elementary(const Quaternion<S>& q, int axis, S angle) {
   using std::cos;
   using std::sin;
-  const S half = S(0.5) * angle;
-  Quaternion<S> q(cos(half), S(0), S(0), S(0));
-  q.vec()(axis) = sin(half);
-  return q;
+  const S c = cos(S(0.5) * angle), s = sin(S(0.5) * angle);
+  const Quaternion<S> e(c, axis == 0 ? s : S(0), axis == 1 ? s : S(0), axis == 2 ? s : S(0));
+  return q * e;
+}
+
+/// x + y wrapped into [−π, π] for |x|, |y| ≤ π, rounded once: the sum is
+/// split exactly (Knuth's TwoSum), and 2π is subtracted in two parts, the
+/// nearest S first (exactly, by Sterbenz's lemma, since π < |s| ≤ 2π), then
+/// its remainder together with the rounding error of the sum.
+template <typename S>
+S wrapped_sum(S x, S y) {
+  const S s = x + y;
+  const S bp = s - x;
+  const S err = (x - (s - bp)) + (y - bp);
+  const S pi = S(EIGEN_PI);
+  const S two_pi_hi = S(2) * pi;  // the S nearest to 2π
+  const S two_pi_lo = static_cast<S>(2 * static_cast<long double>(EIGEN_PI) - static_cast<long double>(two_pi_hi));
+  if (s > pi) return (s - two_pi_hi) + (err - two_pi_lo);
+  if (s < -pi) return (s + two_pi_hi) + (err + two_pi_lo);
+  return s + err;
 }
 
 /// Wraps an angle into [−π, π].
@@ -337,14 +382,66 @@ S wrap_angle(S a) {
 
 }  // namespace detail
 
-/// Quaternion of Euler angles (angles in the order of the sequence's letters).
+namespace detail {
+
+/// Adds `value` to the component `axis` of (x, y, z), in registers.
 template <typename S>
-Quaternion<S> quaternion_from_euler(const EulerSequence& seq, const Vector3<S>& angles) {
+EIGEN_STRONG_INLINE void add_component(int axis, S value, S& x, S& y, S& z) {
+  if (axis == 0) {
+    x += value;
+  } else if (axis == 1) {
+    y += value;
+  } else {
+    z += value;
+  }
+}
+
+/// e_a(α) e_b(β) e_c(γ), the product of three elementary quaternions
+/// e_n(θ) = (cos θ/2, sin θ/2 ê_n), a ≠ b ≠ c, in closed form: e_a e_b has
+/// four terms, since ê_a ê_b = ε_abd ê_d for the third axis d; multiplying by
+/// e_c on the right adds w s_γ ê_c + s_γ (v × ê_c). 20 multiplications instead
+/// of the 32 of two general products, and fewer roundings.
+template <typename S>
+EIGEN_STRONG_INLINE Quaternion<S> product_of_elementary(int a, S alpha, int b, S beta, int c, S gamma) {
+  using std::cos;
+  using std::sin;
+  const S ca = cos(S(0.5) * alpha), sa = sin(S(0.5) * alpha);
+  const S cb = cos(S(0.5) * beta), sb = sin(S(0.5) * beta);
+  const S cg = cos(S(0.5) * gamma), sg = sin(S(0.5) * gamma);
+  const int d = 3 - a - b;
+  const S eps_ab = ((b - a + 3) % 3 == 1) ? S(1) : S(-1);
+  // P = e_a e_b
+  const S w = ca * cb;
+  S x = S(0), y = S(0), z = S(0);
+  add_component(a, sa * cb, x, y, z);
+  add_component(b, ca * sb, x, y, z);
+  add_component(d, eps_ab * sa * sb, x, y, z);
+  // Q = P e_c: scalar w cγ − sγ v_c; vector cγ v + w sγ ê_c + sγ (v × ê_c).
+  const S vc = c == 0 ? x : (c == 1 ? y : z);
+  S qx = cg * x, qy = cg * y, qz = cg * z;
+  add_component(c, w * sg, qx, qy, qz);
+  if (c == 0) {  // v × ê_x = (0, v_z, −v_y)
+    qy += sg * z;
+    qz -= sg * y;
+  } else if (c == 1) {  // v × ê_y = (−v_z, 0, v_x)
+    qx -= sg * z;
+    qz += sg * x;
+  } else {  // v × ê_z = (v_y, −v_x, 0)
+    qx += sg * y;
+    qy -= sg * x;
+  }
+  return Quaternion<S>(w * cg - sg * vc, qx, qy, qz);
+}
+
+}  // namespace detail
+
+/// Quaternion of Euler angles (angles in the order of the sequence's letters):
+/// extrinsic "ijk" is e_k(c) e_j(b) e_i(a), intrinsic "IJK" e_i(a) e_j(b) e_k(c).
+template <typename S>
+EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_euler(const EulerSequence& seq, const Vector3<S>& angles) {
   const auto& ax = seq.axes();
-  const Quaternion<S> q1 = detail::elementary_quaternion(ax[0], angles(0));
-  const Quaternion<S> q2 = detail::elementary_quaternion(ax[1], angles(1));
-  const Quaternion<S> q3 = detail::elementary_quaternion(ax[2], angles(2));
-  return seq.intrinsic() ? (q1 * q2) * q3 : (q3 * q2) * q1;
+  if (seq.intrinsic()) return detail::product_of_elementary(ax[0], angles(0), ax[1], angles(1), ax[2], angles(2));
+  return detail::product_of_elementary(ax[2], angles(2), ax[1], angles(1), ax[0], angles(0));
 }
 
 /// Euler angles of a unit quaternion, in scipy's canonical ranges: first and
@@ -361,7 +458,6 @@ template <typename S>
 Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequence& seq) {
   using std::atan2;
   using std::hypot;
-  const S pi = S(EIGEN_PI);
   // Work on the extrinsic form: intrinsic "IJK" (a, b, c) equals extrinsic
   // "kji" (c, b, a).
   const auto& written = seq.axes();
@@ -384,24 +480,49 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
   } else {
     a = qw - qj, b = qi + qk, c = qj + qw, d = qk - qi;
   }
-  const S hcd = hypot(c, d), hab = hypot(a, b);
-  S middle = S(2) * atan2(hcd, hab);  // in [0, π]
-  const S half_sum = atan2(b, a);
-  const S half_diff = atan2(d, c);
+  const S hab = hypot(a, b), hcd = hypot(c, d);
+  // Middle angle. Proper: 2 atan2(|(c,d)|, |(a,b)|). Tait–Bryan: that minus
+  // π/2, computed directly as atan2(sin, cos) with sin = 2(w q_j − q_i q_k),
+  // cos = |(a,b)| |(c,d)|, which keeps full absolute accuracy near 0.
+  const S middle = proper ? S(2) * atan2(hcd, hab) : atan2(S(2) * (qw * qj - qi * qk), hab * hcd);
 
   // first/third in the extrinsic order (first = applied first).
   S first, third;
-  const S lock = Tolerances<S>::gimbal_lock();
-  const bool lock_zero = middle <= lock;
-  const bool lock_pi = pi - middle <= lock;
+  bool third_is_final = false;  // else a Tait–Bryan third still needs the sign ε
+  // Gimbal lock: the B-V middle angle 2 atan2(hcd, hab) is within `lock` of
+  // 0 or π, i.e. tan of its half below lock/2.
+  const S half_lock = S(0.5) * Tolerances<S>::gimbal_lock();
+  const bool lock_zero = hcd <= half_lock * hab;
+  const bool lock_pi = hab <= half_lock * hcd;
   if (!lock_zero && !lock_pi) {
-    first = half_sum - half_diff;
-    third = half_sum + half_diff;
+    // first = Σ − Δ', third = Σ + Δ' with Σ = atan2(b, a), Δ' = atan2(d, c).
+    if (S(4) * hab * hcd >= hab * hab + hcd * hcd) {
+      // Well away from the lock (|sin| of the B-V middle angle ≥ 1/2): one
+      // atan2 each, by atan2(y1,x1) ∓ atan2(y2,x2) = atan2(y1x2 ∓ x1y2, x1x2 ± y1y2),
+      // already in (−π, π]: no rounding of a sum of two angles of size π.
+      first = atan2(b * c - a * d, a * c + b * d);
+      third = atan2(b * c + a * d, a * c - b * d);
+    } else {
+      // Near the lock only Σ ± Δ' is well conditioned; the errors of the two
+      // outer angles then cancel in the rotation.
+      // Near the lock only Σ ± Δ' is well conditioned, and doubling the half
+      // angles would double their errors. So take the first angle from them,
+      // and the third from the residual rotation q e_i(−first) e_j(−middle),
+      // which is elementary about the third axis: its error then compensates
+      // those of the first two (Eigen's eulerAngles does the same on matrices).
+      const S half_sum = atan2(b, a), half_diff = atan2(d, c);
+      first = detail::wrapped_sum(half_sum, -half_diff);
+      const int last = proper ? i : k;
+      const Quaternion<S> r = detail::times_elementary(detail::times_elementary(q, i, -first), j, -middle);
+      const S rw = r.w(), rl = r.vec()(last);
+      third = atan2(S(2) * rw * rl, rw * rw - rl * rl);  // 2 atan2(rl, rw) in (−π, π]
+      third_is_final = true;
+    }
   } else {
     // Only Σ (middle = 0) or Δ (middle = π) is determined. The user's third
     // angle is set to 0: that is the extrinsic third for a lower-case
     // sequence and the extrinsic first for an upper-case one.
-    const S sum = S(2) * half_sum, diff = -S(2) * half_diff;  // a + c, a − c
+    const S sum = S(2) * atan2(b, a), diff = -S(2) * atan2(d, c);  // a + c, a − c
     if (!intrinsic) {
       third = S(0);
       first = lock_zero ? sum : diff;
@@ -410,10 +531,7 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
       third = lock_zero ? sum : -diff;
     }
   }
-  if (!proper) {
-    third *= sign;
-    middle -= pi / S(2);
-  }
+  if (!proper && !third_is_final) third *= sign;
   first = detail::wrap_angle(first);
   third = detail::wrap_angle(third);
   return intrinsic ? Vector3<S>(third, middle, first) : Vector3<S>(first, middle, third);

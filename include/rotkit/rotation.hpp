@@ -13,7 +13,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string_view>
 
@@ -37,34 +39,40 @@ class Rotation {
   static Rotation identity() { return Rotation(); }
 
   /// From a rotation matrix. Throws invalid_input when M is not finite or
-  /// not a rotation: max|MᵀM − I| or |det M − 1| above
-  /// Tolerances<S>::matrix_orthonormality() (√ε; a reflection has det −1).
+  /// not a rotation: its columns deviate from a right-handed orthonormal
+  /// frame by more than Tolerances<S>::matrix_orthonormality() (√ε; see
+  /// there; a reflection, det −1, deviates by about 2).
   /// A matrix accepted within that tolerance maps to a rotation within
   /// O(tolerance) of it; for the closest rotation of a noisy matrix use
   /// orthonormalize().
   static Rotation from_matrix(const Matrix3<S>& m) {
-    const char* where = "Rotation::from_matrix";
-    detail::require_finite(m, where, "matrix");
-    const Vector3<S> c0 = m.col(0), c1 = m.col(1), c2 = m.col(2);
-    // Orthonormal and right-handed ⇔ |c0| = |c1| = 1, c0 ⊥ c1, c0 × c1 = c2.
-    const S deviation = std::max({std::abs(c0.squaredNorm() - S(1)), std::abs(c1.squaredNorm() - S(1)),
-                                  std::abs(c0.dot(c1)), (c0.cross(c1) - c2).cwiseAbs().maxCoeff()});
-    if (!(deviation <= Tolerances<S>::matrix_orthonormality())) {
-      std::ostringstream out;
-      out << "the matrix is not a rotation (deviation from an orthonormal right-handed frame "
-          << deviation << ", tolerance " << Tolerances<S>::matrix_orthonormality() << ", det "
-          << m.determinant() << "); use rotkit::orthonormalize() for the closest rotation";
-      detail::fail(where, out.str());
+    using std::abs;
+    // Orthonormal and right-handed ⇔ |c0| = |c1| = 1, c0 ⊥ c1, c0 × c1 = c2
+    // for the columns c0, c1, c2.
+    const S a0 = m(0, 0), a1 = m(1, 0), a2 = m(2, 0);
+    const S b0 = m(0, 1), b1 = m(1, 1), b2 = m(2, 1);
+    const S n0 = a0 * a0 + a1 * a1 + a2 * a2 - S(1);
+    const S n1 = b0 * b0 + b1 * b1 + b2 * b2 - S(1);
+    const S d = a0 * b0 + a1 * b1 + a2 * b2;
+    const S e0 = a1 * b2 - a2 * b1 - m(0, 2);
+    const S e1 = a2 * b0 - a0 * b2 - m(1, 2);
+    const S e2 = a0 * b1 - a1 * b0 - m(2, 2);
+    // The sum propagates NaN, so non-finite input fails the test too.
+    const S deviation = abs(n0) + abs(n1) + abs(d) + abs(e0) + abs(e1) + abs(e2);
+    if (!(deviation <= Tolerances<S>::matrix_orthonormality())) reject_matrix(m);
+    // A matrix orthonormal to a few ulps gives a unit quaternion to working
+    // precision; only a matrix farther off needs renormalising.
+    if (deviation <= S(32) * Tolerances<S>::epsilon()) {
+      return Rotation(InPlace{}, [&] { return quaternion_from_rotation_matrix(m); });
     }
-    const Quaternion<S> q = quaternion_from_rotation_matrix(m);
-    return Rotation(Quaternion<S>(q.coeffs() / q.coeffs().norm()));
+    return Rotation(InPlace{}, [&] { return detail::renormalized_near_unit(quaternion_from_rotation_matrix(m)); });
   }
 
   /// From a matrix known to be a rotation, without the check of from_matrix
   /// (for hot loops; garbage in, garbage out). Costs what Eigen's
   /// Quaternion(Matrix3) costs.
   static Rotation from_matrix_unchecked(const Matrix3<S>& m) {
-    return Rotation(quaternion_from_rotation_matrix(m));
+    return Rotation(InPlace{}, [&] { return quaternion_from_rotation_matrix(m); });
   }
 
   /// From a quaternion of any non-zero finite norm (normalised, also for
@@ -82,19 +90,26 @@ class Rotation {
   /// Rotation by `angle` (rad, any finite value) about `axis` (any non-zero
   /// length; normalised). Eq. 1.
   static Rotation from_axis_angle(const Vector3<S>& axis, S angle) {
-    const char* where = "Rotation::from_axis_angle";
-    detail::require_finite(axis, where, "axis");
-    detail::require_finite(angle, where, "angle");
-    const S n = detail::norm_robust(axis);
-    if (n == S(0)) detail::fail(where, "the axis is the zero vector");
-    return Rotation(quaternion_from_axis_angle<S>(axis / n, angle));
+    using std::abs;
+    // Hot path: an axis that is unit to working precision (which also
+    // proves it finite and non-zero) is used as is; a non-finite angle shows
+    // up as NaN in cos(angle/2). Everything else takes the careful path,
+    // which normalises or throws.
+    if (abs(axis.squaredNorm() - S(1)) <= S(4) * Tolerances<S>::epsilon()) {
+      using std::cos;
+      using std::sin;
+      const S half = S(0.5) * angle;
+      const S c = cos(half), s = sin(half);
+      if (abs(c) <= S(1)) return Rotation(c, s * axis.x(), s * axis.y(), s * axis.z());
+    }
+    return from_axis_angle_careful(axis, angle);
   }
   static Rotation from_axis_angle(const AxisAngle<S>& aa) { return from_axis_angle(aa.axis, aa.angle); }
 
   /// From a rotation vector v = r φ (exp map); any finite v.
   static Rotation from_rotation_vector(const Vector3<S>& v) {
     detail::require_finite(v, "Rotation::from_rotation_vector", "rotation vector");
-    return Rotation(quaternion_from_rotation_vector(v));
+    return Rotation(InPlace{}, [&] { return quaternion_from_rotation_vector(v); });
   }
 
   /// From a Rodrigues vector m = 2 r tan(φ/2) (eq. 3, Table 1: q = (1, m/2)).
@@ -119,8 +134,12 @@ class Rotation {
     return from_euler(EulerSequence::parse(sequence), angles);
   }
   static Rotation from_euler(const EulerSequence& sequence, const Vector3<S>& angles) {
-    detail::require_finite(angles, "Rotation::from_euler", "angles");
-    return Rotation(quaternion_from_euler(sequence, angles));
+    using std::abs;
+    Rotation r(InPlace{}, [&] { return quaternion_from_euler(sequence, angles); });
+    // A non-finite angle makes sin/cos NaN, and the quaternion product
+    // spreads a NaN to every component, so checking w suffices.
+    if (!(abs(r.q_.w()) <= S(1))) detail::require_finite(angles, "Rotation::from_euler", "angles");
+    return r;
   }
 
   /// The rotation matrix (eq. 2).
@@ -178,6 +197,37 @@ class Rotation {
 
  private:
   explicit Rotation(const Quaternion<S>& unit) : q_(unit) {}
+  // Built in place from four scalars: copying a local Quaternion assembled
+  // by scalar stores into the member costs a store-forwarding stall.
+  Rotation(S w, S x, S y, S z) : q_(w, x, y, z) {}
+  // The member is initialised by the prvalue that make() returns
+  // (guaranteed copy elision): the conversion writes straight into it.
+  struct InPlace {};
+  template <typename Make>
+  Rotation(InPlace, Make&& make) : q_(make()) {}
+
+  // Out of line: the rare path must not crowd the hot one.
+  EIGEN_DONT_INLINE static Rotation from_axis_angle_careful(const Vector3<S>& axis, S angle) {
+    const char* where = "Rotation::from_axis_angle";
+    detail::require_finite(axis, where, "axis");
+    detail::require_finite(angle, where, "angle");
+    const S n = detail::norm_robust(axis);
+    if (n == S(0)) detail::fail(where, "the axis is the zero vector");
+    return Rotation(quaternion_from_axis_angle<S>(axis / n, angle));
+  }
+
+  [[noreturn]] EIGEN_DONT_INLINE static void reject_matrix(const Matrix3<S>& m) {
+    const char* where = "Rotation::from_matrix";
+    detail::require_finite(m, where, "matrix");
+    const Vector3<S> c0 = m.col(0), c1 = m.col(1);
+    const S deviation = std::abs(c0.squaredNorm() - S(1)) + std::abs(c1.squaredNorm() - S(1)) +
+                        std::abs(c0.dot(c1)) + (c0.cross(c1) - m.col(2)).cwiseAbs().sum();
+    std::ostringstream out;
+    out << "the matrix is not a rotation (deviation from an orthonormal right-handed frame " << deviation
+        << ", tolerance " << Tolerances<S>::matrix_orthonormality() << ", det " << m.determinant()
+        << "); use rotkit::orthonormalize() for the closest rotation";
+    detail::fail(where, out.str());
+  }
   Quaternion<S> q_;
 };
 

@@ -19,8 +19,10 @@ struct Tolerances {
   /// Machine epsilon of S.
   static constexpr S epsilon() { return std::numeric_limits<S>::epsilon(); }
 
-  /// Rotation::from_matrix accepts M when max|MᵀM − I| and |det M − 1| are at
-  /// most this (√ε: 1.5e-8 for double, 3.5e-4 for float). A rotation computed in
+  /// Rotation::from_matrix accepts M when the sum of the absolute deviations
+  /// of its columns from a right-handed orthonormal frame,
+  /// ||c0|² − 1| + ||c1|² − 1| + |c0·c1| + Σ|c0 × c1 − c2|, is at most this
+  /// (√ε: 1.5e-8 for double, 3.5e-4 for float). A rotation computed in
   /// S through thousands of products stays far inside; a matrix read from a
   /// file with 6 digits, or a noisy estimate, does not and must go through
   /// orthonormalize() first.
