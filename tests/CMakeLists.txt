@@ -20,4 +20,54 @@ rotkit_add_tests(rotkit_core_tests
     test_representations.cpp
     test_rotation.cpp
     test_compose.cpp
+    test_groups.cpp
+    test_estimators.cpp
   LIBRARIES rotkit::rotkit)
+
+# --- every public header compiles on its own ----------------------------------
+file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
+  CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")
+set(header_tus)
+set(header_count 0)
+foreach(header IN LISTS ROTKIT_PUBLIC_HEADERS)
+  if(header MATCHES "/detail/")
+    continue()  # internals need not stand alone for users
+  endif()
+  if(header STREQUAL "rotkit/legoland/opencv.hpp" AND NOT ROTKIT_HAVE_OPENCV)
+    continue()
+  endif()
+  string(MAKE_C_IDENTIFIER "${header}" stem)
+  set(ROTKIT_HEADER "${header}")
+  configure_file(headers/header_tu.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp" @ONLY)
+  list(APPEND header_tus "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp")
+  math(EXPR header_count "${header_count} + 1")
+endforeach()
+set(header_libs rotkit::legoland)
+if(ROTKIT_HAVE_OPENCV)
+  list(APPEND header_libs rotkit::opencv)
+endif()
+rotkit_add_tests(rotkit_header_tests SOURCES headers/test_headers.cpp ${header_tus} LIBRARIES ${header_libs})
+target_compile_definitions(rotkit_header_tests PRIVATE ROTKIT_PUBLIC_HEADER_COUNT=${header_count})
+
+# --- packaging: a consumer against the installed tree and via add_subdirectory
+set(pkg "${CMAKE_CURRENT_BINARY_DIR}/packaging")
+set(consumer "${CMAKE_CURRENT_SOURCE_DIR}/packaging/consumer")
+set(run_consumer "${CMAKE_CURRENT_SOURCE_DIR}/packaging/run_consumer.cmake")
+add_test(NAME "packaging: cmake --install"
+  COMMAND "${CMAKE_COMMAND}" --install "${PROJECT_BINARY_DIR}" --prefix "${pkg}/prefix")
+add_test(NAME "packaging: find_package(rotkit) on the installed tree"
+  COMMAND "${CMAKE_COMMAND}" -DSOURCE=${consumer} -DBINARY=${pkg}/find_package -DGENERATOR=${CMAKE_GENERATOR}
+          "-DARGS=-DCMAKE_PREFIX_PATH=${pkg}/prefix" -P "${run_consumer}")
+add_test(NAME "packaging: add_subdirectory(rotkit)"
+  COMMAND "${CMAKE_COMMAND}" -DSOURCE=${consumer} -DBINARY=${pkg}/add_subdirectory -DGENERATOR=${CMAKE_GENERATOR}
+          "-DARGS=-DCONSUMER_VIA_SUBDIRECTORY=ON;-DROTKIT_SOURCE_DIR=${PROJECT_SOURCE_DIR}" -P "${run_consumer}")
+set_tests_properties("packaging: cmake --install" PROPERTIES FIXTURES_SETUP rotkit_installed LABELS packaging)
+set_tests_properties("packaging: find_package(rotkit) on the installed tree" "packaging: add_subdirectory(rotkit)"
+  PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
+if(ROTKIT_HAVE_OPENCV)
+  add_test(NAME "packaging: find_package(rotkit COMPONENTS opencv)"
+    COMMAND "${CMAKE_COMMAND}" -DSOURCE=${consumer} -DBINARY=${pkg}/find_package_opencv -DGENERATOR=${CMAKE_GENERATOR}
+            "-DARGS=-DCMAKE_PREFIX_PATH=${pkg}/prefix;-DCONSUMER_WITH_OPENCV=ON" -P "${run_consumer}")
+  set_tests_properties("packaging: find_package(rotkit COMPONENTS opencv)"
+    PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
+endif()

@@ -6,9 +6,9 @@
 // exactly 0 and exactly π. Composition a * b applies b first (R_a R_b).
 //
 // Covariances elsewhere in rotkit describe a small rotation error vector δ on
-// the left: R_true = exp([δ]×) R̂ (δ in the target frame of y = R x). The
-// right-hand error of R_true = R̂ exp([ε]×) is ε = R̂ᵀ δ, with covariance
-// R̂ᵀ Σ R̂.
+// the left: R̂ = exp([δ]×) R_true (δ in the target frame of y = R x; its
+// covariance is also that of R_true = exp([δ]×) R̂). The right-hand error
+// R̂ = R_true exp([ε]×) has ε ≈ R̂ᵀ δ and covariance R̂ᵀ Σ R̂.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -4,6 +4,8 @@
 
 #include "rotkit/compose.hpp"
 #include "rotkit/errors.hpp"
+#include "rotkit/estimators.hpp"
+#include "rotkit/groups.hpp"
 #include "rotkit/representations.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"

@@ -1,0 +1,6 @@
+#pragma once
+// rotkit::legoland — umbrella header: a camera's rotation from the straight
+// lines of one image of a Manhattan ("legoland") scene (Förstner 1999, sec. 4).
+// Eigen only; double. See DESIGN.md for the conventions.
+
+#include "rotkit/legoland/camera.hpp"

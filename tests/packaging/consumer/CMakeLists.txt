@@ -1,0 +1,22 @@
+# A tiny user of rotkit, built by the packaging tests two ways: against an
+# installed tree (find_package) and with rotkit as a subdirectory.
+cmake_minimum_required(VERSION 3.21)
+project(rotkit_consumer LANGUAGES CXX)
+
+option(CONSUMER_VIA_SUBDIRECTORY "Use rotkit through add_subdirectory" OFF)
+option(CONSUMER_WITH_OPENCV "Also use the opencv component" OFF)
+
+if(CONSUMER_VIA_SUBDIRECTORY)
+  add_subdirectory("${ROTKIT_SOURCE_DIR}" rotkit)
+elseif(CONSUMER_WITH_OPENCV)
+  find_package(rotkit 0.1 REQUIRED COMPONENTS opencv)
+else()
+  find_package(rotkit 0.1 REQUIRED)
+endif()
+
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE rotkit::rotkit rotkit::legoland)
+if(CONSUMER_WITH_OPENCV)
+  target_link_libraries(consumer PRIVATE rotkit::opencv)
+  target_compile_definitions(consumer PRIVATE CONSUMER_WITH_OPENCV)
+endif()

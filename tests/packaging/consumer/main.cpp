@@ -1,0 +1,18 @@
+// Uses each exported target once; exits 0 when the results are right.
+#include <rotkit/legoland.hpp>
+#include <rotkit/rotkit.hpp>
+#ifdef CONSUMER_WITH_OPENCV
+#include <rotkit/legoland/opencv.hpp>
+#endif
+
+#include <cstdio>
+
+int main() {
+  const auto a = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitZ(), 0.5);
+  const auto b = rotkit::Rotationd::from_euler("xyz", Eigen::Vector3d(0.1, 0.2, 0.3));
+  const double err = (a * b).angle_to(rotkit::Rotationd::from_matrix(a.as_matrix() * b.as_matrix()));
+  const rotkit::legoland::InteriorOrientation io{Eigen::Vector2d(320, 240), 500};
+  const Eigen::Vector3d ray = rotkit::legoland::direction(Eigen::Vector2d(320, 240), io);
+  std::printf("rotkit consumer: composition error %.3g, principal ray z %.3f\n", err, ray.z());
+  return (err < 1e-15 && ray.z() == 1.0) ? 0 : 1;
+}

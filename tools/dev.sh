@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# rotkit's developer entry point: the README's two commands and CI call it.
+#
+#   tools/dev.sh demo           build and run the main job: the rotkit-legoland demo
+#   tools/dev.sh test           build everything and run the whole test suite (CTest)
+#   tools/dev.sh sanitize       the test suite under AddressSanitizer + UBSan
+#   tools/dev.sh bench [ARGS]   build and run every benchmark (ARGS go to each)
+#   tools/dev.sh bench-smoke    run every benchmark once, briefly (CI)
+#   tools/dev.sh fuzz [SECONDS] build the libFuzzer targets with clang, run each
+#
+# Each command first installs the Debian packages it needs when they are
+# missing (apt-get, as root or through sudo). Build trees go to build/<kind>.
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+jobs=$(nproc 2>/dev/null || echo 2)
+
+base_packages=(cmake ninja-build g++ libeigen3-dev catch2 libbenchmark-dev
+               libopencv-dev nlohmann-json3-dev libcli11-dev)
+fuzz_packages=(clang libclang-rt-14-dev)
+
+need() {
+  local missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "rotkit: installing missing Debian packages: ${missing[*]}" >&2
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "rotkit: need root or sudo to install ${missing[*]}" >&2; exit 1; }
+    sudo=sudo
+  fi
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
+configure() {
+  local dir=$1
+  shift
+  cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+}
+
+cmd=${1:-}
+[ $# -gt 0 ] && shift
+case "$cmd" in
+  demo)
+    need "${base_packages[@]}"
+    configure "$root/build/release"
+    cmake --build "$root/build/release" -j "$jobs" --target rotkit-example-rotations
+    "$root/build/release/examples/rotkit-example-rotations" "$@"
+    ;;
+  test)
+    need "${base_packages[@]}"
+    configure "$root/build/release"
+    cmake --build "$root/build/release" -j "$jobs"
+    ctest --test-dir "$root/build/release" --output-on-failure -j "$jobs"
+    ;;
+  sanitize)
+    need "${base_packages[@]}"
+    configure "$root/build/sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROTKIT_SANITIZE=ON \
+      -DROTKIT_BUILD_BENCHMARKS=OFF
+    cmake --build "$root/build/sanitize" -j "$jobs"
+    # The packaging tests build consumers without sanitizers; they ran in `test`.
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$root/build/sanitize" --output-on-failure -j "$jobs" -LE packaging
+    ;;
+  bench | bench-smoke)
+    need "${base_packages[@]}"
+    configure "$root/build/release"
+    cmake --build "$root/build/release" -j "$jobs"
+    args=("$@")
+    [ "$cmd" = bench-smoke ] && args=(--benchmark_min_time=0.001 "$@")
+    for b in "$root"/build/release/bench/bench_*; do
+      [ -x "$b" ] || continue
+      echo "== $(basename "$b")"
+      "$b" "${args[@]}"
+    done
+    ;;
+  fuzz)
+    need "${base_packages[@]}" "${fuzz_packages[@]}"
+    seconds=${1:-30}
+    cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_COMPILER=clang++ -DROTKIT_BUILD_FUZZERS=ON -DROTKIT_BUILD_TESTS=OFF \
+      -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_EXAMPLES=OFF >/dev/null
+    cmake --build "$root/build/fuzz" -j "$jobs"
+    "$root/tests/fuzz/run_fuzzers.sh" "$root/build/fuzz/tests/fuzz" "$root/tests/fuzz/corpus" "$seconds"
+    ;;
+  *)
+    sed -n '2,13p' "$0" >&2
+    exit 2
+    ;;
+esac
