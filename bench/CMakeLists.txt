@@ -10,3 +10,4 @@ function(rotkit_add_benchmark name)
 endfunction()
 
 rotkit_add_benchmark(bench_representations LIBRARIES rotkit::rotkit)
+rotkit_add_benchmark(bench_estimators LIBRARIES rotkit::rotkit)

@@ -279,8 +279,8 @@ RotationMean<S> mean_geodesic(const std::vector<Rotation<S>>& rotations, const V
 /// Geodesic L1 median: argmin Σ w_i θ_i, robust to outliers (breakdown near
 /// 50 %). Weiszfeld iterations on SO(3) (Hartley, Aftab & Trumpf 2011) from
 /// the chordal mean: R ← R exp(Σ (w_i/θ_i) v_i / Σ (w_i/θ_i)), v_i =
-/// log(R⁻¹ R_i); rotations within 1e3·ε of R are skipped (their direction is
-/// undefined). sigma_angle is robust: 1.1260 × the weighted median of
+/// log(R⁻¹ R_i), until the step is below 1e-4 √ε rad; rotations within
+/// 1e3·ε of R are skipped (their direction is undefined). sigma_angle is robust: 1.1260 × the weighted median of
 /// √w_i θ_i, which is consistent for isotropic Gaussian errors (the median of
 /// a χ₃ variable is 1.5382, and √3/1.5382 = 1.1260).
 template <typename S>
@@ -307,7 +307,9 @@ RotationMean<S> median_l1(const std::vector<Rotation<S>>& rotations, const Vecto
     if (!(den > S(0))) break;
     const Vector3<S> step = num / den;
     r = r * Rotation<S>::from_rotation_vector(step);
-    if (step.norm() <= S(4) * Tolerances<S>::epsilon()) break;
+    // Weiszfeld converges linearly; 1e-4 √ε (1.5e-12 rad in double) is far
+    // below the statistical precision of any median.
+    if (step.norm() <= S(1e-4) * Tolerances<S>::series_threshold()) break;
   }
   // robust dispersion
   std::vector<std::pair<S, S>> scaled;  // (√w θ, w)
@@ -363,28 +365,45 @@ struct Alignment {
 
 namespace detail {
 
-/// Unit columns of m (unchanged when already unit to working precision).
+/// Inverse of a symmetric positive semi-definite 3×3 normal matrix by
+/// cofactors; throws `why` when it is singular to working precision, judged
+/// by det N ≤ degenerate_relative · (tr N / 3)³ (a relative test on the
+/// product of the eigenvalues: with two of them of size λ it flags the third
+/// below ~ degenerate_relative · λ).
 template <typename S>
-Matrix3X<S> unit_columns(const Matrix3X<S>& m, const char* where, const char* name) {
+Matrix3<S> inverse_of_normal_matrix(const Matrix3<S>& n, const char* where, const char* why) {
+  const S third = n.trace() / S(3);
+  const S det = n.determinant();
+  if (!(det > Tolerances<S>::degenerate_relative() * third * third * third)) fail(where, why);
+  return n.inverse();
+}
+
+/// Column i of m as a unit vector (as is when already unit to working
+/// precision); throws for a zero or non-finite column.
+template <typename S>
+EIGEN_STRONG_INLINE Vector3<S> unit_column(const Matrix3X<S>& m, Eigen::Index i, const char* where, const char* name) {
   using std::abs;
   using std::sqrt;
-  Matrix3X<S> u(3, m.cols());
-  for (Eigen::Index i = 0; i < m.cols(); ++i) {
-    const Vector3<S> c = m.col(i);
-    const S n2 = c.squaredNorm();
-    if (abs(n2 - S(1)) <= S(4) * Tolerances<S>::epsilon()) {
-      u.col(i) = c;
-      continue;
-    }
-    if (!(n2 > S(0)) || !std::isfinite(n2)) {
-      std::ostringstream out;
-      out << name << " column " << i << " is " << format_values(c)
-          << "; directions must be finite and non-zero";
-      fail(where, out.str());
-    }
-    u.col(i) = c / sqrt(n2);
+  const Vector3<S> c = m.col(i);
+  const S n2 = c.squaredNorm();
+  if (abs(n2 - S(1)) <= S(4) * Tolerances<S>::epsilon()) return c;
+  if (!(n2 > S(0)) || !(n2 <= std::numeric_limits<S>::max())) {
+    std::ostringstream out;
+    out << name << " column " << i << " is " << format_values(c) << "; directions must be finite and non-zero";
+    fail(where, out.str());
   }
-  return u;
+  return c / sqrt(n2);
+}
+
+/// Calls f(x_i, y_i, w_i) for the pairs with w_i > 0, the directions unit.
+template <typename S, typename F>
+void for_each_pair(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& w, const char* where, F&& f) {
+  const bool unweighted = w.size() == 0;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    const S wi = unweighted ? S(1) : w(i);
+    if (wi == S(0)) continue;
+    f(unit_column(x, i, where, "x"), unit_column(y, i, where, "y"), wi);
+  }
 }
 
 /// Sums over the direction pairs that every method works from.
@@ -392,24 +411,38 @@ template <typename S>
 struct DirectionSums {
   Matrix3<S> h = Matrix3<S>::Zero();    // Σ w y xᵀ
   Matrix3<S> sxx = Matrix3<S>::Zero();  // Σ w x xᵀ
-  Matrix3<S> syy = Matrix3<S>::Zero();  // Σ w y yᵀ
+  Matrix3<S> syy = Matrix3<S>::Zero();  // Σ w y yᵀ (only for the Cayley method)
   S total = S(0);                       // Σ w
   Eigen::Index used = 0;                // pairs with w > 0
 };
 
 template <typename S>
-DirectionSums<S> direction_sums(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& w) {
-  DirectionSums<S> s;
+DirectionSums<S> direction_sums(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& w, bool with_syy,
+                                const char* where) {
+  // Local accumulators: the compiler keeps them in registers (through a
+  // reference it could not rule out aliasing with x and y, and every
+  // update would round-trip through memory).
+  Matrix3<S> h = Matrix3<S>::Zero(), sxx = Matrix3<S>::Zero(), syy = Matrix3<S>::Zero();
+  S total = S(0);
+  Eigen::Index used = 0;
+  const bool unweighted = w.size() == 0;
   for (Eigen::Index i = 0; i < x.cols(); ++i) {
-    const S wi = w(i);
+    const S wi = unweighted ? S(1) : w(i);
     if (wi == S(0)) continue;
-    const Vector3<S> xi = x.col(i), yi = y.col(i);
-    s.h.noalias() += (wi * yi) * xi.transpose();
-    s.sxx.noalias() += (wi * xi) * xi.transpose();
-    s.syy.noalias() += (wi * yi) * yi.transpose();
-    s.total += wi;
-    ++s.used;
+    const Vector3<S> xi = unit_column(x, i, where, "x"), yi = unit_column(y, i, where, "y");
+    const Vector3<S> wx = wi * xi;
+    h.noalias() += yi * wx.transpose();
+    sxx.noalias() += xi * wx.transpose();
+    if (with_syy) syy.noalias() += yi * (wi * yi).transpose();
+    total += wi;
+    ++used;
   }
+  DirectionSums<S> s;
+  s.h = h;
+  s.sxx = sxx;
+  s.syy = syy;
+  s.total = total;
+  s.used = used;
   return s;
 }
 
@@ -498,27 +531,27 @@ Rotation<S> rotation_from_sums_cayley(const DirectionSums<S>& s, int iterations)
 /// r_i = y_i − R x_i ≈ S(R x_i) δ, normal matrix Σ w (I − x' x'ᵀ) =
 /// Σw I − R Sxx Rᵀ, variance factor Σ w |r_i|² / (2 I − 3) (each residual
 /// has two components across the direction; the rotation takes three).
+/// For unit directions Σ w |r_i|² = 2 Σw − 2 tr(R Hᵀ) comes from the sums;
+/// only when that difference is within its cancellation error (nearly
+/// noise-free data) are the residuals summed one by one.
 template <typename S>
 void direction_covariance(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& w, const DirectionSums<S>& s,
                           const Rotation<S>& r, Matrix3<S>& covariance, S& rms, const char* where) {
+  using std::max;
   using std::sqrt;
   const Matrix3<S> rm = r.as_matrix();
-  S ssr = S(0);
-  for (Eigen::Index i = 0; i < x.cols(); ++i) {
-    if (w(i) == S(0)) continue;
-    ssr += w(i) * (y.col(i) - rm * x.col(i)).squaredNorm();
+  S ssr = S(2) * (s.total - (rm.cwiseProduct(s.h)).sum());
+  if (!(ssr > S(1024) * Tolerances<S>::epsilon() * s.total)) {
+    ssr = S(0);
+    for_each_pair(x, y, w, where,
+                  [&](const Vector3<S>& xi, const Vector3<S>& yi, S wi) { ssr += wi * (yi - rm * xi).squaredNorm(); });
   }
+  ssr = max(ssr, S(0));
   rms = sqrt(ssr / s.total);
   const Matrix3<S> normal = s.total * Matrix3<S>::Identity() - rm * s.sxx * rm.transpose();
-  Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig;
-  eig.computeDirect(normal);
-  const Vector3<S> lambda = eig.eigenvalues();  // ascending
-  if (!(lambda(0) > Tolerances<S>::degenerate_relative() * s.total)) {
-    fail(where, "the directions are all parallel: the rotation about them is not determined");
-  }
-  const S redundancy = S(2 * s.used - 3);
-  const S sigma2 = ssr / redundancy;
-  covariance = eig.eigenvectors() * (sigma2 * lambda.cwiseInverse()).asDiagonal() * eig.eigenvectors().transpose();
+  covariance = (ssr / S(2 * s.used - 3)) * inverse_of_normal_matrix(normal, where,
+                                                                      "the directions are all parallel: the "
+                                                                      "rotation about them is not determined");
 }
 
 }  // namespace detail
@@ -542,10 +575,9 @@ Alignment<S> align_directions(const Matrix3X<S>& x, const Matrix3X<S>& y, const 
     out << "x has " << x.cols() << " directions and y has " << y.cols();
     detail::fail(where, out.str());
   }
-  const VectorX<S> w = detail::checked_weights(weights, x.cols(), where);
-  const Matrix3X<S> xu = detail::unit_columns(x, where, "x");
-  const Matrix3X<S> yu = detail::unit_columns(y, where, "y");
-  const detail::DirectionSums<S> sums = detail::direction_sums(xu, yu, w);
+  if (weights.size() != 0) detail::checked_weights(weights, x.cols(), where);
+  const detail::DirectionSums<S> sums =
+      detail::direction_sums(x, y, weights, method == AlignMethod::cayley, where);
   if (sums.used < 2) detail::fail(where, "need at least two directions with positive weight");
   Alignment<S> result{Rotation<S>::identity(), Matrix3<S>::Zero(), S(0)};
   switch (method) {
@@ -559,7 +591,7 @@ Alignment<S> align_directions(const Matrix3X<S>& x, const Matrix3X<S>& y, const 
       result.rotation = detail::rotation_from_sums_cayley(sums, options.cayley_iterations);
       break;
   }
-  detail::direction_covariance(xu, yu, w, sums, result.rotation, result.covariance, result.rms, where);
+  detail::direction_covariance(x, y, weights, sums, result.rotation, result.covariance, result.rms, where);
   return result;
 }
 
