@@ -24,6 +24,14 @@ rotkit_add_tests(rotkit_core_tests
     test_estimators.cpp
   LIBRARIES rotkit::rotkit)
 
+rotkit_add_tests(rotkit_legoland_tests
+  SOURCES
+    legoland/test_camera.cpp
+    legoland/test_vanishing_points.cpp
+    legoland/test_refinement.cpp
+    legoland/test_grouping.cpp
+  LIBRARIES rotkit::legoland)
+
 # --- every public header compiles on its own ----------------------------------
 file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
   CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")

@@ -4,3 +4,6 @@
 // Eigen only; double. See DESIGN.md for the conventions.
 
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/grouping.hpp"
+#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/vanishing_points.hpp"

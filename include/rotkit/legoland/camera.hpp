@@ -45,6 +45,14 @@ inline void check_interior_orientation(const InteriorOrientation& io, const char
   }
 }
 
+/// The sign of a direction that a vanishing point fixes only up to sign:
+/// z ≥ 0 (in front of the camera); at z = 0 (a point at infinity) x > 0, or
+/// y > 0 when x = 0 too.
+inline Eigen::Vector3d forward(const Eigen::Vector3d& d) {
+  const bool flip = d.z() < 0 || (d.z() == 0 && (d.x() < 0 || (d.x() == 0 && d.y() < 0)));
+  return flip ? Eigen::Vector3d(-d) : d;
+}
+
 /// The unnormalised ray (x − x0, y − y0, c) of a pixel.
 inline Eigen::Vector3d ray(const Eigen::Vector2d& pixel, const InteriorOrientation& io) {
   return Eigen::Vector3d(pixel.x() - io.principal_point.x(), pixel.y() - io.principal_point.y(),
@@ -76,8 +84,9 @@ inline Eigen::Vector3d normal(const Segment& segment, const InteriorOrientation&
 }
 
 /// The camera direction of a homogeneous vanishing point v = (x, y, w):
-/// N(x − w x0, y − w y0, w c), oriented so that its z ≥ 0 (in front of the
-/// camera; a point at infinity keeps the sign of (x, y)). Throws for v = 0.
+/// N(x − w x0, y − w y0, w c), with the sign that makes z ≥ 0 (in front of
+/// the camera; for a point at infinity, x > 0, or y > 0). v and −3v give the
+/// same direction. Throws for v = 0.
 inline Eigen::Vector3d direction_from_vanishing_point(const Eigen::Vector3d& v, const InteriorOrientation& io) {
   const char* where = "legoland::direction_from_vanishing_point";
   rotkit::detail::require_finite(v, where, "vanishing point");
@@ -86,12 +95,13 @@ inline Eigen::Vector3d direction_from_vanishing_point(const Eigen::Vector3d& v, 
                           v.z() * io.principal_distance);
   const double n = d.norm();
   if (!(n > 0)) rotkit::detail::fail(where, "the vanishing point is the zero vector");
-  return (d.z() < 0 ? -d : d) / n;
+  return detail::forward(d) / n;
 }
 
 /// The homogeneous vanishing point of a camera direction d: K d / |d| with
-/// K = [c 0 x0; 0 c y0; 0 0 1], sign chosen so that w ≥ 0 (w = d_z/|d| = 0
-/// for a direction parallel to the image plane, a point at infinity).
+/// K = [c 0 x0; 0 c y0; 0 0 1], for the sign of d that direction_from_vanishing_point
+/// uses (so w ≥ 0; w = 0 for a direction parallel to the image plane, a point
+/// at infinity).
 /// Divide by w for the pixel when w ≠ 0. Throws for d = 0.
 inline Eigen::Vector3d vanishing_point_from_direction(const Eigen::Vector3d& d, const InteriorOrientation& io) {
   const char* where = "legoland::vanishing_point_from_direction";
@@ -99,7 +109,7 @@ inline Eigen::Vector3d vanishing_point_from_direction(const Eigen::Vector3d& d, 
   detail::check_interior_orientation(io, where);
   const double n = d.norm();
   if (!(n > 0)) rotkit::detail::fail(where, "the direction is the zero vector");
-  const Eigen::Vector3d u = (d.z() < 0 ? -d : d) / n;
+  const Eigen::Vector3d u = detail::forward(d) / n;
   return Eigen::Vector3d(io.principal_distance * u.x() + io.principal_point.x() * u.z(),
                          io.principal_distance * u.y() + io.principal_point.y() * u.z(), u.z());
 }

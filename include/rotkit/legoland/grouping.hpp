@@ -1,0 +1,335 @@
+#pragma once
+// rotkit::legoland — the rotation of a camera by grouping parallel lines on the
+// Gauss sphere (Förstner 1999, sec. 4.2, with PAPER.md errata 6–8).
+//
+//  1. First vanishing point (4.2.3): for a candidate segment with normal r
+//     (the longest segments first), every other segment i of the same group
+//     puts the vanishing point at N(r × n_i), on the great circle ⊥ r
+//     (erratum 6). A circular histogram of the angle of r × n_i in the plane
+//     ⊥ r, mod π, shows a pronounced peak when r belongs to a group;
+//     candidates from nearly coplanar interpretation planes (|r × n_i| small)
+//     fix nothing and are skipped (the paper's t1).
+//  2. Second and third (4.2.4): with p1, the others lie on the circle ⊥ p1,
+//     at N(p1 × n_i) for their segments, 90° apart: one histogram mod π/2
+//     holds both (erratum 7). p3 = p1 × p2.
+//  3. Each hypothesis (p1, p2, p3) is scored by the truncated-quadratic cost
+//     of all segments; tries stop when enough of them agree (modulo the
+//     octahedral group) or after a bounded number.
+//  4. The best hypothesis is refined: classification into C0…C3, weighted
+//     vanishing points per group, the joint rotation under the orthogonality
+//     constraint, its covariance (refinement.hpp, erratum 8).
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "rotkit/groups.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/refinement.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Options of estimate_by_grouping. The paper's three control parameters
+/// are the expected support of the vanishing points (min_first_votes,
+/// min_second_votes) and the tolerance of the histogram peaks, which here
+/// comes from the noise model of RefinementOptions (the interval a segment is
+/// consistent with) and peak_ratio.
+struct GroupingOptions {
+  RefinementOptions refinement;
+  /// Segments shorter than this (pixels) are not used (label 0).
+  double min_length = 10.0;
+  /// Candidate segments for the first vanishing point, longest first.
+  int max_first_tries = 25;
+  /// Resolution of the circular histograms (degrees). A segment votes for the
+  /// interval of directions it is consistent with (|z| ≤ the inlier
+  /// threshold), and not at all when that interval is wider than
+  /// max_interval_deg: the histogram counts consistent segments.
+  double bin_deg = 0.25;
+  double max_interval_deg = 20.0;
+  /// t1: a candidate r × n_i counts only when the two interpretation planes
+  /// meet at more than this angle (degrees).
+  double min_plane_angle_deg = 1.0;
+  /// A first (second) vanishing point needs a peak of at least this many
+  /// consistent segments beside the candidate segment (a group of k segments
+  /// gives k − 1; for the second point both remaining groups count).
+  double min_first_votes = 2;
+  double min_second_votes = 2;
+  /// ... and at least peak_ratio times the mean coverage of the histogram.
+  double peak_ratio = 2.0;
+  /// Candidates taken from each histogram (its highest pronounced local
+  /// maxima, at least peak_separation_deg apart): the full hypothesis, with
+  /// its orthogonality, decides between them.
+  int peaks_per_histogram = 3;
+  double peak_separation_deg = 2.0;
+  /// Stop trying once the best-scoring hypothesis has come from this many
+  /// tries (within 1°, modulo the octahedral group).
+  int agreeing_tries = 3;
+  /// Hypotheses are found and ranked (by the truncated-quadratic cost) on this
+  /// many of the longest segments (all of them when there are fewer); the
+  /// final refinement uses all.
+  int max_scoring_segments = 256;
+  /// Distinct best hypotheses that are refined; the lowest refined cost wins.
+  int refined_hypotheses = 3;
+};
+
+namespace detail {
+
+/// Density of votes on a circle of angles mod `period`: each vote is a tent
+/// of height 1 over the interval of directions it is consistent with, so a
+/// precise vote is sharp and a vague one flat (a kernel density with one
+/// bandwidth per vote). A perfect agreement of k votes has height k. A tent
+/// is added in O(1) as three impulses of its second difference; two running
+/// sums then give the density.
+class CircularDensity {
+ public:
+  CircularDensity(double period, double bin)
+      : period_(period),
+        bins_(std::max(8, int(std::lround(period / bin)))),
+        second_(3 * std::size_t(bins_) + 4, 0.0) {}
+
+  void add(double centre, double half_width) {
+    const double scale = bins_ / period_;
+    double c = centre * scale;  // centre in (−2 period, 2 period): wrap by floor
+    c -= bins_ * std::floor(c / bins_);
+    const int h = std::max(1, int(half_width * scale + 0.5));
+    if (2 * h >= bins_) return;  // covers everything: no information
+    // the tent 1 − |b − c|/h on bins b, stored on a circle unrolled 3 times
+    const int centre_bin = std::min(int(c), bins_ - 1) + bins_;
+    second_[std::size_t(centre_bin - h)] += 1.0 / h;
+    second_[std::size_t(centre_bin)] -= 2.0 / h;
+    second_[std::size_t(centre_bin + h)] += 1.0 / h;
+    mass_ += h;
+  }
+
+  /// Up to `count` local maxima, highest first, at least `separation` apart,
+  /// each pronounced: ≥ min_votes and ≥ ratio × the mean density.
+  std::vector<double> peaks(int count, double separation, double min_votes, double ratio) const {
+    // integrate twice, then fold the three copies onto one circle
+    std::vector<double> density(std::size_t(bins_), 0.0);
+    double slope = 0, value = 0;
+    for (std::size_t b = 0; b < second_.size(); ++b) {
+      value += slope;
+      slope += second_[b];
+      density[b % std::size_t(bins_)] += value;
+    }
+    const double mean = mass_ / bins_;
+    std::vector<std::pair<double, int>> maxima;
+    for (int b = 0; b < bins_; ++b) {
+      const double v = density[std::size_t(b)];
+      if (v >= density[std::size_t((b + 1) % bins_)] && v > density[std::size_t((b + bins_ - 1) % bins_)] &&
+          v >= min_votes && v >= ratio * mean) {
+        maxima.emplace_back(v, b);
+      }
+    }
+    std::sort(maxima.rbegin(), maxima.rend());
+    std::vector<double> angles;
+    const double sep_bins = separation / period_ * bins_;
+    std::vector<int> taken;
+    for (const auto& m : maxima) {
+      if (int(angles.size()) >= count) break;
+      bool close = false;
+      for (int t : taken) {
+        const int d = std::abs(t - m.second);
+        close = close || std::min(d, bins_ - d) < sep_bins;
+      }
+      if (close) continue;
+      taken.push_back(m.second);
+      // parabolic refinement on the neighbours
+      const double l = density[std::size_t((m.second + bins_ - 1) % bins_)];
+      const double r = density[std::size_t((m.second + 1) % bins_)];
+      const double curvature = l - 2 * m.first + r;
+      const double offset = curvature < 0 ? std::clamp(0.5 * (l - r) / curvature, -0.5, 0.5) : 0.0;
+      angles.push_back((m.second + offset) * period_ / bins_);
+    }
+    return angles;
+  }
+
+ private:
+  double period_;
+  int bins_;
+  std::vector<double> second_;
+  double mass_ = 0;
+};
+
+/// atan2 to about 1e-5 rad (a degree-11 odd polynomial for atan on [0, 1]
+/// and octant symmetry): far below the histogram's resolution, and several
+/// times cheaper than std::atan2.
+inline double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double big = std::max(ax, ay), small = std::min(ax, ay);
+  if (big == 0) return 0;
+  const double t = small / big, t2 = t * t;
+  double a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 +
+                                                                        t2 * (0.05265332 - t2 * 0.01172120)))));
+  if (ay > ax) a = 1.57079632679489662 - a;
+  if (x < 0) a = 3.14159265358979324 - a;
+  return y < 0 ? -a : a;
+}
+
+/// Orthonormal basis (e1, e2) of the plane ⊥ unit axis.
+inline void plane_basis(const Eigen::Vector3d& axis, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
+  e1 = axis.unitOrthogonal();
+  e2 = axis.cross(e1);
+}
+
+/// Candidate directions on the great circle ⊥ `axis` (mod `period`): the
+/// peaks of the vote density of the segments (all but `skip` and the
+/// excluded ones). Segment i is consistent with d where |z_i(d)| ≤ t: around
+/// its candidate N(axis × n_i) (erratum 6) an interval of half-width
+/// t σ / |axis × n_i|, σ² the variance of segment i plus, when the axis is
+/// the normal of segment `skip`, that of `skip`, at the candidate.
+inline std::vector<Eigen::Vector3d> circle_peaks(const std::vector<Observation>& obs, const Eigen::Vector3d& axis,
+                                                 double period, const std::vector<char>& excluded, int skip,
+                                                 const NoiseModel& model, const GroupingOptions& options,
+                                                 double min_votes, int count) {
+  Eigen::Vector3d e1, e2;
+  plane_basis(axis, e1, e2);
+  CircularDensity density(period, options.bin_deg * kDegree);
+  const double min_sin = std::sin(options.min_plane_angle_deg * kDegree);
+  const double max_half = 0.5 * options.max_interval_deg * kDegree;
+  const double t = std::sqrt(model.threshold2);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (int(i) == skip || excluded[i]) continue;
+    const Eigen::Vector3d c = axis.cross(obs[i].n);
+    const double sin_angle = c.norm();
+    if (!(sin_angle > min_sin)) continue;
+    const Eigen::Vector3d d = c / sin_angle;
+    if (!admissible(obs[i], d) || (skip >= 0 && !admissible(obs[std::size_t(skip)], d))) continue;
+    double r, var;
+    model.residual(obs[i], d, r, var);
+    if (skip >= 0) {
+      double r_axis, var_axis;
+      model.residual(obs[std::size_t(skip)], d, r_axis, var_axis);
+      var += var_axis;
+    }
+    const double half = t * std::sqrt(var) / sin_angle;
+    if (half > max_half) continue;  // too vague to vote
+    density.add(fast_atan2(d.dot(e2), d.dot(e1)), half);
+  }
+  std::vector<Eigen::Vector3d> directions;
+  for (double angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
+    directions.push_back(std::cos(angle) * e1 + std::sin(angle) * e2);
+  }
+  return directions;
+}
+
+}  // namespace detail
+
+/// The camera rotation from straight segments by grouping (4.2). `io` must be
+/// known. Returns a ManhattanEstimate; status says why when there is no
+/// answer (fewer than four usable segments, no pronounced peak, only one
+/// direction). Throws invalid_input for non-finite segments or a bad
+/// interior orientation.
+inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segments, const InteriorOrientation& io,
+                                              const GroupingOptions& options = GroupingOptions()) {
+  const char* where = "legoland::estimate_by_grouping";
+  const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
+  if (obs.size() < 4) {
+    return detail::no_estimate(Status::too_few_segments,
+                               "need at least 4 segments of at least " + std::to_string(options.min_length) +
+                                   " px, got " + std::to_string(obs.size()),
+                               segments.size());
+  }
+  const detail::NoiseModel model(options.refinement);
+  std::vector<std::size_t> order(obs.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
+
+  struct Hypothesis {
+    Eigen::Matrix3d r;
+    double cost;
+    int from_try;
+  };
+  std::vector<Hypothesis> hypotheses;
+  // Hypotheses come from and are ranked on the longest segments only; the
+  // final refinement uses all.
+  std::vector<detail::Observation> scoring;
+  for (std::size_t k = 0; k < order.size() && int(k) < options.max_scoring_segments; ++k) scoring.push_back(obs[order[k]]);
+  const auto& octahedral = FiniteGroup<double>::octahedral();
+  std::vector<char> none(scoring.size(), 0), in_first(scoring.size(), 0);
+  int first_only = 0;
+  std::size_t best_hypothesis = 0;
+  const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
+  for (int t = 0; t < tries; ++t) {
+    const int j = t;  // scoring holds the segments longest first
+    // 4.2.3: candidates for the first vanishing point, on the circle ⊥ n_j.
+    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, 3.14159265358979323846, none, j, model,
+                                             options, options.min_first_votes, options.peaks_per_histogram);
+    for (Eigen::Vector3d p1 : firsts) {
+      // refine p1 on its supporters, then leave them out for the second point
+      std::vector<int> labels(scoring.size(), 0);
+      for (std::size_t i = 0; i < scoring.size(); ++i) {
+        labels[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1) ? 1 : 0;
+      }
+      Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
+      frame.col(0) = p1;
+      p1 = detail::group_directions(scoring, labels, frame, model).col(0);
+      for (std::size_t i = 0; i < scoring.size(); ++i) {
+        in_first[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1);
+      }
+      // 4.2.4: the second and third, on the circle ⊥ p1, mod π/2.
+      const auto seconds = detail::circle_peaks(scoring, p1, 3.14159265358979323846 / 2, in_first, -1, model, options,
+                                                options.min_second_votes, options.peaks_per_histogram);
+      if (seconds.empty()) ++first_only;
+      for (const Eigen::Vector3d& p2 : seconds) {
+        Eigen::Matrix3d r;
+        r << p1, p2, p1.cross(p2);
+        r = orthonormalize<double>(r).as_matrix();
+        const double cost = detail::msac_cost(scoring, r, model);
+        hypotheses.push_back({r, cost, t});
+        if (cost < hypotheses[best_hypothesis].cost) best_hypothesis = hypotheses.size() - 1;
+      }
+    }
+    // Stop when the best hypothesis has been found from enough different
+    // tries (agreement within 1° modulo the octahedral group).
+    const Rotationd best_rotation = Rotationd::from_matrix(hypotheses.empty() ? Eigen::Matrix3d::Identity()
+                                                                              : hypotheses[best_hypothesis].r);
+    std::vector<int> confirming;
+    for (const Hypothesis& h : hypotheses) {
+      if (std::find(confirming.begin(), confirming.end(), h.from_try) == confirming.end() &&
+          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < detail::kDegree) {
+        confirming.push_back(h.from_try);
+      }
+    }
+    if (!hypotheses.empty() && int(confirming.size()) >= options.agreeing_tries) break;
+  }
+  if (hypotheses.empty()) {
+    return first_only > 0
+               ? detail::no_estimate(Status::one_direction_only,
+                                     "found a first vanishing point but no second: the rotation about it is free",
+                                     segments.size())
+               : detail::no_estimate(Status::no_pronounced_peak,
+                                     "no candidate segment produced a pronounced histogram peak", segments.size());
+  }
+  // Refine the best distinct hypotheses on the scoring segments and keep the
+  // lowest refined cost; then refine the winner on all segments (the same
+  // thing when there are no more segments than the scoring ones).
+  std::sort(hypotheses.begin(), hypotheses.end(),
+            [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
+  detail::Refined best;
+  best.ok = false;
+  std::vector<Rotationd> refined_from;
+  for (const Hypothesis& h : hypotheses) {
+    if (int(refined_from.size()) >= options.refined_hypotheses) break;
+    const Rotationd rot = Rotationd::from_matrix(h.r);
+    bool seen = false;
+    for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < detail::kDegree;
+    if (seen) continue;
+    refined_from.push_back(rot);
+    detail::Refined candidate = detail::refine(scoring, h.r, model, options.refinement);
+    if (!best.ok || (candidate.ok && candidate.cost < best.cost)) best = candidate;
+  }
+  if (scoring.size() < obs.size()) {
+    best = detail::refine(obs, best.r, model, options.refinement);
+    return detail::finish(best, obs, segments.size(), io);
+  }
+  return detail::finish(best, scoring, segments.size(), io);  // labels follow scoring's order
+}
+
+}  // namespace legoland
+}  // namespace rotkit

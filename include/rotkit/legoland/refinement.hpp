@@ -1,0 +1,423 @@
+#pragma once
+// rotkit::legoland — what both Manhattan estimators share (Förstner 1999,
+// sec. 4.2.2 steps 3–4, PAPER.md erratum 8): the result type, the noise model
+// of a segment, the classification of segments into C0…C3, the weighted
+// vanishing point of a group, the joint estimate of the rotation under the
+// orthogonality constraint with its covariance, and the reduction of the
+// result to the central Voronoi cell of the octahedral group.
+//
+// Noise model. A segment's interpretation plane has the normal
+// n = N(a × b), a and b the endpoint rays (x − x0, y − y0, c). For a scene
+// direction d the residual is r = n·d (the sine of the angle between d and
+// the plane). With isotropic endpoint noise σ (pixels), first-order
+// propagation through m = a × b gives
+//   var r = σ² (|(b × d)_xy|² + |(d × a)_xy|²) / |m|²  +  σ_model²,
+// which grows for short segments and for segments far from d's vanishing
+// point; σ_model is a floor for what the pinhole-and-Manhattan model misses
+// (lens distortion, not quite orthogonal buildings). z = r / √(var r).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rotkit/detail/checks.hpp"
+#include "rotkit/estimators.hpp"
+#include "rotkit/groups.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/vanishing_points.hpp"
+#include "rotkit/rotation.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Why an estimate exists or not.
+enum class Status {
+  ok,                  ///< an estimate with at least two supported directions
+  too_few_segments,    ///< fewer usable segments than two per direction
+  no_pronounced_peak,  ///< no histogram or accumulator peak stood out
+  one_direction_only,  ///< only one direction found: the rotation about it is free
+};
+
+inline const char* to_string(Status s) {
+  switch (s) {
+    case Status::ok:
+      return "ok";
+    case Status::too_few_segments:
+      return "too_few_segments";
+    case Status::no_pronounced_peak:
+      return "no_pronounced_peak";
+    case Status::one_direction_only:
+      return "one_direction_only";
+  }
+  return "unknown";
+}
+
+/// A Manhattan estimate (DESIGN.md): the rotation whose columns are the three
+/// scene directions in the camera frame, reported as the representative of
+/// its octahedral class closest to the identity.
+struct ManhattanEstimate {
+  Status status = Status::too_few_segments;
+  std::string message;
+  Rotationd rotation;
+  /// Covariance of the left error δ (R̂ = exp([δ]×) R, camera frame), scaled
+  /// by the estimated variance factor; invariant under the octahedral
+  /// ambiguity. NaN when there is no estimate.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// K r_k for the columns r_k, homogeneous with w ≥ 0 (w = 0: at infinity).
+  std::array<Eigen::Vector3d, 3> vanishing_points{};
+  /// Per input segment: 0 background (or unusable), k = 1..3 column k.
+  std::vector<int> labels;
+  /// Directions with at least two segments.
+  int directions_found = 0;
+  /// Diagnostics: segments per direction, and the estimated standard
+  /// deviation of unit weight (≈ 1 when the a-priori noise model fits).
+  std::array<int, 3> support{{0, 0, 0}};
+  double sigma0 = std::numeric_limits<double>::quiet_NaN();
+
+  bool ok() const { return status == Status::ok; }
+};
+
+/// Options of the classification and the refinement, shared by both estimators.
+struct RefinementOptions {
+  /// Endpoint noise σ (pixels, per coordinate) of the noise model above.
+  double endpoint_sigma = 1.0;
+  /// σ_model (degrees): the model-error floor of a residual's deviation.
+  double model_sigma_deg = 0.05;
+  /// A segment belongs to direction k when |z_k| ≤ this (and is the
+  /// smallest of the three); else it is background (C0).
+  double inlier_threshold = 3.0;
+  /// Refinement starts by grouping segments within this angle (degrees) of
+  /// the hypothesis' directions: about the precision of a hypothesis.
+  double start_tolerance_deg = 1.5;
+  /// Gauss–Newton iterations per classification, and reclassifications.
+  int max_iterations = 15;
+  int max_reclassifications = 10;
+};
+
+namespace detail {
+
+constexpr double kDegree = 3.14159265358979323846 / 180;
+
+/// A usable segment, prepared once.
+struct Observation {
+  Eigen::Vector3d n;  // unit normal of the interpretation plane
+  Eigen::Vector3d a;  // ray of the start point (x − x0, y − y0, c)
+  Eigen::Vector3d b;  // ray of the end point
+  Eigen::Vector3d along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
+  Eigen::Vector3d along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
+  double inv_m2;      // 1 / |a × b|²
+  double length;      // pixels
+  int index;          // position in the input
+};
+
+/// The usable segments (finite, at least `min_length` long), in input order.
+/// Throws for non-finite coordinates and a bad interior orientation.
+inline std::vector<Observation> prepare(const std::vector<Segment>& segments, const InteriorOrientation& io,
+                                        double min_length, const char* where) {
+  check_interior_orientation(io, where);
+  std::vector<Observation> obs;
+  obs.reserve(segments.size());
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const Segment& s = segments[i];
+    if (!s.start.allFinite() || !s.end.allFinite()) {
+      std::ostringstream out;
+      out << "segment " << i << " has a non-finite coordinate";
+      rotkit::detail::fail(where, out.str());
+    }
+    const double length = s.length();
+    if (!(length >= min_length) || length == 0) continue;
+    Observation o;
+    o.a = ray(s.start, io);
+    o.b = ray(s.end, io);
+    const Eigen::Vector3d m = o.a.cross(o.b);
+    const double m2 = m.squaredNorm();
+    if (!(m2 > 0) || !std::isfinite(m2)) continue;
+    o.n = m / std::sqrt(m2);
+    o.along_a = o.n.cross(o.a) / o.a.norm();
+    o.along_b = o.b.cross(o.n) / o.b.norm();
+    o.inv_m2 = 1 / m2;
+    o.length = length;
+    o.index = int(i);
+    obs.push_back(o);
+  }
+  return obs;
+}
+
+/// The noise model in the units of r = n·d.
+struct NoiseModel {
+  double sigma2;  // endpoint σ² (pixels²)
+  double floor2;  // sin²(σ_model)
+  double threshold2;
+
+  explicit NoiseModel(const RefinementOptions& o)
+      : sigma2(o.endpoint_sigma * o.endpoint_sigma),
+        floor2(std::pow(std::sin(o.model_sigma_deg * kDegree), 2)),
+        threshold2(o.inlier_threshold * o.inlier_threshold) {}
+
+  /// r = n·d and its variance.
+  void residual(const Observation& o, const Eigen::Vector3d& d, double& r, double& var) const {
+    r = o.n.dot(d);
+    const double bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
+    const double ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
+    var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
+  }
+  double z2(const Observation& o, const Eigen::Vector3d& d) const {
+    double r, var;
+    residual(o, d, r, var);
+    return r * r / var;
+  }
+};
+
+/// Whether the vanishing point of d could belong to the segment: the image of
+/// a 3D segment approaches its vanishing point but never contains it, so a
+/// segment whose extent covers the point (d or −d strictly between the end
+/// rays, beyond a margin of 0.003 in the sines, ~0.2°) is not along d —
+/// such a line only passes through the point by chance.
+inline bool admissible(const Observation& o, const Eigen::Vector3d& d) {
+  // sines of the angles from a to d and from d to b, signed about the normal
+  const double s = d.dot(o.along_a), t = d.dot(o.along_b);
+  constexpr double margin = 0.003;
+  return !((s > margin && t > margin) || (s < -margin && t < -margin));
+}
+
+/// Label (1..3, or 0) of each observation for the directions = columns of R
+/// (the admissible direction with the smallest |z| ≤ t), and the
+/// truncated-quadratic (MSAC) cost Σ min(z², t²) of that labelling.
+inline double classify(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model,
+                       std::vector<int>& labels) {
+  labels.assign(obs.size(), 0);
+  double cost = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    double best = model.threshold2;
+    for (int k = 0; k < 3; ++k) {
+      const double z2 = model.z2(obs[i], r.col(k));
+      if (z2 <= best && admissible(obs[i], r.col(k))) {
+        best = z2;
+        labels[i] = k + 1;
+      }
+    }
+    cost += best;
+  }
+  return cost;
+}
+
+/// The truncated-quadratic (MSAC) cost alone, Σ min(z², t²), without labels.
+inline double msac_cost(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model) {
+  double cost = 0;
+  for (const Observation& o : obs) {
+    double best = model.threshold2;
+    for (int k = 0; k < 3; ++k) {
+      const double z2 = model.z2(o, r.col(k));
+      if (z2 < best && admissible(o, r.col(k))) best = z2;
+    }
+    cost += best;
+  }
+  return cost;
+}
+
+/// Weighted vanishing directions of the groups (erratum 8, 4.2.2 step 3), in
+/// one pass: for group k the unit p minimising Σ w_i (n_i·p)², w_i = 1/var
+/// at the current direction d_k = column k of R, i.e. the eigenvector of the
+/// smallest eigenvalue of Σ w_i n_i n_iᵀ, signed like d_k. A group of fewer
+/// than two segments keeps d_k.
+inline Eigen::Matrix3d group_directions(const std::vector<Observation>& obs, const std::vector<int>& labels,
+                                        const Eigen::Matrix3d& r, const NoiseModel& model) {
+  std::array<Eigen::Matrix3d, 3> m = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  std::array<int, 3> count = {{0, 0, 0}};
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int k = labels[i] - 1;
+    if (k < 0) continue;
+    double res, var;
+    model.residual(obs[i], r.col(k), res, var);
+    m[std::size_t(k)].noalias() += obs[i].n * obs[i].n.transpose() / var;
+    ++count[std::size_t(k)];
+  }
+  Eigen::Matrix3d p = r;
+  for (int k = 0; k < 3; ++k) {
+    if (count[std::size_t(k)] < 2) continue;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(m[std::size_t(k)]);
+    const Eigen::Vector3d v = eig.eigenvectors().col(0);
+    p.col(k) = v.dot(r.col(k)) < 0 ? Eigen::Vector3d(-v) : v;
+  }
+  return p;
+}
+
+/// Result of a refinement, before the octahedral reduction.
+struct Refined {
+  Eigen::Matrix3d r;
+  std::vector<int> labels;
+  double cost;  // truncated quadratic Σ min(z², t²) at the result
+  Eigen::Matrix3d covariance;
+  double sigma0;
+  std::array<int, 3> support;
+  bool ok;
+};
+
+/// The joint estimate (erratum 8, 4.2.2 step 4): from R0, alternate
+/// classification and Gauss–Newton on SO(3) for
+///   min_R Σ_k Σ_{i ∈ C_k} w_ik (n_iᵀ R e_k)²,  w_ik = 1 / var r_ik,
+/// with the left update R ← exp([δ]×) R, r_ik(δ) ≈ r_ik + δ·(d_k × n_i),
+/// until the labels no longer change. The covariance of δ is
+/// σ̂0² (Σ w J Jᵀ)⁻¹ with σ̂0² = Σ w r² / (n − 3) over the n inliers (1 when
+/// n ≤ 3). Before the first iteration each group's direction is estimated
+/// alone (group_directions) from angular classifications of shrinking
+/// tolerance, and the orthonormalised triple is kept unless it raises the cost.
+inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d& r0, const NoiseModel& model,
+                      const RefinementOptions& options) {
+  Refined out;
+  out.r = r0;
+  out.cost = classify(obs, out.r, model, out.labels);
+  out.ok = false;
+  // A hypothesis is good to about a degree, which a long segment's statistical
+  // test (σ of a tenth of a degree) would reject. So start with angular
+  // classifications, |n·d| ≤ sin(tolerance), the tolerance shrinking from
+  // start_tolerance_deg by factors of 3, each followed by the groups'
+  // directions alone and orthonormalised; keep the result when its
+  // statistical cost is not higher than the hypothesis'.
+  {
+    Eigen::Matrix3d q = out.r;
+    bool usable = true;
+    double tolerance = options.start_tolerance_deg;
+    for (int step = 0; step < 4 && usable; ++step, tolerance /= 3) {
+      const double coarse = std::sin(tolerance * kDegree);
+      std::vector<int> coarse_labels(obs.size(), 0);
+      for (std::size_t i = 0; i < obs.size(); ++i) {
+        double best = coarse;
+        for (int k = 0; k < 3; ++k) {
+          const double a = std::abs(obs[i].n.dot(q.col(k)));
+          if (a <= best) {
+            best = a;
+            coarse_labels[i] = k + 1;
+          }
+        }
+      }
+      const Eigen::Matrix3d p = group_directions(obs, coarse_labels, q, model);
+      usable = p.determinant() > 0.5;
+      if (usable) q = orthonormalize<double>(p).as_matrix();
+    }
+    std::vector<int> labels;
+    const double cost = classify(obs, q, model, labels);
+    if (cost <= out.cost) {
+      out.r = q;
+      out.cost = cost;
+      out.labels = labels;
+    }
+  }
+  for (int round = 0; round <= options.max_reclassifications; ++round) {
+    // Gauss–Newton on the current labels.
+    for (int it = 0; it < options.max_iterations; ++it) {
+      Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < obs.size(); ++i) {
+        const int k = out.labels[i] - 1;
+        if (k < 0) continue;
+        const Eigen::Vector3d d = out.r.col(k);
+        double res, var;
+        model.residual(obs[i], d, res, var);
+        const Eigen::Vector3d j = d.cross(obs[i].n);
+        normal.noalias() += j * j.transpose() / var;
+        gradient += j * (res / var);
+      }
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
+      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * normal.trace())) break;
+      const Eigen::Vector3d delta = -ldlt.solve(gradient);
+      if (!delta.allFinite()) break;
+      out.r = Rotationd::from_rotation_vector(delta).as_matrix() * out.r;
+      if (delta.norm() < 1e-13) break;
+    }
+    // Keep R a rotation to working precision over many updates.
+    out.r = orthonormalize<double>(out.r).as_matrix();
+    std::vector<int> labels;
+    const double cost = classify(obs, out.r, model, labels);
+    const bool same = labels == out.labels;
+    out.labels = labels;
+    out.cost = cost;
+    if (same) break;
+  }
+  // Support, covariance and variance factor on the final labels.
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  double weighted_ss = 0;
+  int inliers = 0;
+  out.support = {{0, 0, 0}};
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int k = out.labels[i] - 1;
+    if (k < 0) continue;
+    const Eigen::Vector3d d = out.r.col(k);
+    double res, var;
+    model.residual(obs[i], d, res, var);
+    const Eigen::Vector3d j = d.cross(obs[i].n);
+    normal.noalias() += j * j.transpose() / var;
+    weighted_ss += res * res / var;
+    ++inliers;
+    ++out.support[std::size_t(k)];
+  }
+  int found = 0;
+  for (int s : out.support) found += s >= 2 ? 1 : 0;
+  const double third = normal.trace() / 3;
+  out.ok = found >= 2 && normal.determinant() > 1e-12 * third * third * third;
+  out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / (inliers - 3)) : 1.0;
+  out.covariance = out.ok ? Eigen::Matrix3d(out.sigma0 * out.sigma0 * normal.inverse())
+                          : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  return out;
+}
+
+/// The estimate from a refinement: R reduced to the central cell of the
+/// octahedral group, labels renumbered to the reduced columns, vanishing
+/// points, status.
+inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observation>& obs,
+                                std::size_t segment_count, const InteriorOrientation& io) {
+  ManhattanEstimate e;
+  e.labels.assign(segment_count, 0);
+  int found = 0;
+  for (int s : refined.support) found += s >= 2 ? 1 : 0;
+  e.directions_found = found;
+  if (!refined.ok) {
+    e.status = found <= 1 ? Status::one_direction_only : Status::no_pronounced_peak;
+    e.message = found <= 1 ? "only one direction has support: the rotation about it is not determined"
+                           : "the supported directions do not determine the rotation";
+    return e;
+  }
+  const auto reduction = FiniteGroup<double>::octahedral().reduce(Rotationd::from_matrix(refined.r));
+  e.rotation = reduction.rotation;
+  // Column j of R G is ±column π(j) of R: old label π(j) becomes j.
+  const Eigen::Matrix3d g = FiniteGroup<double>::octahedral().elements()[reduction.element].as_matrix();
+  int renumber[4] = {0, 0, 0, 0};
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Index old;
+    g.col(j).cwiseAbs().maxCoeff(&old);
+    renumber[old + 1] = j + 1;
+    e.support[std::size_t(j)] = refined.support[std::size_t(old)];
+  }
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    e.labels[std::size_t(obs[i].index)] = renumber[refined.labels[i]];
+  }
+  e.covariance = refined.covariance;
+  e.sigma0 = refined.sigma0;
+  e.vanishing_points = vanishing_points_of(e.rotation, io);
+  e.status = Status::ok;
+  std::ostringstream out;
+  out << found << " directions, " << e.support[0] + e.support[1] + e.support[2] << " of " << segment_count
+      << " segments";
+  e.message = out.str();
+  return e;
+}
+
+/// An estimate without an answer.
+inline ManhattanEstimate no_estimate(Status status, const std::string& message, std::size_t segment_count) {
+  ManhattanEstimate e;
+  e.status = status;
+  e.message = message;
+  e.labels.assign(segment_count, 0);
+  return e;
+}
+
+}  // namespace detail
+}  // namespace legoland
+}  // namespace rotkit

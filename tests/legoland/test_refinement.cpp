@@ -1,0 +1,137 @@
+// The shared classification and refinement (4.2.2 steps 3-4, erratum 8):
+// the noise model, convergence, the covariance by Monte Carlo, and the
+// reduction with relabelling.
+
+#include <rotkit/legoland/refinement.hpp>
+
+#include <random>
+
+#include "support/catch.hpp"
+#include "support/matchers.hpp"
+#include "support/scene.hpp"
+
+using namespace rotkit::legoland;
+using namespace rotkit_test;
+
+namespace {
+
+RefinementOptions options_for(double sigma) {
+  RefinementOptions o;
+  o.endpoint_sigma = sigma;
+  o.model_sigma_deg = 0;  // the synthetic scenes are exactly pinhole and Manhattan
+  return o;
+}
+
+/// Columns of `estimate` matched to columns of `truth` (by |cos|).
+std::array<int, 4> column_map(const rotkit::Rotationd& estimate, const rotkit::Rotationd& truth) {
+  std::array<int, 4> map{{0, 0, 0, 0}};
+  const Eigen::Matrix3d e = estimate.as_matrix(), t = truth.as_matrix();
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Index best;
+    (t.transpose() * e.col(k)).cwiseAbs().maxCoeff(&best);
+    map[std::size_t(k + 1)] = int(best) + 1;
+  }
+  return map;
+}
+
+}  // namespace
+
+TEST_CASE("the noise model's variance matches the residuals of true segments", "[legoland][refinement]") {
+  // Standardised residuals of true segments at the true directions: E z² = 1.
+  std::mt19937_64 rng(21);
+  SceneOptions so;
+  so.background_segments = 0;
+  so.segments_per_direction = 20;
+  const detail::NoiseModel model(options_for(so.endpoint_sigma));
+  double sum = 0;
+  int count = 0;
+  for (int s = 0; s < 200; ++s) {
+    const Scene scene = make_scene(rng, so);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    for (const auto& o : obs) {
+      sum += model.z2(o, scene.rotation.as_matrix().col(scene.labels[std::size_t(o.index)] - 1));
+      ++count;
+    }
+  }
+  CHECK_THAT(sum / count, Catch::Matchers::WithinAbs(1.0, 0.05));
+}
+
+TEST_CASE("refinement converges from a few degrees off, and its covariance is consistent", "[legoland][refinement]") {
+  // 20 segments per direction, no background: the estimated variance factor
+  // has 57 degrees of freedom, E[NEES] = 3 · 57/55 = 3.11.
+  std::mt19937_64 rng(22);
+  SceneOptions so;
+  so.background_segments = 0;
+  so.segments_per_direction = 20;
+  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const detail::NoiseModel model(options);
+  double sum = 0;
+  const int trials = 400;
+  for (int t = 0; t < trials; ++t) {
+    const Scene scene = make_scene(rng, so);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    std::normal_distribution<double> off(0, 0.5 * detail::kDegree);  // a hypothesis' precision
+    const Eigen::Matrix3d start =
+        rotkit::Rotationd::from_rotation_vector(Eigen::Vector3d(off(rng), off(rng), off(rng))).as_matrix() *
+        scene.rotation.as_matrix();
+    const auto refined = detail::refine(obs, start, model, options);
+    REQUIRE(refined.ok);
+    const Eigen::Vector3d delta = (rotkit::Rotationd::from_matrix(refined.r) * scene.rotation.inverse()).as_rotation_vector();
+    sum += delta.dot(refined.covariance.ldlt().solve(delta));
+    CHECK(refined.support[0] + refined.support[1] + refined.support[2] >= int(obs.size()) - 2);
+  }
+  CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(3.11, 0.4));
+}
+
+TEST_CASE("finish reduces to the central cell and renumbers labels with the columns", "[legoland][refinement]") {
+  std::mt19937_64 rng(23);
+  SceneOptions so;
+  so.background_segments = 10;
+  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const detail::NoiseModel model(options);
+  for (int t = 0; t < 100; ++t) {
+    const Scene scene = make_scene(rng, so);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    const auto refined = detail::refine(obs, scene.rotation.as_matrix(), model, options);
+    const ManhattanEstimate e = detail::finish(refined, obs, scene.segments.size(), scene.io);
+    REQUIRE(e.ok());
+    CHECK(e.rotation.angle() <= 62.7994 * detail::kDegree + 1e-9);
+    CHECK(e.directions_found == 3);
+    // every label k refers to column k of the reported rotation
+    const auto map = column_map(e.rotation, scene.rotation);
+    int right = 0, labelled = 0;
+    for (std::size_t i = 0; i < scene.segments.size(); ++i) {
+      if (scene.labels[i] == 0) continue;
+      ++labelled;
+      right += e.labels[i] > 0 && map[std::size_t(e.labels[i])] == scene.labels[i] ? 1 : 0;
+    }
+    CHECK(right >= labelled - 1);
+    // vanishing points are the columns seen through K
+    for (int k = 0; k < 3; ++k) {
+      CHECK_THAT(direction_from_vanishing_point(e.vanishing_points[std::size_t(k)], scene.io),
+                 IsMatrixNear(Eigen::Vector3d(e.rotation.as_matrix().col(k) *
+                                              (e.rotation.as_matrix()(2, k) < 0 ? -1.0 : 1.0)),
+                              1e-12));
+    }
+  }
+}
+
+TEST_CASE("one supported direction is not an estimate", "[legoland][refinement]") {
+  std::mt19937_64 rng(24);
+  SceneOptions so;
+  so.background_segments = 0;
+  const Scene scene = make_scene(rng, so);
+  std::vector<Segment> one;
+  for (std::size_t i = 0; i < scene.segments.size(); ++i) {
+    if (scene.labels[i] == 1) one.push_back(scene.segments[i]);
+  }
+  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const auto obs = detail::prepare(one, scene.io, 1.0, "test");
+  const auto refined = detail::refine(obs, scene.rotation.as_matrix(), detail::NoiseModel(options), options);
+  CHECK_FALSE(refined.ok);
+  const ManhattanEstimate e = detail::finish(refined, obs, one.size(), scene.io);
+  CHECK(e.status == Status::one_direction_only);
+  CHECK(e.directions_found == 1);
+  CHECK(std::string(to_string(e.status)) == "one_direction_only");
+  CHECK(e.covariance.hasNaN());
+}

@@ -1,0 +1,133 @@
+#pragma once
+// Synthetic legoland scenes for the tests: a random rotation, principal
+// distance and point; 3D segments along the three scene directions, projected
+// and clipped to the image; endpoint noise; background segments. Seeded.
+
+#include <rotkit/legoland/camera.hpp>
+#include <rotkit/rotation.hpp>
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace rotkit_test {
+
+struct SceneOptions {
+  int width = 640;
+  int height = 480;
+  double principal_distance_min = 450;  // pixels: from a wide to a normal lens
+  double principal_distance_max = 1100;
+  double principal_point_jitter = 15;  // pixels around the image centre
+  int segments_per_direction = 5;
+  int background_segments = 30;
+  double endpoint_sigma = 0.7;  // pixels, per coordinate
+  bool two_directions = false;  // no segments along the third direction
+  double min_length = 25;       // pixels, after clipping
+  double max_length = 400;
+  double background_length_min = 20;
+  double background_length_max = 150;
+};
+
+struct Scene {
+  rotkit::Rotationd rotation;  // columns: the scene directions in the camera frame
+  rotkit::legoland::InteriorOrientation io;
+  std::vector<rotkit::legoland::Segment> segments;
+  std::vector<int> labels;  // 0 background, k = 1..3 column k of `rotation`
+};
+
+namespace scene_detail {
+
+/// Liang–Barsky clipping of p + t (q − p), t ∈ [0, 1], to [0, w−1] × [0, h−1].
+inline bool clip(Eigen::Vector2d& p, Eigen::Vector2d& q, double w, double h) {
+  double t0 = 0, t1 = 1;
+  const Eigen::Vector2d d = q - p;
+  const double pp[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double qq[4] = {p.x(), w - 1 - p.x(), p.y(), h - 1 - p.y()};
+  for (int k = 0; k < 4; ++k) {
+    if (pp[k] == 0) {
+      if (qq[k] < 0) return false;
+      continue;
+    }
+    const double t = qq[k] / pp[k];
+    if (pp[k] < 0) {
+      t0 = std::max(t0, t);
+    } else {
+      t1 = std::min(t1, t);
+    }
+  }
+  if (t0 >= t1) return false;
+  const Eigen::Vector2d a = p + t0 * d, b = p + t1 * d;
+  p = a;
+  q = b;
+  return true;
+}
+
+}  // namespace scene_detail
+
+inline rotkit::Rotationd random_rotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  return rotkit::Rotationd::from_quaternion(g(rng), g(rng), g(rng), g(rng));
+}
+
+inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptions()) {
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> noise(0, o.endpoint_sigma);
+  Scene s;
+  s.rotation = random_rotation(rng);
+  const double c = o.principal_distance_min + (o.principal_distance_max - o.principal_distance_min) * u(rng);
+  const Eigen::Vector2d centre((o.width - 1) / 2.0, (o.height - 1) / 2.0);
+  s.io = {centre + o.principal_point_jitter * Eigen::Vector2d(2 * u(rng) - 1, 2 * u(rng) - 1), c};
+  const Eigen::Matrix3d r = s.rotation.as_matrix();
+  auto project = [&](const Eigen::Vector3d& x) {
+    return Eigen::Vector2d(s.io.principal_point.x() + c * x.x() / x.z(), s.io.principal_point.y() + c * x.y() / x.z());
+  };
+  auto add = [&](Eigen::Vector2d p, Eigen::Vector2d q, int label) {
+    if (!scene_detail::clip(p, q, o.width, o.height)) return false;
+    const double length = (q - p).norm();
+    if (length < o.min_length || length > o.max_length) return false;
+    p += Eigen::Vector2d(noise(rng), noise(rng));
+    q += Eigen::Vector2d(noise(rng), noise(rng));
+    s.segments.push_back({p, q});
+    s.labels.push_back(label);
+    return true;
+  };
+  const int directions = o.two_directions ? 2 : 3;
+  for (int k = 0; k < directions; ++k) {
+    const Eigen::Vector3d d = r.col(k);
+    int made = 0;
+    for (int attempt = 0; made < o.segments_per_direction && attempt < 10000; ++attempt) {
+      // a point seen at a random pixel and depth, a segment along d through it
+      const Eigen::Vector2d pixel(u(rng) * (o.width - 1), u(rng) * (o.height - 1));
+      const double depth = 3 + 27 * u(rng);
+      const Eigen::Vector3d x = depth * Eigen::Vector3d(pixel.x() - s.io.principal_point.x(),
+                                                        pixel.y() - s.io.principal_point.y(), c)
+                                            .normalized();
+      const double half = (0.25 + 2.5 * u(rng)) * depth / 10;
+      const Eigen::Vector3d a = x - half * d, b = x + half * d;
+      if (a.z() < 0.5 || b.z() < 0.5) continue;
+      made += add(project(a), project(b), k + 1) ? 1 : 0;
+    }
+  }
+  for (int n = 0, attempt = 0; n < o.background_segments && attempt < 10000; ++attempt) {
+    const Eigen::Vector2d m(u(rng) * (o.width - 1), u(rng) * (o.height - 1));
+    const double angle = 3.14159265358979323846 * u(rng);
+    const double length = o.background_length_min + (o.background_length_max - o.background_length_min) * u(rng);
+    const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    n += add(m - h, m + h, 0) ? 1 : 0;
+  }
+  // shuffle so that order carries no information
+  std::vector<std::size_t> perm(s.segments.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  std::shuffle(perm.begin(), perm.end(), rng);
+  Scene shuffled{s.rotation, s.io, {}, {}};
+  for (std::size_t i : perm) {
+    shuffled.segments.push_back(s.segments[i]);
+    shuffled.labels.push_back(s.labels[i]);
+  }
+  return shuffled;
+}
+
+}  // namespace rotkit_test
