@@ -30,6 +30,8 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_vanishing_points.cpp
     legoland/test_refinement.cpp
     legoland/test_grouping.cpp
+    legoland/test_accumulator.cpp
+    legoland/test_sphere_clustering.cpp
   LIBRARIES rotkit::legoland)
 
 # --- every public header compiles on its own ----------------------------------

@@ -3,7 +3,9 @@
 // lines of one image of a Manhattan ("legoland") scene (Förstner 1999, sec. 4).
 // Eigen only; double. See DESIGN.md for the conventions.
 
+#include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/grouping.hpp"
 #include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/sphere_clustering.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

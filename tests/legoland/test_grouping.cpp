@@ -67,7 +67,7 @@ TEST_CASE("the error grows with the noise", "[legoland][grouping]") {
   }
 }
 
-TEST_CASE("the paper's protocol: 5 lines per direction, 30 background, 0.7 px, 500 scenes", "[legoland][grouping][protocol]") {
+TEST_CASE("grouping on the paper's protocol: 5 lines per direction, 30 background, 0.7 px, 500 scenes", "[legoland][grouping][protocol]") {
   // Issue #4: at least 98 % within 2° modulo the octahedral group and a median
   // error ≤ 0.5° (the estimator given the true labels reaches ~0.25°).
   const std::uint64_t seed = 40000;

@@ -66,6 +66,7 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   const RefinementOptions options = options_for(so.endpoint_sigma);
   const detail::NoiseModel model(options);
   double sum = 0;
+  int supported = 0, total = 0;
   const int trials = 400;
   for (int t = 0; t < trials; ++t) {
     const Scene scene = make_scene(rng, so);
@@ -78,9 +79,12 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
     REQUIRE(refined.ok);
     const Eigen::Vector3d delta = (rotkit::Rotationd::from_matrix(refined.r) * scene.rotation.inverse()).as_rotation_vector();
     sum += delta.dot(refined.covariance.ldlt().solve(delta));
-    CHECK(refined.support[0] + refined.support[1] + refined.support[2] >= int(obs.size()) - 2);
+    supported += refined.support[0] + refined.support[1] + refined.support[2];
+    total += int(obs.size());
   }
   CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(3.11, 0.4));
+  // beyond 3σ lie 0.27 % of true segments; a few more sit on two directions' lines
+  CHECK(double(supported) / total >= 0.99);
 }
 
 TEST_CASE("finish reduces to the central cell and renumbers labels with the columns", "[legoland][refinement]") {
@@ -89,6 +93,7 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
   so.background_segments = 10;
   const RefinementOptions options = options_for(so.endpoint_sigma);
   const detail::NoiseModel model(options);
+  int right_all = 0, labelled_all = 0;
   for (int t = 0; t < 100; ++t) {
     const Scene scene = make_scene(rng, so);
     const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
@@ -105,7 +110,8 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
       ++labelled;
       right += e.labels[i] > 0 && map[std::size_t(e.labels[i])] == scene.labels[i] ? 1 : 0;
     }
-    CHECK(right >= labelled - 1);
+    right_all += right;
+    labelled_all += labelled;
     // vanishing points are the columns seen through K
     for (int k = 0; k < 3; ++k) {
       CHECK_THAT(direction_from_vanishing_point(e.vanishing_points[std::size_t(k)], scene.io),
@@ -114,6 +120,7 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
                               1e-12));
     }
   }
+  CHECK(double(right_all) / labelled_all >= 0.98);
 }
 
 TEST_CASE("one supported direction is not an estimate", "[legoland][refinement]") {

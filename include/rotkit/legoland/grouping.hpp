@@ -12,8 +12,9 @@
 //  2. Second and third (4.2.4): with p1, the others lie on the circle ⊥ p1,
 //     at N(p1 × n_i) for their segments, 90° apart: one histogram mod π/2
 //     holds both (erratum 7). p3 = p1 × p2.
-//  3. Each hypothesis (p1, p2, p3) is scored by the truncated-quadratic cost
-//     of all segments; tries stop when enough of them agree (modulo the
+//  3. Each hypothesis (p1, p2, p3) is scored by its evidence (the likelihood
+//     ratio of the segments against background, refinement.hpp); tries stop
+//     when the best has been confirmed by enough of them (modulo the
 //     octahedral group) or after a bounded number.
 //  4. The best hypothesis is refined: classification into C0…C3, weighted
 //     vanishing points per group, the joint rotation under the orthogonality
@@ -68,11 +69,11 @@ struct GroupingOptions {
   /// Stop trying once the best-scoring hypothesis has come from this many
   /// tries (within 1°, modulo the octahedral group).
   int agreeing_tries = 3;
-  /// Hypotheses are found and ranked (by the truncated-quadratic cost) on this
-  /// many of the longest segments (all of them when there are fewer); the
-  /// final refinement uses all.
+  /// Hypotheses are found and ranked (by their evidence) on this many of the
+  /// longest segments (all of them when there are fewer); the final
+  /// refinement uses all.
   int max_scoring_segments = 256;
-  /// Distinct best hypotheses that are refined; the lowest refined cost wins.
+  /// Distinct best hypotheses that are refined; the best evidence wins.
   int refined_hypotheses = 3;
 };
 
@@ -280,7 +281,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
         Eigen::Matrix3d r;
         r << p1, p2, p1.cross(p2);
         r = orthonormalize<double>(r).as_matrix();
-        const double cost = detail::msac_cost(scoring, r, model);
+        const double cost = detail::evidence_cost(scoring, r, model, options.refinement.inlier_prior);
         hypotheses.push_back({r, cost, t});
         if (cost < hypotheses[best_hypothesis].cost) best_hypothesis = hypotheses.size() - 1;
       }
@@ -307,12 +308,11 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
                                      "no candidate segment produced a pronounced histogram peak", segments.size());
   }
   // Refine the best distinct hypotheses on the scoring segments and keep the
-  // lowest refined cost; then refine the winner on all segments (the same
-  // thing when there are no more segments than the scoring ones).
+  // best evidence; then refine the winner on all segments (the same thing
+  // when there are no more segments than the scoring ones).
   std::sort(hypotheses.begin(), hypotheses.end(),
             [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
-  detail::Refined best;
-  best.ok = false;
+  std::vector<detail::Mode> modes;
   std::vector<Rotationd> refined_from;
   for (const Hypothesis& h : hypotheses) {
     if (int(refined_from.size()) >= options.refined_hypotheses) break;
@@ -321,9 +321,12 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
     for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < detail::kDegree;
     if (seen) continue;
     refined_from.push_back(rot);
-    detail::Refined candidate = detail::refine(scoring, h.r, model, options.refinement);
-    if (!best.ok || (candidate.ok && candidate.cost < best.cost)) best = candidate;
+    detail::Refined refined = detail::refine(scoring, h.r, model, options.refinement);
+    const double evidence =
+        refined.ok ? detail::evidence_cost(scoring, refined.r, model, options.refinement.inlier_prior) : 0.0;
+    modes.push_back({std::move(refined), evidence});
   }
+  detail::Refined best = detail::combine_modes(modes, scoring, model);
   if (scoring.size() < obs.size()) {
     best = detail::refine(obs, best.r, model, options.refinement);
     return detail::finish(best, obs, segments.size(), io);

@@ -1,0 +1,215 @@
+#pragma once
+// rotkit::legoland — the rotation of a camera by clustering on the 3-sphere
+// (Förstner 1999, sec. 4.3; PAPER.md errata 9–10).
+//
+// Each segment, if it belongs to a scene direction, constrains the rotation:
+// some axis e_k must map into its interpretation plane, R e_k = d with d ⊥ n.
+// For a candidate d and an axis k the rotations with R e_k = d form a great
+// circle of S³, a straight line in the gnomonic (Cayley) coordinates; the
+// segment's constraint is the ruled surface of these lines over all d. The
+// lines are drawn into the accumulator (each segment voting at most once per
+// cell), the accumulator is smoothed, and its peaks inside the central cell
+// are candidate rotations (placed by the raw votes), refined by the same code
+// as the grouping and ranked by their evidence (refinement.hpp, which also
+// averages optima the data cannot tell apart).
+//
+// The candidates d must cover the full circle ⊥ n, not the half circle of
+// the paper's text: the rotations with R e_k = −d are those with R e_k = d
+// times a half turn g of the octahedral group, a different line, whose part
+// in the central cell is not the part of the d line (new erratum, tested).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "rotkit/groups.hpp"
+#include "rotkit/legoland/accumulator.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/refinement.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Options of estimate_by_sphere_clustering.
+struct SphereOptions {
+  RefinementOptions refinement;
+  /// Segments shorter than this (pixels) are not used (label 0).
+  double min_length = 10.0;
+  /// Accumulator cells per axis over [−(√2−1), √2−1]³ (the paper needed more
+  /// than 60³) and the guard band in cells.
+  int grid = 64;
+  int margin = 2;
+  /// Gaussian smoothing of the accumulator, σ in cells (the paper's way of
+  /// accounting for the segments' uncertainty).
+  double smoothing_sigma = 0.7;
+  /// Step of the candidate directions d on the circle ⊥ n, in cell widths of
+  /// the lines they produce (1: neighbouring lines about one cell apart).
+  double sampling_step = 1.0;
+  /// Voters: at most this many of the longest segments (the cost of filling
+  /// grows with them; all segments take part in the refinement).
+  int max_voters = 300;
+  /// Peaks refined, the highest ones from starts_per_peak positions (1: the
+  /// peak alone; up to 13: also nudged ±¾ and ±1½ cells along each axis);
+  /// the best evidence wins. A peak needs at least min_peak_votes (smoothed votes,
+  /// roughly segments).
+  int peaks = 6;
+  int starts_per_peak = 13;
+  /// ... for the highest multistart_peaks peaks; the others from one start.
+  int multistart_peaks = 3;
+  int peak_separation = 3;
+  double min_peak_votes = 3;
+  /// A peak found on the smoothed grid is placed at the raw votes' maximum
+  /// within this many cells of it.
+  int placement_radius = 2;
+  /// Draw the candidates of the full circle ⊥ n (true, right) or of the half
+  /// circle the paper describes (false; it loses about half of the votes).
+  bool full_circle = true;
+};
+
+namespace detail {
+
+/// The quaternion of a rotation matrix with columns (e1, e2, e3), as wxyz.
+inline Eigen::Vector4d wxyz_of_frame(const Eigen::Vector3d& e1, const Eigen::Vector3d& e2, const Eigen::Vector3d& e3) {
+  Eigen::Matrix3d m;
+  m << e1, e2, e3;
+  const Eigen::Quaterniond q = Rotationd::from_matrix(orthonormalize<double>(m).as_matrix()).quaternion();
+  return Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+}
+
+/// Hamilton product of quaternions given as (w, x, y, z).
+inline Eigen::Vector4d multiply(const Eigen::Vector4d& p, const Eigen::Vector4d& q) {
+  const Eigen::Vector3d pv = p.tail<3>(), qv = q.tail<3>();
+  Eigen::Vector4d r;
+  r(0) = p(0) * q(0) - pv.dot(qv);
+  r.tail<3>() = p(0) * qv + q(0) * pv + pv.cross(qv);
+  return r;
+}
+
+/// Draws the constraint surface of one segment (normal n) for scene axis k:
+/// for d(φ) = cos φ e1 + sin φ e2 on the circle ⊥ n, the rotations with
+/// R e_k = d(φ) are q(φ, t) = q_d(φ) (cos t/2, sin t/2 e_k), with
+/// q_d(φ) = q_F q_z(φ) q_P, F = [e1, n × e1, n] and P taking e_k to e_x. So
+/// the great circle is spanned by A(φ) = cos(φ/2) A0 + sin(φ/2) A1 and
+/// B(φ) = A(φ) e_k, A0 = q_F q_P, A1 = q_F e_z q_P: a few multiply-adds per
+/// line. The line in u = v/w: rotate the basis so that B has w = 0; then
+/// u = A_v/A_w + τ B_v/A_w.
+inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d& n, int k, double step,
+                                 bool full_circle) {
+  const Eigen::Vector3d e1 = n.unitOrthogonal();
+  const Eigen::Vector4d qf = wxyz_of_frame(e1, n.cross(e1), n);
+  // P_k: e_x → e_x, e_y → e_x (−90° about z), e_z → e_x (+90° about y)
+  const double h = std::sqrt(0.5);
+  const Eigen::Vector4d qp = k == 0 ? Eigen::Vector4d(1, 0, 0, 0)
+                                    : (k == 1 ? Eigen::Vector4d(h, 0, 0, -h) : Eigen::Vector4d(h, 0, h, 0));
+  const Eigen::Vector4d ez(0, 0, 0, 1);
+  Eigen::Vector4d ek = Eigen::Vector4d::Zero();
+  ek(1 + k) = 1;
+  const Eigen::Vector4d a0 = multiply(qf, qp), a1 = multiply(multiply(qf, ez), qp);
+  const Eigen::Vector4d b0 = multiply(a0, ek), b1 = multiply(a1, ek);
+  const double span = full_circle ? 2 * 3.14159265358979323846 : 3.14159265358979323846;
+  const int samples = std::max(8, int(std::ceil(span / step)));
+  const double half_step = 0.5 * span / samples;
+  // (cos, sin) of φ/2 by the angle-addition recurrence, renormalised now and
+  // then against drift.
+  const double cd = std::cos(half_step), sd = std::sin(half_step);
+  double c = 1, si = 0;
+  for (int s = 0; s < samples; ++s) {
+    if (s % 64 == 63) {
+      const double n = 1 / std::sqrt(c * c + si * si);
+      c *= n;
+      si *= n;
+    }
+    const double aw = c * a0(0) + si * a1(0), bw = c * b0(0) + si * b1(0);
+    const double rho2 = aw * aw + bw * bw;
+    if (rho2 > 1e-24) {  // else the whole circle lies at w = 0: at infinity
+      // rotate the span so that B has w = 0: A' = aw A + bw B, B' = −bw A + aw B
+      // (both scaled by ρ); then u = A'_v/ρ² + τ B'_v/ρ²
+      const double inv = 1 / rho2;
+      Eigen::Vector3d point, direction;
+      for (int j = 1; j <= 3; ++j) {
+        const double av = c * a0(j) + si * a1(j), bv = c * b0(j) + si * b1(j);
+        point(j - 1) = (aw * av + bw * bv) * inv;
+        direction(j - 1) = (aw * bv - bw * av) * inv;
+      }
+      acc.add_line(point, direction);
+    }
+    const double cn = c * cd - si * sd;
+    si = si * cd + c * sd;
+    c = cn;
+  }
+}
+
+}  // namespace detail
+
+/// The camera rotation from straight segments by clustering on the 3-sphere
+/// (4.3). `io` must be known. Returns a ManhattanEstimate (as
+/// estimate_by_grouping); status says why when there is no answer. Throws
+/// invalid_input for non-finite segments, a bad interior orientation or
+/// bad options.
+inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment>& segments,
+                                                       const InteriorOrientation& io,
+                                                       const SphereOptions& options = SphereOptions()) {
+  const char* where = "legoland::estimate_by_sphere_clustering";
+  if (!(options.sampling_step > 0) || !(options.smoothing_sigma >= 0) || options.peaks < 1) {
+    rotkit::detail::fail(where, "sampling_step must be positive, smoothing_sigma non-negative, peaks ≥ 1");
+  }
+  const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
+  if (obs.size() < 4) {
+    return detail::no_estimate(Status::too_few_segments,
+                               "need at least 4 segments of at least " + std::to_string(options.min_length) +
+                                   " px, got " + std::to_string(obs.size()),
+                               segments.size());
+  }
+  GnomonicAccumulator acc(options.grid, options.margin);
+  // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
+  // central cell reaches |u|² = 0.37.
+  const double step = options.sampling_step * acc.cell_size() * 2 / 1.37;
+  std::vector<std::size_t> order(obs.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
+  const std::size_t voters = std::min<std::size_t>(order.size(), std::size_t(std::max(1, options.max_voters)));
+  for (std::size_t v = 0; v < voters; ++v) {
+    acc.begin_voter();
+    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, obs[order[v]].n, k, step, options.full_circle);
+  }
+  // Peaks are found on the smoothed grid and placed by the raw votes.
+  const GnomonicAccumulator raw = acc;
+  acc.smooth(options.smoothing_sigma);
+  std::vector<GnomonicAccumulator::Peak> peaks = acc.peaks(options.peaks, options.peak_separation,
+                                                            float(options.min_peak_votes));
+  for (auto& p : peaks) p.u = raw.maximum_near(p.cell, options.placement_radius).u;
+  if (peaks.empty()) {
+    return detail::no_estimate(Status::no_pronounced_peak,
+                               "the accumulator has no peak of at least " + std::to_string(options.min_peak_votes) +
+                                   " votes",
+                               segments.size());
+  }
+  const detail::NoiseModel model(options.refinement);
+  // Each peak is refined from its position and, for the highest peaks, from
+  // starts nudged by ±¾ and ±1½ cells along each axis: a peak is good to
+  // about a cell, and an optimum's basin can be narrower.
+  std::vector<detail::Mode> modes;
+  const double nudge = 0.75 * acc.cell_size();
+  for (std::size_t rank = 0; rank < peaks.size(); ++rank) {
+    const int starts =
+        int(rank) < options.multistart_peaks ? std::min(13, std::max(1, options.starts_per_peak)) : 1;
+    for (int start = 0; start < starts; ++start) {
+      Eigen::Vector3d u = peaks[rank].u;
+      if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
+      detail::Refined refined = detail::refine(obs, Rotationd::from_cayley(u).as_matrix(), model, options.refinement);
+      const double evidence =
+          refined.ok ? detail::evidence_cost(obs, refined.r, model, options.refinement.inlier_prior) : 0.0;
+      modes.push_back({std::move(refined), evidence});
+    }
+  }
+  const detail::Refined best = detail::combine_modes(modes, obs, model);
+  return detail::finish(best, obs, segments.size(), io);
+}
+
+}  // namespace legoland
+}  // namespace rotkit
