@@ -11,3 +11,5 @@ endfunction()
 
 rotkit_add_benchmark(bench_representations LIBRARIES rotkit::rotkit)
 rotkit_add_benchmark(bench_estimators LIBRARIES rotkit::rotkit)
+rotkit_add_benchmark(bench_legoland LIBRARIES rotkit::legoland)
+target_include_directories(bench_legoland PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # the scene generator

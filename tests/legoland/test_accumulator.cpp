@@ -141,10 +141,12 @@ TEST_CASE("smoothing keeps the mass and spreads a point like a Gaussian", "[lego
   acc.add_segment(centre, centre + Eigen::Vector3d(1e-9, 0, 0));
   REQUIRE(acc.value(Eigen::Vector3i(15, 16, 17)) == 1.0f);
   acc.smooth(1.0);
+  CHECK(acc.raw_vote(Eigen::Vector3i(15, 16, 17)) == 1.0f);  // the raw votes are kept
   double mass = 0;
   for (float v : acc.values()) mass += v;
   CHECK_THAT(mass, Catch::Matchers::WithinAbs(1.0, 1e-5));
-  const double w0 = 1.0 / (1 + 2 * std::exp(-0.5) + 2 * std::exp(-2.0) + 2 * std::exp(-4.5));  // 1D centre weight
+  // σ = 1: radius 3, 1D weights e^(−t²/2) for t = −3…3, normalised
+  const double w0 = 1.0 / (1 + 2 * std::exp(-0.5) + 2 * std::exp(-2.0) + 2 * std::exp(-4.5));
   CHECK_THAT(double(acc.value(Eigen::Vector3i(15, 16, 17))), Catch::Matchers::WithinAbs(w0 * w0 * w0, 1e-6));
   CHECK_THAT(double(acc.value(Eigen::Vector3i(16, 16, 17))), Catch::Matchers::WithinAbs(w0 * w0 * w0 * std::exp(-0.5), 1e-6));
   CHECK(acc.value(Eigen::Vector3i(15, 17, 17)) == acc.value(Eigen::Vector3i(16, 16, 17)));
@@ -176,9 +178,10 @@ TEST_CASE("peaks: highest first, separated, inside the central cell, refined wit
   CHECK((peaks[0].u - a).cwiseAbs().maxCoeff() < 0.3 * acc.cell_size());
   CHECK((peaks[1].u - b).cwiseAbs().maxCoeff() < 0.3 * acc.cell_size());
   for (const auto& p : peaks) CHECK(GnomonicAccumulator::in_central_cell(p.u, acc.cell_size()));
-  // maximum_near finds the maximum around a cell
+  // maximum_near finds the raw maximum around a cell, near the cluster
   const auto near = acc.maximum_near(peaks[0].cell + Eigen::Vector3i(1, 1, 0), 2);
-  CHECK(near.cell == peaks[0].cell);
+  CHECK((near.u - a).cwiseAbs().maxCoeff() < 2 * acc.cell_size());
+  CHECK(near.value == acc.raw_vote(near.cell));
 }
 
 TEST_CASE("a single voxel peak is placed within its cell", "[legoland][accumulator]") {

@@ -106,12 +106,14 @@ class GnomonicAccumulator {
     return traverse(u0, u1 - u0, 0.0, 1.0, weight);
   }
 
-  /// Separable Gaussian smoothing, σ in cells (kernel radius ⌈3σ⌉), zero
-  /// outside the grid. σ ≤ 0 does nothing. Every pass runs along contiguous
-  /// memory, so the compiler vectorises it.
+  /// Separable Gaussian smoothing of the votes into values(), σ in cells
+  /// (kernel radius 3σ rounded, at least 1), zero outside the grid; σ ≤ 0
+  /// does nothing. The raw votes stay available (raw_vote, maximum_near);
+  /// a vote added afterwards makes values() the raw votes again. Every pass
+  /// runs along contiguous memory, so the compiler vectorises it.
   void smooth(double sigma_cells) {
     if (!(sigma_cells > 0)) return;
-    const int radius = std::max(1, int(std::ceil(3 * sigma_cells)));
+    const int radius = std::max(1, int(std::lround(3 * sigma_cells)));
     std::vector<float> kernel(std::size_t(2 * radius + 1));
     float sum = 0;
     for (int t = -radius; t <= radius; ++t) {
@@ -152,8 +154,6 @@ class GnomonicAccumulator {
     pass(scratch_, votes, n);      // y: stride n within each z slice
     pass(votes, scratch_, n * n);  // z: stride n² over the volume
     votes.swap(scratch_);
-    // the smoothed grid replaces the votes
-    for (std::size_t i = 0; i < store_.size(); ++i) store_[i].votes = votes[i];
   }
 
   /// Whether u lies in the central Voronoi cell of the octahedral group (the
@@ -162,11 +162,14 @@ class GnomonicAccumulator {
     return u.cwiseAbs().maxCoeff() <= extent() + slack && u.cwiseAbs().sum() <= 1 + slack;
   }
 
-  /// The maximum of the values within `radius` cells (Chebyshev) of `cell`,
-  /// with u refined by a parabola along each axis. Used to place a peak found
-  /// on the smoothed grid by the raw votes: smoothing damps the point where
-  /// many vote surfaces meet more than the surfaces themselves, and can move
-  /// the smoothed maximum by a cell or two.
+  /// The raw votes of a cell (before any smoothing).
+  float raw_vote(const Eigen::Vector3i& c) const { return store_[index(c.x(), c.y(), c.z())].votes; }
+
+  /// The maximum of the raw votes within `radius` cells (Chebyshev) of
+  /// `cell`, with u refined by a parabola along each axis. Places a peak
+  /// found on the smoothed values: smoothing damps the point where many vote
+  /// surfaces meet more than the surfaces themselves, and can move the
+  /// smoothed maximum by a cell or two.
   Peak maximum_near(const Eigen::Vector3i& cell, int radius) const {
     Eigen::Vector3i best = cell;
     float best_value = -1;
@@ -175,7 +178,7 @@ class GnomonicAccumulator {
         for (int dx = -radius; dx <= radius; ++dx) {
           const Eigen::Vector3i c = cell + Eigen::Vector3i(dx, dy, dz);
           if (c.minCoeff() < 1 || c.maxCoeff() >= side_ - 1) continue;
-          const float v = value(c);
+          const float v = raw_vote(c);
           if (v > best_value) {
             best_value = v;
             best = c;
@@ -183,7 +186,17 @@ class GnomonicAccumulator {
         }
       }
     }
-    return {best_value < 0 ? centre_of(cell) : refine(best), best_value, best};
+    if (best_value < 0) return {centre_of(cell), 0.0f, cell};
+    Eigen::Vector3d u = centre_of(best);
+    for (int axis = 0; axis < 3; ++axis) {
+      Eigen::Vector3i lo = best, hi = best;
+      lo(axis) -= 1;
+      hi(axis) += 1;
+      const double a = raw_vote(lo), b = best_value, d = raw_vote(hi);
+      const double curvature = a - 2 * b + d;
+      if (curvature < 0) u(axis) += std::clamp(0.5 * (a - d) / curvature, -0.5, 0.5) * h_;
+    }
+    return {u, best_value, best};
   }
 
   /// Up to `count` peaks, highest first: cells inside the central cell that

@@ -177,12 +177,11 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
     acc.begin_voter();
     for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, obs[order[v]].n, k, step, options.full_circle);
   }
-  // Peaks are found on the smoothed grid and placed by the raw votes.
-  const GnomonicAccumulator raw = acc;
+  // Peaks are found on the smoothed values and placed by the raw votes.
   acc.smooth(options.smoothing_sigma);
   std::vector<GnomonicAccumulator::Peak> peaks = acc.peaks(options.peaks, options.peak_separation,
                                                             float(options.min_peak_votes));
-  for (auto& p : peaks) p.u = raw.maximum_near(p.cell, options.placement_radius).u;
+  for (auto& p : peaks) p.u = acc.maximum_near(p.cell, options.placement_radius).u;
   if (peaks.empty()) {
     return detail::no_estimate(Status::no_pronounced_peak,
                                "the accumulator has no peak of at least " + std::to_string(options.min_peak_votes) +

@@ -1,0 +1,141 @@
+// Legoland: grouping over segment counts; the accumulator's filling,
+// smoothing and peak search separately over grid sizes; the whole sphere
+// estimate. Scenes: 20 % of the segments along each of the three directions,
+// 40 % background, 0.7 px endpoint noise (tests/support/scene.hpp).
+// Counters: success (share of the scenes within 2°, modulo the octahedral
+// group) and median_err_deg over the scenes cycled.
+
+#include <benchmark/benchmark.h>
+
+#include <rotkit/legoland.hpp>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "support/scene.hpp"
+
+namespace {
+
+using namespace rotkit::legoland;
+constexpr double kDeg = 3.14159265358979323846 / 180;
+constexpr int kScenes = 8;
+
+const std::vector<rotkit_test::Scene>& scenes(int segments) {
+  static std::map<int, std::vector<rotkit_test::Scene>> cache;
+  auto& s = cache[segments];
+  if (s.empty()) {
+    rotkit_test::SceneOptions o;
+    o.segments_per_direction = segments / 5;
+    o.background_segments = segments - 3 * o.segments_per_direction;
+    for (int k = 0; k < kScenes; ++k) {
+      std::mt19937_64 rng(std::uint64_t(1000 * segments + k));
+      s.push_back(rotkit_test::make_scene(rng, o));
+    }
+  }
+  return s;
+}
+
+template <typename Estimate>
+void accuracy(benchmark::State& state, const std::vector<rotkit_test::Scene>& set, Estimate estimate) {
+  std::vector<double> errors;
+  for (const auto& scene : set) {
+    const ManhattanEstimate e = estimate(scene);
+    errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDeg
+                            : 180.0);
+  }
+  std::sort(errors.begin(), errors.end());
+  state.counters["success"] = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) /
+                              double(errors.size());
+  state.counters["median_err_deg"] = errors[errors.size() / 2];
+}
+
+void BM_grouping(benchmark::State& state) {
+  const auto& set = scenes(int(state.range(0)));
+  GroupingOptions o;
+  o.refinement.endpoint_sigma = 0.7;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& scene = set[i++ % set.size()];
+    benchmark::DoNotOptimize(estimate_by_grouping(scene.segments, scene.io, o));
+  }
+  accuracy(state, set, [&](const rotkit_test::Scene& s) { return estimate_by_grouping(s.segments, s.io, o); });
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+/// The normals of a scene's segments, longest first (the voters).
+std::vector<Eigen::Vector3d> normals(const rotkit_test::Scene& scene) {
+  std::vector<Segment> sorted = scene.segments;
+  std::sort(sorted.begin(), sorted.end(), [](const Segment& a, const Segment& b) { return a.length() > b.length(); });
+  std::vector<Eigen::Vector3d> n;
+  for (const Segment& s : sorted) n.push_back(normal(s, scene.io));
+  return n;
+}
+
+void fill(GnomonicAccumulator& acc, const std::vector<Eigen::Vector3d>& n) {
+  const double step = acc.cell_size() * 2 / 1.37;  // as estimate_by_sphere_clustering
+  for (const auto& v : n) {
+    acc.begin_voter();
+    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, v, k, step, true);
+  }
+}
+
+void BM_accumulator_fill(benchmark::State& state) {
+  const auto n = normals(scenes(int(state.range(1)))[0]);
+  GnomonicAccumulator acc(int(state.range(0)), 2);
+  for (auto _ : state) {
+    acc.clear();
+    fill(acc, n);
+    benchmark::DoNotOptimize(acc.values().data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(1));
+}
+
+void BM_accumulator_smooth(benchmark::State& state) {
+  GnomonicAccumulator filled(int(state.range(0)), 2);
+  fill(filled, normals(scenes(200)[0]));
+  for (auto _ : state) {
+    state.PauseTiming();
+    GnomonicAccumulator acc = filled;
+    state.ResumeTiming();
+    acc.smooth(0.7);
+    benchmark::DoNotOptimize(acc.values().data());
+  }
+  state.counters["cells"] = double(filled.side()) * filled.side() * filled.side();
+}
+
+void BM_accumulator_peaks(benchmark::State& state) {
+  GnomonicAccumulator acc(int(state.range(0)), 2);
+  fill(acc, normals(scenes(200)[0]));
+  acc.smooth(0.7);
+  for (auto _ : state) benchmark::DoNotOptimize(acc.peaks(6, 3, 3.0f));
+}
+
+void BM_sphere_estimate(benchmark::State& state) {
+  const auto& set = scenes(int(state.range(1)));
+  SphereOptions o;
+  o.grid = int(state.range(0));
+  o.refinement.endpoint_sigma = 0.7;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& scene = set[i++ % set.size()];
+    benchmark::DoNotOptimize(estimate_by_sphere_clustering(scene.segments, scene.io, o));
+  }
+  accuracy(state, set,
+           [&](const rotkit_test::Scene& s) { return estimate_by_sphere_clustering(s.segments, s.io, o); });
+}
+
+}  // namespace
+
+BENCHMARK(BM_grouping)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_accumulator_fill)
+    ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 200, 1000}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_accumulator_smooth)->DenseRange(32, 128, 16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_accumulator_peaks)->DenseRange(32, 128, 16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sphere_estimate)
+    ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 100, 200, 1000}})
+    ->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
