@@ -32,6 +32,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_grouping.cpp
     legoland/test_accumulator.cpp
     legoland/test_sphere_clustering.cpp
+    legoland/test_self_calibration.cpp
   LIBRARIES rotkit::legoland)
 
 # --- every public header compiles on its own ----------------------------------

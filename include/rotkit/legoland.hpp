@@ -7,5 +7,6 @@
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/grouping.hpp"
 #include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

@@ -85,8 +85,9 @@ struct ManhattanEstimate {
 
 /// Options of the classification and the refinement, shared by both estimators.
 struct RefinementOptions {
-  /// Endpoint noise σ (pixels, per coordinate) of the noise model above.
-  double endpoint_sigma = 1.0;
+  /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
+  /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
+  double endpoint_sigma = 0.5;
   /// σ_model (degrees): the model-error floor of a residual's deviation.
   double model_sigma_deg = 0.05;
   /// A segment belongs to direction k when |z_k| ≤ this (and is the

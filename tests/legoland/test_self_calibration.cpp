@@ -1,0 +1,166 @@
+// estimate_with_principal_distance: the principal distance from the free
+// vanishing points of the groups, on synthetic scenes of known c.
+
+#include <rotkit/legoland/grouping.hpp>
+#include <rotkit/legoland/self_calibration.hpp>
+#include <rotkit/legoland/sphere_clustering.hpp>
+
+#include <algorithm>
+#include <random>
+
+#include "support/catch.hpp"
+#include "support/scene.hpp"
+
+using namespace rotkit::legoland;
+using namespace rotkit_test;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180;
+
+auto grouping = [](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io); };
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+TEST_CASE("self-calibration recovers c from a wrong start", "[legoland][self_calibration]") {
+  std::mt19937_64 rng(4242);
+  SceneOptions so;
+  so.segments_per_direction = 15;
+  so.background_segments = 20;
+  so.principal_point_jitter = 0;  // the principal point is known: the image centre
+  for (const double start : {0.75, 1.4}) {
+    std::vector<double> c_errors, r_errors;
+    int estimated = 0;
+    const int scenes = 100;
+    for (int n = 0; n < scenes; ++n) {
+      const Scene s = make_scene(rng, so);
+      InteriorOrientation io{s.io.principal_point, start * s.io.principal_distance};
+      PrincipalDistanceEstimate info;
+      const ManhattanEstimate e = estimate_with_principal_distance(s.segments, io, grouping, info);
+      REQUIRE(std::isfinite(io.principal_distance));
+      REQUIRE(io.principal_distance == info.value);
+      if (!info.estimated) continue;
+      ++estimated;
+      CHECK(info.vanishing_points >= 2);
+      CHECK(info.sigma > 0);
+      c_errors.push_back(std::abs(io.principal_distance / s.io.principal_distance - 1));
+      r_errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg
+                                : 180.0);
+    }
+    INFO("start " << start << " × c: estimated " << estimated << ", median |Δc|/c " << median(c_errors)
+                  << ", median rotation error " << median(r_errors) << "°");
+    // a vanishing point at infinity (a direction ∥ the image plane) leaves c
+    // free for its pairs; most scenes have at least two finite ones
+    CHECK(estimated >= 80);
+    CHECK(median(c_errors) < 0.02);
+    CHECK(median(r_errors) < 0.6);
+  }
+}
+
+TEST_CASE("self-calibration on noise-free data is exact", "[legoland][self_calibration]") {
+  std::mt19937_64 rng(77);
+  SceneOptions so;
+  so.segments_per_direction = 10;
+  so.background_segments = 0;
+  so.endpoint_sigma = 0;
+  so.principal_point_jitter = 0;
+  // the default noise model, so the first estimate, at a wrong c, finds the
+  // groups; noise-free lines then meet exactly at their vanishing points
+  GroupingOptions go;
+  SelfCalibrationOptions sc;
+  sc.tolerance = 1e-12;
+  sc.max_iterations = 40;
+  auto method = [&](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io, go); };
+  int checked = 0;
+  for (int n = 0; n < 20; ++n) {
+    const Scene s = make_scene(rng, so);
+    InteriorOrientation io{s.io.principal_point, 0.9 * s.io.principal_distance};
+    PrincipalDistanceEstimate info;
+    const ManhattanEstimate e = estimate_with_principal_distance(s.segments, io, method, info, sc);
+    if (!info.estimated || info.vanishing_points < 3) continue;
+    ++checked;
+    CHECK(std::abs(io.principal_distance / s.io.principal_distance - 1) < 1e-6);
+    REQUIRE(e.ok());
+    CHECK(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) < 1e-6);
+  }
+  CHECK(checked >= 10);
+}
+
+TEST_CASE("self-calibration says when c cannot be estimated", "[legoland][self_calibration]") {
+  SECTION("no estimate at all: too few segments") {
+    const std::vector<Segment> segments = {{{0, 0}, {100, 0}}, {{0, 10}, {100, 10}}};
+    InteriorOrientation io{{320, 240}, 600};
+    PrincipalDistanceEstimate info;
+    const ManhattanEstimate e = estimate_with_principal_distance(segments, io, grouping, info);
+    CHECK_FALSE(e.ok());
+    CHECK_FALSE(info.estimated);
+    CHECK(io.principal_distance == 600);
+    CHECK(info.message.find("no estimate") != std::string::npos);
+  }
+  SECTION("one vanishing point at infinity: the others do not pair") {
+    // a frontal view: directions 1 and 2 parallel to the image plane, so only
+    // the third vanishing point is finite
+    std::mt19937_64 rng(5);
+    SceneOptions so;
+    so.segments_per_direction = 10;
+    so.background_segments = 0;
+    so.endpoint_sigma = 0;
+    so.principal_point_jitter = 0;
+    Scene s = make_scene(rng, so);
+    const InteriorOrientation truth{{319.5, 239.5}, 700};
+    std::vector<Segment> segments;
+    auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
+      auto project = [&](const Eigen::Vector3d& x) {
+        return Eigen::Vector2d(truth.principal_point + truth.principal_distance * x.head<2>() / x.z());
+      };
+      segments.push_back({project(p), project(q)});
+    };
+    for (int i = 0; i < 6; ++i) {
+      const double o = 0.3 * i - 0.8;
+      add({-1, o, 5}, {1, o, 5});                // along x: vanishing point at infinity
+      add({o, -1, 6}, {o, 1, 6});                // along y: at infinity
+      add({o, 0.5 - 0.2 * i, 4}, {o, 0.5 - 0.2 * i, 9});  // along z: finite, at the principal point
+    }
+    (void)s;
+    InteriorOrientation io{truth.principal_point, 500};
+    PrincipalDistanceEstimate info;
+    const ManhattanEstimate e = estimate_with_principal_distance(segments, io, grouping, info);
+    REQUIRE(e.ok());
+    CHECK_FALSE(info.estimated);
+    CHECK(io.principal_distance == 500);
+    CHECK(std::isnan(info.sigma));
+    CHECK(info.message.find("cannot be estimated") != std::string::npos);
+  }
+  SECTION("a bad interior orientation is invalid input") {
+    InteriorOrientation io{{320, 240}, -1};
+    PrincipalDistanceEstimate info;
+    CHECK_THROWS_AS(estimate_with_principal_distance(std::vector<Segment>{}, io, grouping, info),
+                    rotkit::invalid_input);
+  }
+}
+
+TEST_CASE("self-calibration works with the sphere estimator too", "[legoland][self_calibration]") {
+  std::mt19937_64 rng(99);
+  SceneOptions so;
+  so.segments_per_direction = 15;
+  so.background_segments = 20;
+  so.principal_point_jitter = 0;
+  auto sphere = [](const std::vector<Segment>& s, const InteriorOrientation& io) {
+    return estimate_by_sphere_clustering(s, io);
+  };
+  std::vector<double> c_errors;
+  for (int n = 0; n < 10; ++n) {
+    const Scene s = make_scene(rng, so);
+    InteriorOrientation io{s.io.principal_point, 1.2 * s.io.principal_distance};
+    PrincipalDistanceEstimate info;
+    estimate_with_principal_distance(s.segments, io, sphere, info);
+    if (info.estimated) c_errors.push_back(std::abs(io.principal_distance / s.io.principal_distance - 1));
+  }
+  REQUIRE(c_errors.size() >= 7);
+  CHECK(median(c_errors) < 0.03);
+}
