@@ -47,8 +47,8 @@ case "$cmd" in
   demo)
     need "${base_packages[@]}"
     configure "$root/build/release"
-    cmake --build "$root/build/release" -j "$jobs" --target rotkit-example-rotations
-    "$root/build/release/examples/rotkit-example-rotations" "$@"
+    cmake --build "$root/build/release" -j "$jobs" --target rotkit-legoland
+    "$root/build/release/examples/rotkit-legoland" --demo "$@"
     ;;
   test)
     need "${base_packages[@]}"

@@ -1,0 +1,524 @@
+// rotkit-legoland: a camera's rotation from the straight lines of one image of
+// a Manhattan ("legoland") scene — the command line of DESIGN.md.
+//
+//   rotkit-legoland [IMAGE...] [--segments FILE] [--size WxH]
+//                   [--principal-distance C] [--principal-point X,Y]
+//                   [--method grouping|sphere] [--json] [--overlay OUT.png]
+//                   [--demo]
+//
+// Segments come from OpenCV's LSD on the image, or from --segments. Without
+// --principal-distance it is estimated from the vanishing points
+// (self_calibration.hpp). Several images: one JSON object per line (JSON
+// Lines) with --json, a progress line per image on stderr.
+// Exit codes: 0 every estimate found, 1 some image has no estimate (its
+// status on stderr), 2 bad usage or unreadable input (a one-line reason).
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <rotkit/legoland.hpp>
+#include <rotkit/legoland/opencv.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "demo_scene.hpp"
+#include "segments_file.hpp"
+
+namespace {
+
+using namespace rotkit::legoland;
+using json = nlohmann::json;
+constexpr double kDeg = 3.14159265358979323846 / 180;
+constexpr int kMaxSide = 16384;                 // pixels, for --size and images
+constexpr std::size_t kMaxSegments = 20000;     // the longest are kept
+constexpr double kInitialDistanceRatio = 1.0;   // c0 = ratio × the larger image side
+const char* const kProgram = "rotkit-legoland";
+
+/// Bad usage or unreadable input: exit 2 with this reason.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Settings {
+  std::vector<std::string> images;
+  std::string segments_path, size, principal_point, overlay, method = "grouping";
+  std::optional<double> principal_distance;
+  bool json = false, demo = false;
+};
+
+/// One input: an image and/or segments, and what the run found.
+struct Job {
+  std::string name;  // the image path, the segments path, or "demo"
+  cv::Mat image;     // empty for segments without an image
+  int width = 0, height = 0;
+  std::vector<Segment> segments;
+  std::size_t segments_read = 0;
+  std::string segments_source;
+  std::vector<std::string> notes;
+  double detection_ms = 0;
+};
+
+struct Result {
+  ManhattanEstimate estimate;
+  InteriorOrientation io;
+  std::string principal_point_source, principal_distance_source, principal_distance_note;
+  double principal_distance_sigma = std::numeric_limits<double>::quiet_NaN();
+  double estimation_ms = 0;
+};
+
+double milliseconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double parse_number(const std::string& text, const std::string& what) {
+  double v = 0;
+  if (!segments_file::detail::number(segments_file::detail::trim(text), v) || !std::isfinite(v)) {
+    throw UsageError(what + " '" + text + "' is not a finite number");
+  }
+  return v;
+}
+
+void parse_size(const std::string& text, int& width, int& height) {
+  const std::size_t x = text.find_first_of("xX");
+  if (x == std::string::npos) throw UsageError("--size '" + text + "' is not WxH (e.g. 640x480)");
+  const double w = parse_number(text.substr(0, x), "--size width"), h = parse_number(text.substr(x + 1), "--size height");
+  if (w != std::floor(w) || h != std::floor(h) || w < 1 || h < 1) {
+    throw UsageError("--size '" + text + "' needs positive whole numbers of pixels");
+  }
+  if (w > kMaxSide || h > kMaxSide) {
+    throw UsageError("--size '" + text + "' is larger than " + std::to_string(kMaxSide) + " pixels on a side");
+  }
+  width = int(w);
+  height = int(h);
+}
+
+Eigen::Vector2d parse_point(const std::string& text) {
+  const std::size_t comma = text.find(',');
+  if (comma == std::string::npos) throw UsageError("--principal-point '" + text + "' is not X,Y");
+  return {parse_number(text.substr(0, comma), "--principal-point x"),
+          parse_number(text.substr(comma + 1), "--principal-point y")};
+}
+
+/// Checks a path before OpenCV sees it, for a reason better than "empty".
+void check_readable_file(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw UsageError(what + " '" + path + "' does not exist");
+  if (std::filesystem::is_directory(status)) throw UsageError(what + " '" + path + "' is a directory, not a file");
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) throw UsageError(what + " '" + path + "' cannot be opened");
+  if (std::filesystem::file_size(path, ec) == 0) throw UsageError(what + " '" + path + "' is empty");
+}
+
+cv::Mat read_image(const std::string& path) {
+  check_readable_file(path, "image");
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    throw UsageError("image '" + path + "' cannot be decoded: " + e.msg);
+  }
+  if (image.empty()) throw UsageError("image '" + path + "' is not an image OpenCV can read");
+  if (image.cols > kMaxSide || image.rows > kMaxSide) {
+    throw UsageError("image '" + path + "' is larger than " + std::to_string(kMaxSide) + " pixels on a side");
+  }
+  return image;
+}
+
+void read_segments(const std::string& path, Job& job) {
+  check_readable_file(path, "segments file");
+  std::ifstream in(path);
+  segments_file::Contents contents;
+  try {
+    contents = segments_file::parse(in, kMaxSegments);
+  } catch (const segments_file::ParseError& e) {
+    throw UsageError("segments file '" + path + "', " + e.what());
+  }
+  if (contents.read == 0) throw UsageError("segments file '" + path + "' holds no segments");
+  job.segments = std::move(contents.segments);
+  job.segments_read = contents.read;
+  job.segments_source = "file";
+  if (contents.capped()) {
+    job.notes.push_back("kept the " + std::to_string(kMaxSegments) + " longest of " + std::to_string(contents.read) +
+                        " segments");
+  }
+}
+
+void detect(Job& job) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LsdOptions lsd;
+  job.segments = detect_segments(job.image, lsd);
+  job.detection_ms = milliseconds_since(t0);
+  job.segments_read = job.segments.size();
+  std::ostringstream source;
+  source << "LSD (at least " << lsd.min_length << " px)";
+  job.segments_source = source.str();
+  if (job.segments.size() > kMaxSegments) {
+    std::sort(job.segments.begin(), job.segments.end(),
+              [](const Segment& a, const Segment& b) { return a.length() > b.length(); });
+    job.segments.resize(kMaxSegments);
+    job.notes.push_back("kept the " + std::to_string(kMaxSegments) + " longest of " +
+                        std::to_string(job.segments_read) + " segments");
+  }
+}
+
+ManhattanEstimate run_method(const std::string& method, const std::vector<Segment>& segments,
+                             const InteriorOrientation& io) {
+  return method == "sphere" ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
+}
+
+Result estimate(const Job& job, const Settings& settings) {
+  Result result;
+  if (!settings.principal_point.empty()) {
+    result.io.principal_point = parse_point(settings.principal_point);
+    result.principal_point_source = "given";
+  } else {
+    result.io.principal_point = Eigen::Vector2d((job.width - 1) / 2.0, (job.height - 1) / 2.0);
+    result.principal_point_source = "image centre";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto method = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
+    return run_method(settings.method, s, io);
+  };
+  if (settings.principal_distance) {
+    result.io.principal_distance = *settings.principal_distance;
+    result.principal_distance_source = "given";
+    result.estimate = method(job.segments, result.io);
+  } else {
+    result.io.principal_distance = kInitialDistanceRatio * std::max(job.width, job.height);
+    PrincipalDistanceEstimate info;
+    result.estimate = estimate_with_principal_distance(job.segments, result.io, method, info);
+    if (info.estimated) {
+      result.principal_distance_source = "estimated";
+      result.principal_distance_sigma = info.sigma;
+    } else {
+      result.principal_distance_source = "assumed";
+    }
+    result.principal_distance_note = info.message;
+  }
+  result.estimation_ms = milliseconds_since(t0);
+  return result;
+}
+
+json matrix_json(const Eigen::Matrix3d& m) {
+  json rows = json::array();
+  for (int i = 0; i < 3; ++i) rows.push_back({m(i, 0), m(i, 1), m(i, 2)});
+  return rows;
+}
+
+std::array<int, 4> label_counts(const ManhattanEstimate& e, std::size_t n) {
+  std::array<int, 4> counts{{0, 0, 0, 0}};
+  for (std::size_t i = 0; i < n; ++i) ++counts[std::size_t(e.labels.empty() ? 0 : e.labels[i])];
+  return counts;
+}
+
+json to_json(const Job& job, const Result& r, const Settings& settings) {
+  const ManhattanEstimate& e = r.estimate;
+  json out;
+  out["input"] = job.name;
+  out["status"] = to_string(e.status);
+  out["message"] = e.message;
+  out["method"] = settings.method;
+  if (e.ok()) {
+    out["rotation"] = matrix_json(e.rotation.as_matrix());
+    out["rotation_covariance"] = matrix_json(e.covariance);
+    json vps = json::array();
+    for (const Eigen::Vector3d& v : e.vanishing_points) vps.push_back({v.x(), v.y(), v.z()});
+    out["vanishing_points"] = vps;
+  } else {
+    out["rotation"] = nullptr;
+    out["rotation_covariance"] = nullptr;
+    out["vanishing_points"] = nullptr;
+  }
+  out["directions_found"] = e.directions_found;
+  out["image_size"] = {job.width, job.height};
+  out["principal_point"] = {r.io.principal_point.x(), r.io.principal_point.y()};
+  out["principal_point_source"] = r.principal_point_source;
+  out["principal_distance"] = r.io.principal_distance;
+  out["principal_distance_source"] = r.principal_distance_source;
+  out["principal_distance_estimated"] = r.principal_distance_source == "estimated";
+  if (!r.principal_distance_note.empty()) out["principal_distance_note"] = r.principal_distance_note;
+  if (std::isfinite(r.principal_distance_sigma)) out["principal_distance_sigma"] = r.principal_distance_sigma;
+  out["labels"] = e.labels.empty() ? std::vector<int>(job.segments.size(), 0) : e.labels;
+  json segs = json::array();
+  for (const Segment& s : job.segments) segs.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
+  out["segments"] = segs;
+  const auto counts = label_counts(e, job.segments.size());
+  out["segment_counts"] = {{"used", job.segments.size()},   {"read", job.segments_read},
+                           {"background", counts[0]},        {"direction_1", counts[1]},
+                           {"direction_2", counts[2]},       {"direction_3", counts[3]}};
+  out["segments_source"] = job.segments_source;
+  out["timings_ms"] = {{"detection", job.detection_ms},
+                       {"estimation", r.estimation_ms},
+                       {"total", job.detection_ms + r.estimation_ms}};
+  out["notes"] = job.notes;
+  return out;
+}
+
+std::string point_text(const Eigen::Vector3d& v) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(1);
+  if (std::abs(v.z()) < 1e-12 * v.head<2>().norm()) {
+    const Eigen::Vector2d d = v.head<2>().normalized();
+    out.precision(3);
+    out << "at infinity, image direction (" << d.x() << ", " << d.y() << ")";
+  } else {
+    out << "(" << v.x() / v.z() << ", " << v.y() / v.z() << ")";
+  }
+  return out.str();
+}
+
+void print_summary(const Job& job, const Result& r, const Settings& settings) {
+  const ManhattanEstimate& e = r.estimate;
+  std::printf("%s: %s", kProgram, job.name.c_str());
+  std::printf(" (%d×%d), %zu segments from %s\n", job.width, job.height, job.segments.size(),
+              job.segments_source.c_str());
+  for (const std::string& note : job.notes) std::printf("  note: %s\n", note.c_str());
+  std::printf("  method              %s\n", settings.method.c_str());
+  std::printf("  status              %s: %s\n", to_string(e.status), e.message.c_str());
+  if (e.ok()) {
+    const Eigen::Matrix3d m = e.rotation.as_matrix();
+    std::printf("  rotation            [% .6f % .6f % .6f]   columns: the scene directions\n", m(0, 0), m(0, 1), m(0, 2));
+    std::printf("                      [% .6f % .6f % .6f]   in the camera frame (x right,\n", m(1, 0), m(1, 1), m(1, 2));
+    std::printf("                      [% .6f % .6f % .6f]   y down, z forward)\n", m(2, 0), m(2, 1), m(2, 2));
+    const Eigen::Vector3d s = e.covariance.diagonal().cwiseMax(0).cwiseSqrt() / kDeg;
+    std::printf("  precision (1σ)      %.3f° %.3f° %.3f° about the camera axes\n", s.x(), s.y(), s.z());
+    for (int k = 0; k < 3; ++k) {
+      std::printf("  vanishing point %d   %s\n", k + 1, point_text(e.vanishing_points[std::size_t(k)]).c_str());
+    }
+  }
+  std::printf("  principal point     (%.1f, %.1f), %s\n", r.io.principal_point.x(), r.io.principal_point.y(),
+              r.principal_point_source.c_str());
+  std::printf("  principal distance  %.1f px, %s", r.io.principal_distance,
+              r.principal_distance_note.empty() ? r.principal_distance_source.c_str()
+                                                : (r.principal_distance_source == "estimated"
+                                                       ? r.principal_distance_note
+                                                       : r.principal_distance_source + ": " + r.principal_distance_note)
+                                                      .c_str());
+  if (std::isfinite(r.principal_distance_sigma)) std::printf(", σ %.1f px", r.principal_distance_sigma);
+  std::printf("\n");
+  const auto counts = label_counts(e, job.segments.size());
+  std::printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
+              counts[2], counts[3], counts[0]);
+  std::printf("  timings             detection %.1f ms, estimation %.1f ms\n", job.detection_ms, r.estimation_ms);
+}
+
+std::string overlay_path(const std::string& overlay, const std::string& name, bool several) {
+  if (!several) return overlay;
+  const std::filesystem::path p(overlay);
+  const std::string stem = std::filesystem::path(name).stem().string();
+  return (p.parent_path() / (p.stem().string() + "-" + stem + p.extension().string())).string();
+}
+
+void write_overlay(const std::string& path, const Job& job, const Result& r) {
+  cv::Mat canvas = job.image.empty() ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
+                                     : job.image.clone();
+  draw_overlay(canvas, job.segments, r.estimate, r.io);
+  bool written = false;
+  try {
+    written = cv::imwrite(path, canvas);
+  } catch (const cv::Exception& e) {
+    throw UsageError("cannot write the overlay '" + path + "': " + e.msg);
+  }
+  if (!written) throw UsageError("cannot write the overlay '" + path + "'");
+}
+
+/// The demo: a rendered scene of known rotation through the whole pipeline.
+int run_demo(const Settings& settings) {
+  const demo::DemoScene scene = demo::render_demo_scene();
+  Job job;
+  job.name = "demo";
+  job.image = scene.image;
+  job.width = scene.image.cols;
+  job.height = scene.image.rows;
+  detect(job);
+  const Result r = estimate(job, settings);
+  const bool ok = r.estimate.ok();
+  const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.estimate.rotation, scene.rotation) / kDeg
+                          : 180.0;
+  const double c_error = 100 * (r.io.principal_distance / scene.io.principal_distance - 1);
+  if (settings.json) {
+    json out = to_json(job, r, settings);
+    out["truth"] = {{"rotation", matrix_json(scene.rotation.as_matrix())},
+                    {"principal_distance", scene.io.principal_distance}};
+    out["error_deg"] = ok ? json(error) : json(nullptr);
+    std::cout << out.dump() << "\n";
+  } else {
+    std::printf("Demo: a rendered legoland scene with a known camera (rotation and principal distance %.1f px).\n",
+                scene.io.principal_distance);
+    print_summary(job, r, settings);
+    const auto reduced = rotkit::FiniteGroup<double>::octahedral().reduce(scene.rotation);
+    const Eigen::Matrix3d t = reduced.rotation.as_matrix();
+    std::printf("  truth               [% .6f % .6f % .6f]\n", t(0, 0), t(0, 1), t(0, 2));
+    std::printf("                      [% .6f % .6f % .6f]\n", t(1, 0), t(1, 1), t(1, 2));
+    std::printf("                      [% .6f % .6f % .6f]\n", t(2, 0), t(2, 1), t(2, 2));
+    if (ok) {
+      std::printf("  error               %.3f° (rotation, modulo the octahedral group); principal distance %+.1f %%\n",
+                  error, c_error);
+    }
+  }
+  if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r);
+  if (!ok) {
+    std::fprintf(stderr, "%s: demo: no estimate: %s\n", kProgram, r.estimate.message.c_str());
+    return 1;
+  }
+  if (!(error < 1.0)) {
+    std::fprintf(stderr, "%s: demo: the error %.3f° is not below 1°\n", kProgram, error);
+    return 1;
+  }
+  return 0;
+}
+
+/// The inputs of a non-demo run, read and checked before anything runs.
+std::vector<Job> read_jobs(const Settings& settings) {
+  std::vector<Job> jobs;
+  if (!settings.segments_path.empty() && settings.images.size() > 1) {
+    throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
+  }
+  int size_w = 0, size_h = 0;
+  if (!settings.size.empty()) parse_size(settings.size, size_w, size_h);
+  if (settings.principal_distance && !(*settings.principal_distance > 0)) {
+    throw UsageError("--principal-distance must be a positive number of pixels");
+  }
+  if (!settings.principal_point.empty()) parse_point(settings.principal_point);
+  if (settings.images.empty()) {
+    Job job;
+    job.name = settings.segments_path;
+    if (size_w == 0) {
+      throw UsageError("--segments without an image needs --size WxH (for the principal point and the overlay)");
+    }
+    job.width = size_w;
+    job.height = size_h;
+    read_segments(settings.segments_path, job);
+    jobs.push_back(std::move(job));
+    return jobs;
+  }
+  for (const std::string& path : settings.images) {
+    Job job;
+    job.name = path;
+    jobs.push_back(std::move(job));
+  }
+  return jobs;
+}
+
+/// Loads the image of a job and its segments (detected, or from the file).
+void load(Job& job, const Settings& settings) {
+  job.image = read_image(job.name);
+  job.width = job.image.cols;
+  job.height = job.image.rows;
+  if (!settings.size.empty()) {
+    int w = 0, h = 0;
+    parse_size(settings.size, w, h);
+    if (w != job.width || h != job.height) {
+      throw UsageError("--size " + settings.size + " differs from the image's " + std::to_string(job.width) + "x" +
+                       std::to_string(job.height));
+    }
+  }
+  if (!settings.segments_path.empty()) {
+    read_segments(settings.segments_path, job);
+  } else {
+    detect(job);
+  }
+}
+
+int run(const Settings& settings) {
+  if (settings.demo || (settings.images.empty() && settings.segments_path.empty())) return run_demo(settings);
+  std::vector<Job> jobs = read_jobs(settings);
+  const bool several = jobs.size() > 1;
+  int exit_code = 0;
+  for (std::size_t n = 0; n < jobs.size(); ++n) {
+    Job& job = jobs[n];
+    try {
+      if (job.image.empty() && !settings.images.empty()) load(job, settings);
+    } catch (const UsageError& e) {
+      if (!several) throw;
+      std::fprintf(stderr, "%s: [%zu/%zu] %s\n", kProgram, n + 1, jobs.size(), e.what());
+      if (settings.json) std::cout << json{{"input", job.name}, {"status", "unreadable"}, {"message", e.what()}}.dump() << "\n";
+      exit_code = 2;
+      continue;
+    }
+    const Result r = estimate(job, settings);
+    if (several) {
+      std::fprintf(stderr, "%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms\n", kProgram, n + 1, jobs.size(),
+                   job.name.c_str(), to_string(r.estimate.status), job.segments.size(),
+                   job.detection_ms + r.estimation_ms);
+    }
+    if (settings.json) {
+      std::cout << to_json(job, r, settings).dump() << "\n";
+    } else {
+      print_summary(job, r, settings);
+    }
+    std::cout.flush();
+    if (!settings.overlay.empty()) write_overlay(overlay_path(settings.overlay, job.name, several), job, r);
+    if (!r.estimate.ok()) {
+      std::fprintf(stderr, "%s: %s: no estimate: %s\n", kProgram, job.name.c_str(), r.estimate.message.c_str());
+      if (exit_code == 0) exit_code = 1;
+    }
+    job.image.release();
+  }
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rotkit-legoland: a camera's rotation from the straight lines of one image of a Manhattan scene.\n"
+               "Without IMAGE and --segments it runs --demo. Exit codes: 0 estimate found, 1 no estimate,\n"
+               "2 bad usage or unreadable input."};
+  Settings settings;
+  double principal_distance = 0;
+  app.add_option("IMAGE", settings.images, "image file(s); several give JSON Lines with --json");
+  app.add_option("--segments", settings.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
+  app.add_option("--size", settings.size, "image size WxH, needed with --segments and no image");
+  auto* c_option = app.add_option("--principal-distance", principal_distance,
+                                  "principal distance in pixels (default: estimated from the vanishing points)");
+  app.add_option("--principal-point", settings.principal_point, "principal point X,Y in pixels (default: image centre)");
+  app.add_option("--method", settings.method, "grouping (default) or sphere");
+  app.add_flag("--json", settings.json, "print one JSON object per input");
+  app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
+  app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {
+      std::cout << app.help();
+      return 0;
+    }
+    std::fprintf(stderr, "%s: %s (see --help)\n", kProgram, e.what());
+    return 2;
+  }
+  try {
+    if (settings.method != "grouping" && settings.method != "sphere") {
+      throw UsageError("unknown method '" + settings.method + "': use grouping or sphere");
+    }
+    if (c_option->count() > 0) {
+      if (!std::isfinite(principal_distance) || !(principal_distance > 0)) {
+        throw UsageError("--principal-distance must be a positive finite number of pixels");
+      }
+      settings.principal_distance = principal_distance;
+    }
+    return run(settings);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+    return 2;
+  } catch (const rotkit::invalid_input& e) {
+    std::fprintf(stderr, "%s: invalid input: %s\n", kProgram, e.what());
+    return 2;
+  } catch (const cv::Exception& e) {
+    std::fprintf(stderr, "%s: OpenCV: %s\n", kProgram, e.msg.c_str());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "%s: out of memory\n", kProgram);
+    return 2;
+  }
+}

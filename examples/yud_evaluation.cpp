@@ -1,0 +1,240 @@
+// rotkit-yud-eval: both legoland methods on the York Urban Database (Denis,
+// Elder & Estrada, ECCV 2008), on (a) the hand-labelled segments and (b) LSD
+// segments of the images; prints a Markdown table. The dataset is read from
+// the path given (the layout of shared/datasets/yud-train: camera.txt,
+// index.csv, images/NAME.jpg, gt/NAME_R.txt, gt/NAME_segments.csv).
+//
+// Metrics: rotation error modulo the octahedral group; success within 2°, 5°
+// and 10°; AA@τ, the area under the recall curve of the per-axis
+// vanishing-direction errors up to τ, divided by τ (a failed image counts
+// 90° on every axis); mean estimation time per image after LSD.
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <rotkit/legoland.hpp>
+#include <rotkit/legoland/opencv.hpp>
+#include <rotkit/legoland/self_calibration.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace rotkit::legoland;
+constexpr double kDeg = 3.14159265358979323846 / 180;
+
+struct Image {
+  std::string name;
+  Eigen::Matrix3d truth;
+  std::vector<Segment> labelled;
+};
+
+[[noreturn]] void die(const std::string& why) {
+  std::cerr << "rotkit-yud-eval: " << why << "\n";
+  std::exit(2);
+}
+
+std::ifstream open(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) die("cannot read " + path);
+  return in;
+}
+
+InteriorOrientation read_camera(const std::string& root) {
+  std::ifstream in = open(root + "/camera.txt");
+  std::map<std::string, double> v;
+  std::string key;
+  double value;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    if (line.empty() || line[0] == '#') continue;
+    if (s >> key >> value) v[key] = value;
+  }
+  if (!v.count("f_px") || !v.count("ppx") || !v.count("ppy")) die("camera.txt lacks f_px, ppx or ppy");
+  return {Eigen::Vector2d(v["ppx"], v["ppy"]), v["f_px"]};
+}
+
+std::vector<Image> read_images(const std::string& root) {
+  std::vector<Image> images;
+  std::ifstream index = open(root + "/index.csv");
+  std::string line;
+  std::getline(index, line);  // header
+  while (std::getline(index, line)) {
+    std::istringstream s(line);
+    std::string idx, name;
+    std::getline(s, idx, ',');
+    std::getline(s, name, ',');
+    if (name.empty()) continue;
+    Image im;
+    im.name = name;
+    std::ifstream r = open(root + "/gt/" + name + "_R.txt");
+    std::string row;
+    int k = 0;
+    while (k < 3 && std::getline(r, row)) {
+      if (row.empty() || row[0] == '#') continue;
+      std::istringstream rs(row);
+      rs >> im.truth(k, 0) >> im.truth(k, 1) >> im.truth(k, 2);
+      ++k;
+    }
+    if (k != 3) die("bad rotation in gt/" + name + "_R.txt");
+    std::ifstream segs = open(root + "/gt/" + name + "_segments.csv");
+    std::getline(segs, row);  // header
+    while (std::getline(segs, row)) {
+      double x1, y1, x2, y2;
+      char c;
+      std::istringstream ss(row);
+      if (ss >> x1 >> c >> y1 >> c >> x2 >> c >> y2) im.labelled.push_back({{x1, y1}, {x2, y2}});
+    }
+    images.push_back(im);
+  }
+  if (images.empty()) die("no images in " + root + "/index.csv");
+  return images;
+}
+
+/// Per-axis errors (deg) of an estimate against the truth, after matching the
+/// estimate's columns to the truth's through the octahedral group.
+std::array<double, 3> axis_errors(const ManhattanEstimate& e, const Eigen::Matrix3d& truth) {
+  if (!e.ok()) return {{90.0, 90.0, 90.0}};
+  const auto& o = rotkit::FiniteGroup<double>::octahedral();
+  const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(truth).as_matrix());
+  const auto red = o.reduce(t.inverse() * e.rotation);  // t⁻¹ e g closest to I
+  const Eigen::Matrix3d aligned = (e.rotation * o.elements()[red.element]).as_matrix();
+  std::array<double, 3> err{};
+  for (int k = 0; k < 3; ++k) {
+    const double c = std::min(1.0, std::abs(aligned.col(k).dot(truth.col(k).normalized())));
+    err[std::size_t(k)] = std::acos(c) / kDeg;
+  }
+  return err;
+}
+
+double area_under_recall(std::vector<double> errors, double tau) {
+  std::sort(errors.begin(), errors.end());
+  // ∫₀^τ recall(e) de / τ with recall a step function
+  double area = 0, previous = 0;
+  const double n = double(errors.size());
+  for (std::size_t i = 0; i < errors.size() && errors[i] < tau; ++i) {
+    area += double(i) / n * (errors[i] - previous);
+    previous = errors[i];
+  }
+  const double below = double(std::count_if(errors.begin(), errors.end(), [&](double e) { return e < tau; }));
+  area += below / n * (tau - previous);
+  return area / tau;
+}
+
+struct Row {
+  std::string input, method;
+  std::vector<double> errors, axes;
+  double ms = 0;
+  std::vector<double> c_errors;
+  int c_iterations = 0;
+};
+
+void print_row(const Row& r) {
+  std::vector<double> e = r.errors;
+  std::sort(e.begin(), e.end());
+  const double n = double(e.size());
+  auto within = [&](double t) { return double(std::count_if(e.begin(), e.end(), [&](double x) { return x < t; })) / n; };
+  double mean = 0;
+  for (double x : e) mean += x / n;
+  const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
+  std::printf("| %s | %s | %.0f %% | %.0f %% | %.0f %% | %.2f° | %.2f° | %.2f | %.2f | %.2f | %.2f ms |\n", r.input.c_str(),
+              r.method.c_str(), 100 * within(2), 100 * within(5), 100 * within(10), median, mean,
+              area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), r.ms);
+  if (!r.c_errors.empty()) {
+    std::vector<double> a;
+    for (double x : r.c_errors) a.push_back(std::abs(x));
+    std::sort(a.begin(), a.end());
+    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %%, not estimated %zu, %.1f estimates/image |\n",
+                a[a.size() / 2], a[a.size() * 9 / 10], std::size_t(std::count(a.begin(), a.end(), 1000.0)),
+                double(r.c_iterations) / double(a.size()));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
+  std::string root;
+  double min_length = 30;
+  double sigma = -1, model_sigma = -1, threshold = -1;
+  std::string only;
+  double c_ratio = 0;
+  app.add_option("dataset", root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
+  app.add_option("--lsd-min-length", min_length, "minimum LSD segment length in pixels (default 30)");
+  app.add_option("--endpoint-sigma", sigma, "endpoint sigma of the noise model (default: the library's)");
+  app.add_option("--model-sigma-deg", model_sigma, "model-error floor of the noise model, degrees");
+  app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
+  app.add_option("--only", only, "labelled or lsd (default both)");
+  app.add_option("--self-calibrate", c_ratio,
+                 "estimate the principal distance, starting from this multiple of the image width");
+  CLI11_PARSE(app, argc, argv);
+
+  const InteriorOrientation io = read_camera(root);
+  const std::vector<Image> images = read_images(root);
+  GroupingOptions grouping;
+  SphereOptions sphere;
+  if (sigma > 0) grouping.refinement.endpoint_sigma = sphere.refinement.endpoint_sigma = sigma;
+  if (model_sigma >= 0) grouping.refinement.model_sigma_deg = sphere.refinement.model_sigma_deg = model_sigma;
+  if (threshold > 0) grouping.refinement.inlier_threshold = sphere.refinement.inlier_threshold = threshold;
+  LsdOptions lsd;
+  lsd.min_length = min_length;
+
+  std::vector<Row> rows;
+  double lsd_ms = 0, lsd_count = 0;
+  for (const std::string input : {"labelled", "lsd"}) {
+    if (!only.empty() && only != input) continue;
+    Row g{input, "grouping", {}, {}, 0, {}, 0}, s{input, "sphere", {}, {}, 0, {}, 0};
+    for (const Image& im : images) {
+      std::vector<Segment> segments = im.labelled;
+      if (std::string(input) == "lsd") {
+        const cv::Mat image = cv::imread(root + "/images/" + im.name + ".jpg", cv::IMREAD_GRAYSCALE);
+        if (image.empty()) die("cannot read images/" + im.name + ".jpg");
+        const auto t0 = std::chrono::steady_clock::now();
+        segments = detect_segments(image, lsd);
+        lsd_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        lsd_count += double(segments.size());
+      }
+      for (Row* row : {&g, &s}) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto run = [&](const std::vector<Segment>& s, const InteriorOrientation& i) {
+          return row == &g ? estimate_by_grouping(s, i, grouping) : estimate_by_sphere_clustering(s, i, sphere);
+        };
+        ManhattanEstimate e;
+        if (c_ratio > 0) {
+          InteriorOrientation guess{io.principal_point, c_ratio * 640};
+          PrincipalDistanceEstimate info;
+          e = estimate_with_principal_distance(segments, guess, run, info);
+          row->c_errors.push_back(info.estimated ? 100 * (info.value / io.principal_distance - 1) : 1000.0);
+          row->c_iterations += info.iterations;
+        } else {
+          e = run(segments, io);
+        }
+        row->ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+                   double(images.size());
+        const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
+        row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDeg : 90.0);
+        for (double a : axis_errors(e, im.truth)) row->axes.push_back(a);
+      }
+    }
+    rows.push_back(g);
+    rows.push_back(s);
+  }
+  std::printf("York Urban Database, %zu images (camera: f = %.1f px, principal point (%.1f, %.1f))\n\n", images.size(),
+              io.principal_distance, io.principal_point.x(), io.principal_point.y());
+  std::printf("| segments | method | within 2° | within 5° | within 10° | median | mean | AA@3° | AA@5° | AA@10° | time/image |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const Row& r : rows) print_row(r);
+  if (lsd_count > 0) {
+    std::printf("\nLSD (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times above).\n",
+                min_length, lsd_ms / double(images.size()), lsd_count / double(images.size()));
+  }
+  return 0;
+}
