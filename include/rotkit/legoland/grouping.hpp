@@ -326,12 +326,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
         refined.ok ? detail::evidence_cost(scoring, refined.r, model, options.refinement.inlier_prior) : 0.0;
     modes.push_back({std::move(refined), evidence});
   }
-  detail::Refined best = detail::combine_modes(modes, scoring, model);
-  if (scoring.size() < obs.size()) {
-    best = detail::refine(obs, best.r, model, options.refinement);
-    return detail::finish(best, obs, segments.size(), io);
-  }
-  return detail::finish(best, scoring, segments.size(), io);  // labels follow scoring's order
+  return detail::finish_search(modes, scoring, obs, model, options.refinement, segments.size(), io);
 }
 
 }  // namespace legoland

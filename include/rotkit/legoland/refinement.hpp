@@ -520,6 +520,20 @@ inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observ
   return e;
 }
 
+/// The estimate of a search whose candidates were refined and ranked on
+/// `scoring`, the longest segments (a subset of `obs`, or all of them): the
+/// combined modes and, when there are more segments, the winner refined
+/// again on all of them. Ranking on the longest keeps a flood of short
+/// clutter from outvoting the structure.
+inline ManhattanEstimate finish_search(const std::vector<Mode>& modes, const std::vector<Observation>& scoring,
+                                       const std::vector<Observation>& obs, const NoiseModel& model,
+                                       const RefinementOptions& options, std::size_t segment_count,
+                                       const InteriorOrientation& io) {
+  const Refined best = combine_modes(modes, scoring, model);
+  if (scoring.size() < obs.size()) return finish(refine(obs, best.r, model, options), obs, segment_count, io);
+  return finish(best, scoring, segment_count, io);  // labels go by each observation's index
+}
+
 /// An estimate without an answer.
 inline ManhattanEstimate no_estimate(Status status, const std::string& message, std::size_t segment_count) {
   ManhattanEstimate e;

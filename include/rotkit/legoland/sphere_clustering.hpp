@@ -49,8 +49,9 @@ struct SphereOptions {
   /// Step of the candidate directions d on the circle ⊥ n, in cell widths of
   /// the lines they produce (1: neighbouring lines about one cell apart).
   double sampling_step = 1.0;
-  /// Voters: at most this many of the longest segments (the cost of filling
-  /// grows with them; all segments take part in the refinement).
+  /// Voters: at most this many of the longest segments. The peaks are
+  /// refined and ranked on the voters, the winner then on all segments (the
+  /// cost of filling grows with the voters).
   int max_voters = 300;
   /// Peaks refined, the highest ones from starts_per_peak positions (1: the
   /// peak alone; up to 13: also nudged ±¾ and ±1½ cells along each axis);
@@ -173,9 +174,12 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
   const std::size_t voters = std::min<std::size_t>(order.size(), std::size_t(std::max(1, options.max_voters)));
+  std::vector<detail::Observation> scoring;  // the voters, longest first
+  scoring.reserve(voters);
   for (std::size_t v = 0; v < voters; ++v) {
+    scoring.push_back(obs[order[v]]);
     acc.begin_voter();
-    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, obs[order[v]].n, k, step, options.full_circle);
+    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, scoring.back().n, k, step, options.full_circle);
   }
   // Peaks are found on the smoothed values and placed by the raw votes.
   acc.smooth(options.smoothing_sigma);
@@ -200,14 +204,14 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
     for (int start = 0; start < starts; ++start) {
       Eigen::Vector3d u = peaks[rank].u;
       if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
-      detail::Refined refined = detail::refine(obs, Rotationd::from_cayley(u).as_matrix(), model, options.refinement);
+      detail::Refined refined =
+          detail::refine(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement);
       const double evidence =
-          refined.ok ? detail::evidence_cost(obs, refined.r, model, options.refinement.inlier_prior) : 0.0;
+          refined.ok ? detail::evidence_cost(scoring, refined.r, model, options.refinement.inlier_prior) : 0.0;
       modes.push_back({std::move(refined), evidence});
     }
   }
-  const detail::Refined best = detail::combine_modes(modes, obs, model);
-  return detail::finish(best, obs, segments.size(), io);
+  return detail::finish_search(modes, scoring, obs, model, options.refinement, segments.size(), io);
 }
 
 }  // namespace legoland
