@@ -19,6 +19,9 @@
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -119,10 +122,37 @@ void check_readable_file(const std::string& path, const std::string& what) {
   if (std::filesystem::file_size(path, ec) == 0) throw UsageError(what + " '" + path + "' is empty");
 }
 
+/// Sends stderr to /dev/null while it lives: the codecs under OpenCV
+/// (libpng, libjpeg) print their own complaints about a broken file, and
+/// the program's one-line reason should be the only one.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
 cv::Mat read_image(const std::string& path) {
   check_readable_file(path, "image");
   cv::Mat image;
   try {
+    const QuietStderr quiet;
     image = cv::imread(path, cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
     throw UsageError("image '" + path + "' cannot be decoded: " + e.msg);

@@ -11,7 +11,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <istream>
@@ -57,12 +56,13 @@ inline std::vector<std::string> split(const std::string& s) {
 }
 
 /// The number of a whole field, or false when the field is not one.
+/// Decimal only (strtod would also take hexadecimal); an underflow to a
+/// subnormal or zero is a number, an overflow comes back as ±inf.
 inline bool number(const std::string& field, double& value) {
-  if (field.empty()) return false;
-  errno = 0;
+  if (field.empty() || field.find_first_of("xX") != std::string::npos) return false;
   char* end = nullptr;
   value = std::strtod(field.c_str(), &end);
-  return end == field.c_str() + field.size() && errno != ERANGE;
+  return end == field.c_str() + field.size();
 }
 
 inline bool is_name(const std::string& field) {

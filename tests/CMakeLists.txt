@@ -35,6 +35,26 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_self_calibration.cpp
   LIBRARIES rotkit::legoland)
 
+# --- OpenCV: detection and overlays; the command line as users run it -------
+if(ROTKIT_HAVE_OPENCV)
+  set(opencv_test_sources legoland/test_opencv.cpp)
+  set(opencv_test_libraries rotkit::opencv)
+  if(TARGET rotkit-legoland)
+    find_package(nlohmann_json 3 REQUIRED)
+    list(APPEND opencv_test_sources cli/test_segments_file.cpp cli/test_cli.cpp)
+    list(APPEND opencv_test_libraries nlohmann_json::nlohmann_json)
+  endif()
+  rotkit_add_tests(rotkit_opencv_tests SOURCES ${opencv_test_sources} LIBRARIES ${opencv_test_libraries}
+    PROPERTIES TIMEOUT 300)
+  if(TARGET rotkit-legoland)
+    target_include_directories(rotkit_opencv_tests PRIVATE "${PROJECT_SOURCE_DIR}/examples")
+    target_compile_definitions(rotkit_opencv_tests PRIVATE
+      "ROTKIT_LEGOLAND_EXE=\"$<TARGET_FILE:rotkit-legoland>\""
+      "ROTKIT_CLI_SCRATCH=\"${CMAKE_CURRENT_BINARY_DIR}/cli_scratch\"")
+    add_dependencies(rotkit_opencv_tests rotkit-legoland)
+  endif()
+endif()
+
 # --- every public header compiles on its own ----------------------------------
 file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
   CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")

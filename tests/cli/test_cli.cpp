@@ -1,0 +1,393 @@
+// rotkit-legoland as users script it: exit codes, one-line reasons, the JSON
+// of DESIGN.md, and hostile input (issues #6 and #7). The program runs as a
+// child process; its stdout and stderr go to files in a scratch directory.
+
+#include <catch2/catch.hpp>
+
+#include <rotkit/groups.hpp>
+#include <rotkit/legoland/camera.hpp>
+#include <rotkit/rotation.hpp>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "demo_scene.hpp"
+#include "support/scene.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+struct Outcome {
+  int code = -1;  // exit status; -1 when the program died of a signal
+  std::string out, err;
+  long peak_rss_kb = 0;  // of the largest child so far (getrusage)
+  double seconds = 0;
+};
+
+std::string scratch(const std::string& name) {
+  static const std::filesystem::path dir = [] {
+    std::filesystem::path d = std::filesystem::path(ROTKIT_CLI_SCRATCH) / std::to_string(::getpid());
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return (dir / name).string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+Outcome run_cli(const std::string& args) {
+  static int counter = 0;
+  const std::string base = scratch("run" + std::to_string(++counter));
+  const std::string command = quoted(ROTKIT_LEGOLAND_EXE) + " " + args + " >" + quoted(base + ".out") + " 2>" +
+                              quoted(base + ".err") + " </dev/null";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = std::system(command.c_str());
+  Outcome o;
+  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (status != -1 && WIFEXITED(status)) o.code = WEXITSTATUS(status);
+  o.out = slurp(base + ".out");
+  o.err = slurp(base + ".err");
+  rusage usage{};
+  ::getrusage(RUSAGE_CHILDREN, &usage);
+  o.peak_rss_kb = usage.ru_maxrss;
+  return o;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+/// A usage error: exit 2 and exactly one line on stderr that contains `reason`.
+void require_usage_error(const Outcome& o, const std::string& reason) {
+  INFO("stderr: " << o.err << "stdout: " << o.out);
+  CHECK(o.code == 2);
+  CHECK(lines_of(o.err).size() == 1);
+  CHECK(o.err.find(reason) != std::string::npos);
+  CHECK(o.out.empty());
+}
+
+rotkit::Rotationd rotation_of(const json& j) {
+  Eigen::Matrix3d m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = j.at(r).at(c).get<double>();
+  return rotkit::Rotationd::from_matrix(m);
+}
+
+double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) {
+  return rotkit::FiniteGroup<double>::octahedral().distance(a, b) / kDeg;
+}
+
+std::string segments_text(const std::vector<rotkit::legoland::Segment>& segments, const std::string& eol = "\n") {
+  std::string text;
+  char buf[160];
+  for (const auto& s : segments) {
+    std::snprintf(buf, sizeof buf, "%.6f,%.6f,%.6f,%.6f", s.start.x(), s.start.y(), s.end.x(), s.end.y());
+    text += buf + eol;
+  }
+  return text;
+}
+
+std::string size_of(const rotkit_test::Scene&) { return "640x480"; }
+
+std::string camera_args(const rotkit_test::Scene& s, bool with_c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " --principal-point %.9f,%.9f", s.io.principal_point.x(), s.io.principal_point.y());
+  std::string args = buf;
+  if (with_c) {
+    std::snprintf(buf, sizeof buf, " --principal-distance %.9f", s.io.principal_distance);
+    args += buf;
+  }
+  return args;
+}
+
+/// A scene written as a segments file with the things real files have: a
+/// header line, comments, blank lines and Windows line endings.
+std::string write_scene(const rotkit_test::Scene& scene, const std::string& name) {
+  const std::string path = scratch(name);
+  write_file(path, "x1,y1,x2,y2\r\n# a synthetic legoland scene\r\n\r\n" + segments_text(scene.segments, "\r\n") +
+                       "# end\r\n");
+  return path;
+}
+
+rotkit_test::Scene scene_with_seed(std::uint64_t seed, int per_direction = 12, int background = 20) {
+  std::mt19937_64 rng(seed);
+  rotkit_test::SceneOptions options;
+  options.segments_per_direction = per_direction;
+  options.background_segments = background;
+  options.endpoint_sigma = 0.5;
+  return rotkit_test::make_scene(rng, options);
+}
+
+const std::string& demo_image() {
+  static const std::string path = [] {
+    const std::string p = scratch("demo.png");
+    REQUIRE(cv::imwrite(p, demo::render_demo_scene().image));
+    return p;
+  }();
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and exits 0", "[cli][demo]") {
+  const Outcome plain = run_cli("--demo");
+  INFO(plain.err);
+  REQUIRE(plain.code == 0);
+  CHECK(plain.out.find("error") != std::string::npos);
+  CHECK(plain.out.find("principal distance") != std::string::npos);
+
+  const Outcome no_arguments = run_cli("");
+  CHECK(no_arguments.code == 0);
+  CHECK(no_arguments.out.find("Demo") != std::string::npos);
+
+  const Outcome o = run_cli("--demo --json");
+  REQUIRE(o.code == 0);
+  const json j = json::parse(o.out);
+  CHECK(j.at("status") == "ok");
+  CHECK(j.at("method") == "grouping");
+  CHECK(j.at("error_deg").get<double>() < 1.0);
+  // The fields DESIGN.md names, with their shapes.
+  REQUIRE(j.at("rotation").size() == 3);
+  for (const auto& row : j.at("rotation")) CHECK(row.size() == 3);
+  const rotkit::Rotationd r = rotation_of(j.at("rotation"));
+  CHECK(error_deg(r, rotation_of(j.at("truth").at("rotation"))) == Approx(j.at("error_deg").get<double>()).margin(1e-9));
+  REQUIRE(j.at("vanishing_points").size() == 3);
+  for (const auto& p : j.at("vanishing_points")) CHECK(p.size() == 3);
+  CHECK(j.at("principal_point").size() == 2);
+  CHECK(j.at("principal_distance").get<double>() > 0);
+  CHECK(j.at("principal_distance_source") == "estimated");
+  CHECK(j.at("labels").size() == j.at("segments").size());
+  CHECK(j.at("segments").size() > 50);
+  for (const char* t : {"detection", "estimation", "total"}) CHECK(j.at("timings_ms").at(t).get<double>() >= 0);
+  const double c_truth = j.at("truth").at("principal_distance").get<double>();
+  CHECK(std::abs(j.at("principal_distance").get<double>() - c_truth) < 0.05 * c_truth);
+
+  const Outcome sphere = run_cli("--demo --json --method sphere");
+  REQUIRE(sphere.code == 0);
+  CHECK(json::parse(sphere.out).at("error_deg").get<double>() < 1.0);
+}
+
+TEST_CASE("a segments file with a header, comments and CRLF gives the scene's rotation", "[cli][segments]") {
+  for (const std::string method : {"grouping", "sphere"}) {
+    for (std::uint64_t seed : {11u, 12u, 13u}) {
+      const rotkit_test::Scene scene = scene_with_seed(seed);
+      const std::string file = write_scene(scene, "scene" + std::to_string(seed) + ".csv");
+      const Outcome o = run_cli("--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true) +
+                                " --method " + method + " --json");
+      INFO(method << " seed " << seed << ": " << o.err);
+      REQUIRE(o.code == 0);
+      const json j = json::parse(o.out);
+      CHECK(j.at("method") == method);
+      CHECK(j.at("principal_distance_source") == "given");
+      CHECK(j.at("principal_distance").get<double>() == Approx(scene.io.principal_distance).epsilon(1e-9));
+      CHECK(j.at("segment_counts").at("read").get<std::size_t>() == scene.segments.size());
+      CHECK(j.at("labels").size() == scene.segments.size());
+      CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.5);
+    }
+  }
+}
+
+TEST_CASE("without --principal-distance the principal distance is estimated and says so", "[cli][segments]") {
+  int estimated = 0;
+  for (std::uint64_t seed : {21u, 22u, 23u, 24u}) {
+    const rotkit_test::Scene scene = scene_with_seed(seed, 20, 10);
+    const std::string file = write_scene(scene, "uncalibrated" + std::to_string(seed) + ".csv");
+    const Outcome o = run_cli("--segments " + quoted(file) + " --size 640x480" + camera_args(scene, false) + " --json");
+    INFO("seed " << seed << ": " << o.err);
+    REQUIRE(o.code == 0);
+    const json j = json::parse(o.out);
+    const bool was_estimated = j.at("principal_distance_estimated").get<bool>();
+    CHECK(j.at("principal_distance_source") == (was_estimated ? "estimated" : "assumed"));
+    if (!was_estimated) continue;
+    ++estimated;
+    const double c = j.at("principal_distance").get<double>();
+    CHECK(std::abs(c - scene.io.principal_distance) < 0.05 * scene.io.principal_distance);
+    CHECK(j.at("principal_distance_sigma").get<double>() > 0);
+    CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 1.0);
+  }
+  CHECK(estimated >= 3);
+}
+
+TEST_CASE("on an image: the summary, the overlay of the image's size, and JSON Lines for several", "[cli][image]") {
+  const std::string image = demo_image();
+  const Outcome summary = run_cli(quoted(image));
+  INFO(summary.err);
+  REQUIRE(summary.code == 0);
+  for (const char* part : {"rotation", "vanishing point 1", "principal distance", "segments", "timings"}) {
+    CHECK(summary.out.find(part) != std::string::npos);
+  }
+
+  const std::string overlay = scratch("overlay.png");
+  const Outcome drawn = run_cli(quoted(image) + " --overlay " + quoted(overlay));
+  REQUIRE(drawn.code == 0);
+  const cv::Mat picture = cv::imread(overlay);
+  REQUIRE(!picture.empty());
+  CHECK(picture.cols == 640);
+  CHECK(picture.rows == 480);
+
+  const Outcome batch = run_cli(quoted(image) + " " + quoted(image) + " --json");
+  REQUIRE(batch.code == 0);
+  const std::vector<std::string> lines = lines_of(batch.out);
+  REQUIRE(lines.size() == 2);
+  for (const std::string& line : lines) CHECK(json::parse(line).at("status") == "ok");
+  CHECK(batch.err.find("[1/2]") != std::string::npos);
+  CHECK(batch.err.find("[2/2]") != std::string::npos);
+
+  // One unreadable image in a batch does not stop the others; it is reported
+  // in its own JSON line and makes the exit code 2.
+  const Outcome mixed = run_cli(quoted(image) + " " + quoted(scratch("absent.png")) + " --json");
+  CHECK(mixed.code == 2);
+  const std::vector<std::string> mixed_lines = lines_of(mixed.out);
+  REQUIRE(mixed_lines.size() == 2);
+  CHECK(json::parse(mixed_lines[0]).at("status") == "ok");
+  CHECK(json::parse(mixed_lines[1]).at("status") == "unreadable");
+  CHECK(mixed.err.find("does not exist") != std::string::npos);
+}
+
+TEST_CASE("unreadable images: exit 2 with a one-line reason", "[cli][hostile]") {
+  require_usage_error(run_cli(quoted(scratch("missing.png"))), "does not exist");
+  require_usage_error(run_cli(quoted(scratch(""))), "is a directory");
+
+  write_file(scratch("empty.png"), "");
+  require_usage_error(run_cli(quoted(scratch("empty.png"))), "is empty");
+
+  write_file(scratch("text.png"), "this is not a picture\n");
+  require_usage_error(run_cli(quoted(scratch("text.png"))), "is not an image");
+
+  // A PNG whose header says 0×0 pixels: a valid signature and IHDR chunk
+  // (CRC included), no image data.
+  const unsigned char zero_png[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                                    0, 0, 0, 0, 0, 0, 0, 0, 8, 2, 0, 0, 0, 0xb4, 0xe9, 0xeb, 0x45,
+                                    0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+  write_file(scratch("zero.png"), std::string(reinterpret_cast<const char*>(zero_png), sizeof zero_png));
+  // libpng's own complaint is kept off stderr: the reason is the one line.
+  require_usage_error(run_cli(quoted(scratch("zero.png"))), "is not an image OpenCV can read");
+}
+
+TEST_CASE("an image without lines: exit 1 with the status message", "[cli][hostile]") {
+  for (int side : {1, 64}) {
+    const std::string path = scratch("flat" + std::to_string(side) + ".png");
+    REQUIRE(cv::imwrite(path, cv::Mat(side, side, CV_8UC3, cv::Scalar(90, 120, 150))));
+    const Outcome o = run_cli(quoted(path) + " --json");
+    INFO(o.err);
+    CHECK(o.code == 1);
+    CHECK(lines_of(o.err).size() == 1);
+    CHECK(o.err.find("no estimate") != std::string::npos);
+    const json j = json::parse(o.out);
+    CHECK(j.at("status") != "ok");
+    CHECK(j.at("rotation").is_null());
+  }
+}
+
+TEST_CASE("malformed segments files: exit 2 naming the line", "[cli][hostile]") {
+  const auto check_file = [](const std::string& name, const std::string& text, const std::string& reason) {
+    write_file(scratch(name), text);
+    INFO(name);
+    require_usage_error(run_cli("--segments " + quoted(scratch(name)) + " --size 640x480"), reason);
+  };
+  check_file("bad_number.csv", "1,2,3,4\n# fine so far\n5,6,seven,8\n", "line 3: field 3 'seven' is not a number");
+  check_file("nan.csv", "1,2,3,4\nnan,2,3,4\n", "line 2: field 1 'nan' is not finite");
+  check_file("inf.csv", "1,2,3,4\n1,2,-inf,4\n", "line 2: field 3 '-inf' is not finite");
+  check_file("garbage.csv", "1,2,3,4\n10,20,30,40xyz\n", "line 2: field 4");
+  check_file("five.csv", "1,2,3,4,5\n", "line 1: expected 4 comma-separated numbers");
+  check_file("three.csv", "1,2,3\n", "line 1: expected 4");
+  check_file("huge.csv", "1,2,3,4\n1e300,2,3,4\n", "line 2: field 1 '1e300' is beyond");
+  check_file("comments.csv", "# nothing here\n\n   \n# at all\n", "holds no segments");
+  check_file("empty.csv", "", "is empty");
+  check_file("binary.csv", std::string("\x00\x01\x02\xff\xfe", 5), "line 1");
+  require_usage_error(run_cli("--segments " + quoted(scratch("absent.csv")) + " --size 640x480"), "does not exist");
+}
+
+TEST_CASE("bad arguments: exit 2 with a one-line reason", "[cli][hostile]") {
+  const rotkit_test::Scene scene = scene_with_seed(31);
+  const std::string file = write_scene(scene, "args.csv");
+  const std::string seg = "--segments " + quoted(file);
+  require_usage_error(run_cli(seg), "needs --size");
+  require_usage_error(run_cli(seg + " --size 20000x20000"), "larger than 16384");
+  require_usage_error(run_cli(seg + " --size abc"), "is not WxH");
+  require_usage_error(run_cli(seg + " --size 0x480"), "positive whole numbers");
+  require_usage_error(run_cli(seg + " --size 640.5x480"), "positive whole numbers");
+  require_usage_error(run_cli(seg + " --size 640x480 --principal-distance -5"), "--principal-distance");
+  require_usage_error(run_cli(seg + " --size 640x480 --principal-distance nan"), "--principal-distance");
+  require_usage_error(run_cli(seg + " --size 640x480 --principal-distance inf"), "--principal-distance");
+  require_usage_error(run_cli(seg + " --size 640x480 --principal-point 1"), "--principal-point");
+  require_usage_error(run_cli(seg + " --size 640x480 --method hough"), "unknown method 'hough'");
+  require_usage_error(run_cli(seg + " --size 640x480 --frobnicate"), "frobnicate");
+  require_usage_error(run_cli(quoted(demo_image()) + " " + seg + " --size 320x240"), "differs from the image's 640x480");
+}
+
+TEST_CASE("a million segments: the longest are kept, both methods finish in bounded memory", "[cli][hostile][large]") {
+  // The scene's segments are long; a million short ones (3–15 px) bury them.
+  // Keeping the longest up to the documented cap keeps the scene, so the
+  // answer is still right, and says what was dropped.
+  const rotkit_test::Scene scene = scene_with_seed(41);
+  const std::string path = scratch("million.csv");
+  {
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> x(0, 639), y(0, 479), len(3, 15), angle(0, 6.283185307179586);
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    const std::size_t n = 1000000;
+    std::size_t next_scene = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % (n / scene.segments.size()) == 0 && next_scene < scene.segments.size()) {
+        const auto& s = scene.segments[next_scene++];
+        std::fprintf(f, "%.4f,%.4f,%.4f,%.4f\n", s.start.x(), s.start.y(), s.end.x(), s.end.y());
+        continue;
+      }
+      const double x0 = x(rng), y0 = y(rng), l = len(rng), a = angle(rng);
+      std::fprintf(f, "%.3f,%.3f,%.3f,%.3f\n", x0, y0, x0 + l * std::cos(a), y0 + l * std::sin(a));
+    }
+    REQUIRE(next_scene == scene.segments.size());
+    std::fclose(f);
+  }
+  for (const std::string method : {"grouping", "sphere"}) {
+    const Outcome o = run_cli("--segments " + quoted(path) + " --size 640x480" + camera_args(scene, true) +
+                              " --method " + method + " --json");
+    INFO(method << ": " << o.err);
+    REQUIRE(o.code == 0);
+    const json j = json::parse(o.out);
+    CHECK(j.at("segment_counts").at("read").get<std::size_t>() == 1000000);
+    CHECK(j.at("segment_counts").at("used").get<std::size_t>() == 20000);
+    REQUIRE(j.at("notes").size() >= 1);
+    CHECK(j.at("notes").at(0).get<std::string>().find("kept the 20000 longest of 1000000") != std::string::npos);
+    CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.5);
+    // Bounded memory: the file is ~30 MB of text; the program holds only
+    // the kept segments. 400 MB leaves room for the sanitizers' overhead.
+    CHECK(o.peak_rss_kb < 400 * 1024);
+    WARN(method << ": " << o.seconds << " s, peak RSS of a child so far " << o.peak_rss_kb / 1024 << " MB");
+  }
+}
