@@ -234,3 +234,31 @@ TEST_CASE("Rodrigues and Cayley vectors of a 180 degree rotation throw", "[rotat
   const auto subnormal_w = rotkit::Rotationd::from_quaternion(1e-320, 0, 1, 0);
   CHECK_THROWS_WITH(subnormal_w.as_cayley(), Catch::Contains("too close to 180°"));
 }
+
+TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes", "[rotation][edge]") {
+  using R = rotkit::Rotationd;
+  const double pi = 3.14159265358979323846;
+  // Euler angles of 1e6 rad are the angles modulo 2π (1e6 is exact, so is
+  // the reduction inside sin and cos); the round trip returns the reduced ones.
+  const Eigen::Vector3d huge(1e6, -1e6, 2e6);
+  Eigen::Vector3d reduced;
+  for (int k = 0; k < 3; ++k) reduced(k) = std::remainder(huge(k), 2 * pi);
+  for (const char* seq : {"ZYX", "xyz", "ZXZ"}) {
+    const R r = R::from_euler(seq, huge);
+    CHECK_THAT(r, IsRotationNear(R::from_euler(seq, reduced), 1e-9));
+    CHECK_THAT(R::from_euler(seq, r.as_euler(seq)), IsRotationNear(r, 1e-14));
+  }
+  // Fuzz finding (fuzz_rotation, corpus regression-subnormal-axis): an axis
+  // of subnormal components came out 3.5e-9 off unit length, because
+  // Eigen's stableNorm scales by the reciprocal of the largest component,
+  // which overflows. Scaling by the component itself is exact enough.
+  const R sub = R::from_axis_angle(Eigen::Vector3d(5.80557015e-316, 1.7484707e-317, 0), 2.817009053697094e+209);
+  const Eigen::Matrix3d m = sub.as_matrix();
+  CHECK((m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-15);
+  CHECK_THAT(R::from_axis_angle(Eigen::Vector3d(4e-320, 3e-320, 0), 1.0),
+             IsRotationNear(R::from_axis_angle(Eigen::Vector3d(0.8, 0.6, 0), 1.0), 1e-12));
+  CHECK_THAT(R::from_axis_angle(Eigen::Vector3d(1e308, -1e308, 0), 0.5),
+             IsRotationNear(R::from_axis_angle(Eigen::Vector3d(1, -1, 0), 0.5), 1e-15));
+  CHECK(R::from_rotation_vector(Eigen::Vector3d(1e308, 1e308, 1e308)).as_matrix().allFinite());
+  CHECK(R::from_rotation_vector(Eigen::Vector3d(4e-320, 0, 0)).angle() == Approx(4e-320).epsilon(1e-3));
+}

@@ -174,7 +174,12 @@ S norm_robust(const Vector3<S>& v) {
     using std::sqrt;
     return sqrt(n2);
   }
-  return v.stableNorm();
+  // Scale by the largest component first (Eigen's stableNorm multiplies by
+  // its reciprocal, which overflows for subnormal vectors).
+  if (!v.allFinite()) return v.stableNorm();
+  const S largest = v.cwiseAbs().maxCoeff();
+  if (largest == S(0)) return S(0);
+  return largest * (v / largest).norm();
 }
 
 }  // namespace detail
