@@ -551,6 +551,46 @@ TEST_CASE("align_points covariance is consistent (NEES of the 7 parameters ~ 7)"
   CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(7.17, 0.5));
 }
 
+TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights of 1e300", "[estimators][points][edge]") {
+  // Fuzz finding (fuzz_estimators): sums of squares of coordinates near
+  // 1e184 overflowed and the covariance came back NaN beside a valid
+  // rotation; here |x|² underflows, which used to read as coincident
+  // points. The data are now scaled to unit size first.
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> g;
+  const auto r = random_rotation<double>(rng);
+  const double s = 1e150;
+  const Eigen::Vector3d t = 1e-50 * Eigen::Vector3d(1, 2, 3);
+  rotkit::Matrix3X<double> x(3, 8), y(3, 8);
+  for (int i = 0; i < 8; ++i) {
+    x.col(i) = 1e-200 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t;
+  }
+  const auto a = rotkit::align_points<double>(x, y, Eigen::VectorXd::Constant(8, 1e300));
+  CHECK_THAT(a.rotation, IsRotationNear(r, 1e-12));
+  CHECK(std::abs(a.scale / s - 1) < 1e-12);
+  CHECK((a.translation - t).norm() < 1e-12 * t.norm());
+  CHECK(a.covariance.allFinite());
+  CHECK(std::isfinite(a.rms));
+  // The same rotation from the same points in metres and in nanometres.
+  rotkit::Matrix3X<double> xm(3, 8), ym(3, 8);
+  for (int i = 0; i < 8; ++i) {
+    xm.col(i) = Eigen::Vector3d(g(rng), g(rng), g(rng));
+    ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + Eigen::Vector3d(g(rng), g(rng), g(rng)) * 1e-3;
+  }
+  const auto m = rotkit::align_points<double>(xm, ym, {}, false);
+  const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, false);
+  CHECK(m.rotation.angle_to(nm.rotation) < 1e-13);
+  CHECK(nm.rms == Approx(1e9 * m.rms).epsilon(1e-9));
+  CHECK(nm.covariance(0, 0) == Approx(m.covariance(0, 0)).epsilon(1e-9));
+  CHECK(nm.covariance(3, 3) == Approx(1e18 * m.covariance(3, 3)).epsilon(1e-9));
+  // A scale beyond the range of double is an error, not an inf.
+  CHECK_THROWS_WITH(rotkit::align_points<double>(1e-300 * xm, 1e300 * ym), Catch::Contains("floating-point range"));
+  // Weights whose sum overflows.
+  CHECK_THROWS_WITH(rotkit::align_points<double>(xm, ym, Eigen::VectorXd::Constant(8, 1e308)),
+                    Catch::Contains("overflows"));
+}
+
 TEST_CASE("align_points rejects collinear and too few points", "[estimators][points][errors]") {
   rotkit::Matrix3X<double> x(3, 4);
   x << 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3;

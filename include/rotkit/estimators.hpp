@@ -86,7 +86,7 @@ Rotation<S> orthonormalize(const Matrix3<S>& a) {
 /// sigma_angle: estimated standard deviation (rad) of the total rotation
 /// angle of one unit-weight rotation about the mean, √(E θ²) (per axis it is
 /// sigma_angle/√3), with redundancy I − 1 (PAPER.md erratum 3). NaN when it
-/// cannot be estimated (a single rotation).
+/// cannot be estimated (fewer than two rotations with positive weight).
 template <typename S>
 struct RotationMean {
   Rotation<S> mean;
@@ -120,6 +120,7 @@ VectorX<S> checked_weights(const VectorX<S>& weights, Eigen::Index n, const char
     total += w;
   }
   if (!(total > S(0))) fail(where, "the weights sum to zero");
+  if (!std::isfinite(total)) fail(where, "the weights' sum overflows; scale them down (only their ratios matter)");
   return weights;
 }
 
@@ -663,19 +664,13 @@ struct PointAlignment {
 /// by the variance factor Σ w |r|² / (3 I − 7) (3 I − 6 without scale). Needs
 /// three non-collinear points. Throws for mismatched sizes, non-finite
 /// points, bad weights and collinear or coincident points.
+namespace detail {
+
+/// align_points on data of moderate size (the caller scales it).
 template <typename S>
-PointAlignment<S> align_points(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& weights = VectorX<S>(),
-                               bool with_scale = true) {
+PointAlignment<S> align_points_scaled(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& w,
+                                      bool with_scale, const char* where) {
   using std::sqrt;
-  const char* where = "align_points";
-  if (x.cols() != y.cols()) {
-    std::ostringstream out;
-    out << "x has " << x.cols() << " points and y has " << y.cols();
-    detail::fail(where, out.str());
-  }
-  detail::require_finite(x, where, "x");
-  detail::require_finite(y, where, "y");
-  const VectorX<S> w = detail::checked_weights(weights, x.cols(), where);
   const Eigen::Index used = detail::count_positive(w);
   if (used < 3) detail::fail(where, "need at least three points with positive weight");
   const S total = w.sum();
@@ -728,6 +723,45 @@ PointAlignment<S> align_points(const Matrix3X<S>& x, const Matrix3X<S>& y, const
   result.covariance.topLeftCorner(params, params) =
       (ssr / redundancy) * nn.ldlt().solve(MatrixXS::Identity(params, params));
   return result;
+}
+
+}  // namespace detail
+
+template <typename S>
+PointAlignment<S> align_points(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& weights = VectorX<S>(),
+                               bool with_scale = true) {
+  const char* where = "align_points";
+  if (x.cols() != y.cols()) {
+    std::ostringstream out;
+    out << "x has " << x.cols() << " points and y has " << y.cols();
+    detail::fail(where, out.str());
+  }
+  detail::require_finite(x, where, "x");
+  detail::require_finite(y, where, "y");
+  const VectorX<S> w = detail::checked_weights(weights, x.cols(), where);
+  // Solve for x/a and y/b, each of largest coordinate 1, so that no sum of
+  // squares over- or underflows whatever the units: y = s R x + t becomes
+  // y/b = (s a/b) R (x/a) + t/b. Without a scale both use max(a, b).
+  S a = x.cwiseAbs().maxCoeff(), b = y.cwiseAbs().maxCoeff();
+  if (x.cols() == 0 || !(a > S(0)) || !(b > S(0))) {
+    detail::fail(where, "the points are collinear (or coincide): the rotation is not determined");
+  }
+  if (!with_scale) a = b = std::max(a, b);
+  PointAlignment<S> r = detail::align_points_scaled<S>(x / a, y / b, w, with_scale, where);
+  const S ratio = b / a;
+  r.scale *= ratio;
+  if (!std::isfinite(r.scale) || !(r.scale > S(0))) {
+    detail::fail(where, "the scale between the two point sets is beyond the floating-point range");
+  }
+  r.translation *= b;
+  r.rms *= b;
+  Eigen::Matrix<S, 7, 1> units;
+  units << S(1), S(1), S(1), b, b, b, ratio;
+  r.covariance = units.asDiagonal() * r.covariance * units.asDiagonal();
+  if (!r.translation.allFinite() || !std::isfinite(r.rms) || !r.covariance.allFinite()) {
+    detail::fail(where, "the translation or its covariance is beyond the floating-point range");
+  }
+  return r;
 }
 
 }  // namespace rotkit
