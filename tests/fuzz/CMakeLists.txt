@@ -1,0 +1,21 @@
+# libFuzzer targets (clang only): cmake -DCMAKE_CXX_COMPILER=clang++
+# -DROTKIT_BUILD_FUZZERS=ON, then run_fuzzers.sh (tools/dev.sh fuzz does both).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "ROTKIT_BUILD_FUZZERS needs clang (libFuzzer); configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+
+set(ROTKIT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+
+function(rotkit_add_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE rotkit::legoland)
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}/examples")
+  rotkit_project_target(${name})
+  target_compile_options(${name} PRIVATE ${ROTKIT_FUZZ_FLAGS})
+  target_link_options(${name} PRIVATE ${ROTKIT_FUZZ_FLAGS})
+endfunction()
+
+rotkit_add_fuzzer(fuzz_segments_file)
+rotkit_add_fuzzer(fuzz_rotation)
+rotkit_add_fuzzer(fuzz_estimators)
+rotkit_add_fuzzer(fuzz_legoland)
