@@ -1,11 +1,21 @@
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
 
+option(ROTKIT_BUILD_HEADER_TESTS "Compile each public header on its own (a test of the build)" ON)
+
+# Catch2's main, compiled once (it is the heaviest TU of all) and linked into
+# every test executable.
+add_library(rotkit_catch_main OBJECT support/catch_main.cpp)
+target_include_directories(rotkit_catch_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rotkit_catch_main PUBLIC Catch2::Catch2)
+rotkit_project_target(rotkit_catch_main)
+
 # rotkit_add_tests(<executable> SOURCES ... LIBRARIES ...): one Catch2 main per
 # executable, CTest registration through catch_discover_tests.
 function(rotkit_add_tests name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
-  add_executable(${name} support/catch_main.cpp ${ARG_SOURCES})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE rotkit_catch_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE Catch2::Catch2 ${ARG_LIBRARIES})
   rotkit_project_target(${name})
@@ -56,29 +66,31 @@ if(ROTKIT_HAVE_OPENCV)
 endif()
 
 # --- every public header compiles on its own ----------------------------------
-file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
-  CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")
-set(header_tus)
-set(header_count 0)
-foreach(header IN LISTS ROTKIT_PUBLIC_HEADERS)
-  if(header MATCHES "/detail/")
-    continue()  # internals need not stand alone for users
+if(ROTKIT_BUILD_HEADER_TESTS)
+  file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
+    CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")
+  set(header_tus)
+  set(header_count 0)
+  foreach(header IN LISTS ROTKIT_PUBLIC_HEADERS)
+    if(header MATCHES "/detail/")
+      continue()  # internals need not stand alone for users
+    endif()
+    if(header STREQUAL "rotkit/legoland/opencv.hpp" AND NOT ROTKIT_HAVE_OPENCV)
+      continue()
+    endif()
+    string(MAKE_C_IDENTIFIER "${header}" stem)
+    set(ROTKIT_HEADER "${header}")
+    configure_file(headers/header_tu.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp" @ONLY)
+    list(APPEND header_tus "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp")
+    math(EXPR header_count "${header_count} + 1")
+  endforeach()
+  set(header_libs rotkit::legoland)
+  if(ROTKIT_HAVE_OPENCV)
+    list(APPEND header_libs rotkit::opencv)
   endif()
-  if(header STREQUAL "rotkit/legoland/opencv.hpp" AND NOT ROTKIT_HAVE_OPENCV)
-    continue()
-  endif()
-  string(MAKE_C_IDENTIFIER "${header}" stem)
-  set(ROTKIT_HEADER "${header}")
-  configure_file(headers/header_tu.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp" @ONLY)
-  list(APPEND header_tus "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp")
-  math(EXPR header_count "${header_count} + 1")
-endforeach()
-set(header_libs rotkit::legoland)
-if(ROTKIT_HAVE_OPENCV)
-  list(APPEND header_libs rotkit::opencv)
+  rotkit_add_tests(rotkit_header_tests SOURCES headers/test_headers.cpp ${header_tus} LIBRARIES ${header_libs})
+  target_compile_definitions(rotkit_header_tests PRIVATE ROTKIT_PUBLIC_HEADER_COUNT=${header_count})
 endif()
-rotkit_add_tests(rotkit_header_tests SOURCES headers/test_headers.cpp ${header_tus} LIBRARIES ${header_libs})
-target_compile_definitions(rotkit_header_tests PRIVATE ROTKIT_PUBLIC_HEADER_COUNT=${header_count})
 
 # --- packaging: a consumer against the installed tree and via add_subdirectory
 set(pkg "${CMAKE_CURRENT_BINARY_DIR}/packaging")

@@ -58,8 +58,12 @@ case "$cmd" in
     ;;
   sanitize)
     need "${base_packages[@]}"
+    # -O1 -g1: half the compile time of -O2 -g, line tables for the reports.
+    # What only tests the build (each header alone) or is not run by the
+    # tests (benchmarks, the YUD evaluation) was built in `test`.
     configure "$root/build/sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROTKIT_SANITIZE=ON \
-      -DROTKIT_BUILD_BENCHMARKS=OFF
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DROTKIT_BUILD_BENCHMARKS=OFF \
+      -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
     cmake --build "$root/build/sanitize" -j "$jobs"
     # The packaging tests build consumers without sanitizers; they ran in `test`.
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

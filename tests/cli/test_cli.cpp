@@ -34,6 +34,11 @@ using nlohmann::json;
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kPeakRssBoundMb = 768;
+#else
+constexpr long kPeakRssBoundMb = 200;
+#endif
 
 struct Outcome {
   int code = -1;  // exit status; -1 when the program died of a signal
@@ -386,8 +391,9 @@ TEST_CASE("a million segments: the longest are kept, both methods finish in boun
     CHECK(j.at("notes").at(0).get<std::string>().find("kept the 20000 longest of 1000000") != std::string::npos);
     CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.5);
     // Bounded memory: the file is ~30 MB of text; the program holds only
-    // the kept segments. 400 MB leaves room for the sanitizers' overhead.
-    CHECK(o.peak_rss_kb < 400 * 1024);
+    // the kept segments (~70 MB peak measured). Under AddressSanitizer the
+    // quarantine of freed blocks (256 MB by default) comes on top.
+    CHECK(o.peak_rss_kb < kPeakRssBoundMb * 1024);
     WARN(method << ": " << o.seconds << " s, peak RSS of a child so far " << o.peak_rss_kb / 1024 << " MB");
   }
 }
