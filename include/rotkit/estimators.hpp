@@ -599,16 +599,16 @@ Alignment<S> align_directions(const Matrix3X<S>& x, const Matrix3X<S>& y, const 
 /// The shortest-arc rotation taking direction a to direction b (any non-zero
 /// lengths), exact to a few ulps at every angle: |R a − b| ≤ 1e-15 also within
 /// 1e-12 of a half turn, where Eigen's FromTwoVectors (which goes through
-/// 1 + a·b) has a √ε floor. With s = |a × b| = sin θ and c = a·b = cos θ of the
-/// unit vectors, the half-angle cosine and sine come from
-/// (1 ± c)/2 = s²/(2(1 ∓ c)), choosing the side without cancellation; the
-/// axis N(a × b) is re-orthogonalised against a, because near θ = π its
-/// rounding along a is what would move R a (its error within the plane ⊥ a
-/// is damped by sin θ). Exactly antiparallel vectors give the half turn
-/// about the axis ⊥ a built from a's smallest coordinate.
+/// 1 + a·b) has a √ε floor. Of the unit vectors, with c = a·b = cos θ and
+/// a × b = sin θ n, the quaternion is ∝ (1 + c, a × b) (half-angle formulas).
+/// For c < 0, 1 + c cancels; multiplied by 1 − c it is
+/// (sin²θ, (1 − c) a × b), since 1 − c² = |a × b|², and no digit is lost. Near
+/// θ = π the rounding of a × b along a is what would move R a (its error
+/// within the plane ⊥ a is damped by sin θ), so that component is removed.
+/// Exactly antiparallel vectors give the half turn about the axis ⊥ a built
+/// from a's smallest coordinate.
 template <typename S>
 Rotation<S> rotation_between(const Vector3<S>& a_in, const Vector3<S>& b_in) {
-  using std::sqrt;
   const char* where = "rotation_between";
   auto unit = [&](const Vector3<S>& v, const char* name) -> Vector3<S> {
     detail::require_finite(v, where, name);
@@ -617,27 +617,23 @@ Rotation<S> rotation_between(const Vector3<S>& a_in, const Vector3<S>& b_in) {
     return v / n;
   };
   const Vector3<S> a = unit(a_in, "a"), b = unit(b_in, "b");
-  const Vector3<S> cross = a.cross(b);
-  const S s = cross.norm();  // sin θ
-  const S c = a.dot(b);      // cos θ
-  if (s == S(0)) {
+  Vector3<S> v = a.cross(b);  // sin θ n
+  const S c = a.dot(b);       // cos θ
+  const S sin_squared = v.squaredNorm();
+  if (sin_squared == S(0)) {
     if (c > S(0)) return Rotation<S>::identity();
     Eigen::Index k;  // exactly antiparallel: a half turn about any axis ⊥ a
     a.cwiseAbs().minCoeff(&k);
     const Vector3<S> axis = a.cross(Vector3<S>::Unit(k)).normalized();
     return Rotation<S>::from_quaternion(S(0), axis.x(), axis.y(), axis.z());
   }
-  S half_cos, half_sin;
+  S w = S(1) + c;
   if (c < S(0)) {
-    half_sin = sqrt((S(1) - c) / S(2));
-    half_cos = s / sqrt(S(2) * (S(1) - c));
-  } else {
-    half_cos = sqrt((S(1) + c) / S(2));
-    half_sin = s / sqrt(S(2) * (S(1) + c));
+    w = sin_squared;
+    v *= S(1) - c;
+    v -= v.dot(a) * a;
   }
-  Vector3<S> axis = cross / s;
-  axis = (axis - axis.dot(a) * a).normalized();
-  return Rotation<S>::from_quaternion(half_cos, half_sin * axis.x(), half_sin * axis.y(), half_sin * axis.z());
+  return Rotation<S>::from_quaternion(w, v.x(), v.y(), v.z());
 }
 
 // ---------------------------------------------------------------------------
