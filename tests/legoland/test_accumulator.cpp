@@ -12,6 +12,7 @@
 #include <tuple>
 
 #include "support/catch.hpp"
+#include "support/draws.hpp"
 #include "support/matchers.hpp"
 
 using rotkit::legoland::GnomonicAccumulator;
@@ -80,7 +81,7 @@ TEST_CASE("cells and u map both ways", "[legoland][accumulator]") {
   std::mt19937_64 rng(41);
   std::uniform_real_distribution<double> u(-0.44, 0.44);
   for (int n = 0; n < 10000; ++n) {
-    const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d p = rotkit_test::draw<3>(u, rng);
     const Eigen::Vector3i c = acc.cell_of(p);
     REQUIRE(acc.inside(c));
     CHECK((acc.centre_of(c) - p).cwiseAbs().maxCoeff() <= 0.5 * acc.cell_size() + 1e-15);
@@ -96,7 +97,7 @@ TEST_CASE("a segment votes in exactly the cells it passes through", "[legoland][
   int compared = 0;
   for (int n = 0; n < 300; ++n) {
     GnomonicAccumulator acc(16, 1);
-    const Eigen::Vector3d u0(u(rng), u(rng), u(rng)), u1(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d u0 = rotkit_test::draw<3>(u, rng), u1 = rotkit_test::draw<3>(u, rng);
     const int visited = acc.add_segment(u0, u1);
     bool ambiguous = false;
     const CellSet want = reference_cells(acc, u0, u1, ambiguous);
@@ -164,7 +165,7 @@ TEST_CASE("peaks: highest first, separated, inside the central cell, refined wit
   auto cluster = [&](const Eigen::Vector3d& at, int voters) {
     for (int v = 0; v < voters; ++v) {
       acc.begin_voter();
-      const Eigen::Vector3d p = at + Eigen::Vector3d(g(rng), g(rng), g(rng));
+      const Eigen::Vector3d p = at + rotkit_test::draw<3>(g, rng);
       for (int axis = 0; axis < 3; ++axis) acc.add_line(p, Eigen::Vector3d::Unit(axis));
     }
   };
@@ -196,6 +197,26 @@ TEST_CASE("a single voxel peak is placed within its cell", "[legoland][accumulat
   REQUIRE(peaks.size() == 1);
   CHECK(peaks[0].cell == acc.cell_of(a));
   CHECK((peaks[0].u - a).cwiseAbs().maxCoeff() <= 0.5 * acc.cell_size());
+}
+
+TEST_CASE("a plateau of equal votes is placed at its centre, not its first cell", "[legoland][accumulator]") {
+  // Noise-free surfaces give every cell near their meeting point all the
+  // votes; the peak is the middle of that plateau.
+  GnomonicAccumulator acc(48, 2);
+  const Eigen::Vector3d a(0.1012, -0.0531, 0.2007);
+  const Eigen::Vector3d start = acc.centre_of(acc.cell_of(a) - Eigen::Vector3i(2, 0, 0));
+  const Eigen::Vector3d end = acc.centre_of(acc.cell_of(a) + Eigen::Vector3i(2, 0, 0));
+  for (int v = 0; v < 7; ++v) {
+    acc.begin_voter();
+    CHECK(acc.add_segment(start, end) == 5);  // five cells along x, every voter in each
+  }
+  const auto peaks = acc.peaks(1, 3, 1.0f);
+  REQUIRE(peaks.size() == 1);
+  const Eigen::Vector3d middle = acc.centre_of(acc.cell_of(a));
+  CHECK((peaks[0].u - middle).cwiseAbs().maxCoeff() < 1e-12);
+  const auto near = acc.maximum_near(acc.cell_of(start), 1);
+  CHECK((near.u - middle).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(near.value == 7.0f);
 }
 
 TEST_CASE("the accumulator rejects bad sizes", "[legoland][accumulator][errors]") {

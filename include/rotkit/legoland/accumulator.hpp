@@ -187,16 +187,7 @@ class GnomonicAccumulator {
       }
     }
     if (best_value < 0) return {centre_of(cell), 0.0f, cell};
-    Eigen::Vector3d u = centre_of(best);
-    for (int axis = 0; axis < 3; ++axis) {
-      Eigen::Vector3i lo = best, hi = best;
-      lo(axis) -= 1;
-      hi(axis) += 1;
-      const double a = raw_vote(lo), b = best_value, d = raw_vote(hi);
-      const double curvature = a - 2 * b + d;
-      if (curvature < 0) u(axis) += std::clamp(0.5 * (a - d) / curvature, -0.5, 0.5) * h_;
-    }
-    return {u, best_value, best};
+    return {place(best, [this](std::size_t i) { return store_[i].votes; }), best_value, best};
   }
 
   /// Up to `count` peaks, highest first: cells inside the central cell that
@@ -232,7 +223,7 @@ class GnomonicAccumulator {
           const Eigen::Vector3i c(x, y, z);
           const Eigen::Vector3d centre = centre_of(c);
           if (!in_central_cell(centre, slack)) continue;
-          candidates.push_back({refine(c), v, c});
+          candidates.push_back({place(c, [&values](std::size_t i) { return values[i]; }), v, c});
         }
       }
     }
@@ -259,16 +250,52 @@ class GnomonicAccumulator {
     return (std::size_t(z) * std::size_t(side_) + std::size_t(y)) * std::size_t(side_) + std::size_t(x);
   }
 
-  Eigen::Vector3d refine(const Eigen::Vector3i& c) const {
+  /// The position of a maximum at cell c of the values value(index). A
+  /// plateau (neighbours of exactly the same value, as the raw votes of
+  /// noise-free data have: every cell near the point where the surfaces meet
+  /// gets every vote) is placed at the centroid of its cells within
+  /// kPlateauRadius, the point the surfaces bound; taking its first cell
+  /// instead was up to two cells off. A strict maximum is refined by a
+  /// parabola through its neighbours along each axis.
+  template <typename Value>
+  Eigen::Vector3d place(const Eigen::Vector3i& c, const Value& value) const {
+    constexpr int kPlateauRadius = 4;
+    constexpr int kBox = 2 * kPlateauRadius + 1;
+    const float v = value(index(c.x(), c.y(), c.z()));
+    // the plateau: cells of value v connected to c (26-neighbourhood)
+    std::vector<Eigen::Vector3i> plateau{c};
+    std::vector<bool> seen(std::size_t(kBox * kBox * kBox), false);
+    auto slot = [&](const Eigen::Vector3i& q) {
+      const Eigen::Vector3i r = q - c + Eigen::Vector3i::Constant(kPlateauRadius);
+      return std::size_t((r.z() * kBox + r.y()) * kBox + r.x());
+    };
+    seen[slot(c)] = true;
+    for (std::size_t next = 0; next < plateau.size(); ++next) {
+      const Eigen::Vector3i p = plateau[next];
+      for (int dz = -1; dz <= 1; ++dz) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const Eigen::Vector3i q = p + Eigen::Vector3i(dx, dy, dz);
+            if ((q - c).cwiseAbs().maxCoeff() > kPlateauRadius || !inside(q) || seen[slot(q)]) continue;
+            seen[slot(q)] = true;
+            if (value(index(q.x(), q.y(), q.z())) == v) plateau.push_back(q);
+          }
+        }
+      }
+    }
+    if (plateau.size() > 1) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const Eigen::Vector3i& p : plateau) sum += centre_of(p);
+      return sum / double(plateau.size());
+    }
     Eigen::Vector3d u = centre_of(c);
     for (int axis = 0; axis < 3; ++axis) {
       Eigen::Vector3i lo = c, hi = c;
       lo(axis) -= 1;
       hi(axis) += 1;
-      const std::vector<float>& values = grid();
-      const double a = values[index(lo.x(), lo.y(), lo.z())], b = values[index(c.x(), c.y(), c.z())],
-                   d = values[index(hi.x(), hi.y(), hi.z())];
-      const double curvature = a - 2 * b + d;
+      if (!inside(lo) || !inside(hi)) continue;
+      const double a = value(index(lo.x(), lo.y(), lo.z())), d = value(index(hi.x(), hi.y(), hi.z()));
+      const double curvature = a - 2 * double(v) + d;
       if (curvature < 0) u(axis) += std::clamp(0.5 * (a - d) / curvature, -0.5, 0.5) * h_;
     }
     return u;

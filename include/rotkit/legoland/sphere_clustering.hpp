@@ -144,6 +144,39 @@ inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d
   }
 }
 
+/// The `count` longest observations, longest first (stable for equal lengths).
+inline std::vector<Observation> longest(const std::vector<Observation>& obs, int count) {
+  std::vector<std::size_t> order(obs.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
+  const std::size_t kept = std::min<std::size_t>(order.size(), std::size_t(std::max(1, count)));
+  std::vector<Observation> out;
+  out.reserve(kept);
+  for (std::size_t v = 0; v < kept; ++v) out.push_back(obs[order[v]]);
+  return out;
+}
+
+/// 4.3 before the refinement: each voter draws its three surfaces into the
+/// (empty) accumulator, the votes are smoothed, and the peaks are found on
+/// the smoothed values and placed by the raw votes (maximum_near).
+inline std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumulator& acc,
+                                                                   const std::vector<Observation>& voters,
+                                                                   const SphereOptions& options) {
+  // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
+  // central cell reaches |u|² = 0.37.
+  const double step = options.sampling_step * acc.cell_size() * 2 / 1.37;
+  for (const Observation& o : voters) {
+    acc.begin_voter();
+    for (int k = 0; k < 3; ++k) draw_segment_surface(acc, o.n, k, step, options.full_circle);
+  }
+  acc.smooth(options.smoothing_sigma);
+  std::vector<GnomonicAccumulator::Peak> peaks =
+      acc.peaks(options.peaks, options.peak_separation, float(options.min_peak_votes));
+  for (auto& p : peaks) p.u = acc.maximum_near(p.cell, options.placement_radius).u;
+  return peaks;
+}
+
 }  // namespace detail
 
 /// The camera rotation from straight segments by clustering on the 3-sphere
@@ -166,26 +199,8 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
                                segments.size());
   }
   GnomonicAccumulator acc(options.grid, options.margin);
-  // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
-  // central cell reaches |u|² = 0.37.
-  const double step = options.sampling_step * acc.cell_size() * 2 / 1.37;
-  std::vector<std::size_t> order(obs.size());
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
-  const std::size_t voters = std::min<std::size_t>(order.size(), std::size_t(std::max(1, options.max_voters)));
-  std::vector<detail::Observation> scoring;  // the voters, longest first
-  scoring.reserve(voters);
-  for (std::size_t v = 0; v < voters; ++v) {
-    scoring.push_back(obs[order[v]]);
-    acc.begin_voter();
-    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, scoring.back().n, k, step, options.full_circle);
-  }
-  // Peaks are found on the smoothed values and placed by the raw votes.
-  acc.smooth(options.smoothing_sigma);
-  std::vector<GnomonicAccumulator::Peak> peaks = acc.peaks(options.peaks, options.peak_separation,
-                                                            float(options.min_peak_votes));
-  for (auto& p : peaks) p.u = acc.maximum_near(p.cell, options.placement_radius).u;
+  std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
+  const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
   if (peaks.empty()) {
     return detail::no_estimate(Status::no_pronounced_peak,
                                "the accumulator has no peak of at least " + std::to_string(options.min_peak_votes) +
