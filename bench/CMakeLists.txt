@@ -6,10 +6,10 @@ function(rotkit_add_benchmark name)
   cmake_parse_arguments(ARG "" "" "LIBRARIES" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARG_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # seeded draws, the scene generator
   rotkit_project_target(${name})
 endfunction()
 
 rotkit_add_benchmark(bench_representations LIBRARIES rotkit::rotkit)
 rotkit_add_benchmark(bench_estimators LIBRARIES rotkit::rotkit)
 rotkit_add_benchmark(bench_legoland LIBRARIES rotkit::legoland)
-target_include_directories(bench_legoland PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # the scene generator

@@ -119,14 +119,18 @@ inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint6
     }
     cv::fillConvexPoly(image, points, p.colour, cv::LINE_AA, 4);
   }
-  // clutter: trees and bushes (ellipses), a few wires (slanted lines)
+  // clutter: trees and bushes (ellipses), a few wires (slanted lines). One
+  // draw per statement: the evaluation order of call arguments differs
+  // between compilers, and the picture must not.
   for (int n = 0; n < 12; ++n) {
-    const cv::Point centre(int(u(rng) * width), int(height * (0.55 + 0.4 * u(rng))));
-    cv::ellipse(image, centre, cv::Size(8 + int(20 * u(rng)), 10 + int(25 * u(rng))), 0, 0, 360,
-                cv::Scalar(40, 90 + 60 * u(rng), 40), cv::FILLED, cv::LINE_AA);
+    const double x = u(rng), y = u(rng), rx = u(rng), ry = u(rng), green = u(rng);
+    cv::ellipse(image, cv::Point(int(x * width), int(height * (0.55 + 0.4 * y))),
+                cv::Size(8 + int(20 * rx), 10 + int(25 * ry)), 0, 0, 360, cv::Scalar(40, 90 + 60 * green, 40),
+                cv::FILLED, cv::LINE_AA);
   }
   for (int n = 0; n < 3; ++n) {
-    cv::line(image, cv::Point(0, int(height * 0.1 * u(rng))), cv::Point(width, int(height * 0.3 * u(rng))),
+    const double left = u(rng), right = u(rng);
+    cv::line(image, cv::Point(0, int(height * 0.1 * left)), cv::Point(width, int(height * 0.3 * right)),
              cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
   }
   // sensor noise

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "support/catch.hpp"
+#include "support/draws.hpp"
 #include "support/matchers.hpp"
 #include "support/reference.hpp"
 
@@ -34,14 +35,14 @@ Rotation<S> random_rotation(std::mt19937_64& rng) {
 template <typename S>
 Rotation<S> random_small(std::mt19937_64& rng, double sigma_axis) {
   std::normal_distribution<double> g(0, sigma_axis);
-  return Rotation<S>::from_rotation_vector(Eigen::Matrix<S, 3, 1>(S(g(rng)), S(g(rng)), S(g(rng))));
+  return Rotation<S>::from_rotation_vector(rotkit_test::draw<3, S>(g, rng));
 }
 
 template <typename S>
 rotkit::Matrix3X<S> random_directions(std::mt19937_64& rng, int n) {
   std::normal_distribution<double> g;
   rotkit::Matrix3X<S> x(3, n);
-  for (int i = 0; i < n; ++i) x.col(i) = Eigen::Matrix<S, 3, 1>(S(g(rng)), S(g(rng)), S(g(rng))).normalized();
+  for (int i = 0; i < n; ++i) x.col(i) = rotkit_test::draw<3, S>(g, rng).normalized();
   return x;
 }
 
@@ -52,7 +53,7 @@ rotkit::Matrix3X<S> rotate_noisy(std::mt19937_64& rng, const Rotation<S>& r, con
   std::normal_distribution<double> g(0, sigma);
   rotkit::Matrix3X<S> y(3, x.cols());
   for (Eigen::Index i = 0; i < x.cols(); ++i) {
-    y.col(i) = (r * Eigen::Matrix<S, 3, 1>(x.col(i)) + Eigen::Matrix<S, 3, 1>(S(g(rng)), S(g(rng)), S(g(rng)))).normalized();
+    y.col(i) = (r * Eigen::Matrix<S, 3, 1>(x.col(i)) + rotkit_test::draw<3, S>(g, rng)).normalized();
   }
   return y;
 }
@@ -460,7 +461,7 @@ TEMPLATE_TEST_CASE("rotation_between maps a onto b at every angle, antiparallel 
     CHECK(std::abs(double(r.angle()) - std::atan2(ad.cross(bd).norm(), ad.dot(bd))) < 8 * eps);
   }
   INFO("worst |R a - b| = " << worst << " = " << worst / eps << " eps");
-  // issue #3: 1e-15 for double (measured 9.6e-16); float alike, 5 ulps
+  // issue #3: 1e-15 for double (measured 6.9e-16 here, 7.9e-16 over 2e5 pairs); float alike, 5 ulps
   CHECK(worst <= (std::is_same<S, double>::value ? 1e-15 : 5 * eps));
   // exactly antiparallel, and parallel
   const V a = V(S(1), S(-2), S(0.5)).normalized();
@@ -507,12 +508,12 @@ TEMPLATE_TEST_CASE("align_points recovers a similarity and a rigid motion", "[es
   std::normal_distribution<double> g;
   for (int trial = 0; trial < 200; ++trial) {
     const auto r = random_rotation<S>(rng);
-    const Eigen::Matrix<S, 3, 1> t(S(g(rng)), S(g(rng)), S(g(rng)));
+    const Eigen::Matrix<S, 3, 1> t = rotkit_test::draw<3, S>(g, rng);
     const S s = S(0.5 + (trial % 7));
     const int n = 3 + trial % 10;
     rotkit::Matrix3X<S> x(3, n), y(3, n);
     for (int i = 0; i < n; ++i) {
-      x.col(i) = Eigen::Matrix<S, 3, 1>(S(g(rng)), S(g(rng)), S(g(rng)));
+      x.col(i) = rotkit_test::draw<3, S>(g, rng);
       y.col(i) = s * (r * Eigen::Matrix<S, 3, 1>(x.col(i))) + t;
     }
     const auto a = rotkit::align_points<S>(x, y);
@@ -535,12 +536,12 @@ TEST_CASE("align_points covariance is consistent (NEES of the 7 parameters ~ 7)"
   const int trials = 1000;
   for (int trial = 0; trial < trials; ++trial) {
     const auto r = random_rotation<double>(rng);
-    const Eigen::Vector3d t(g(rng), g(rng), g(rng));
+    const Eigen::Vector3d t = rotkit_test::draw<3>(g, rng);
     const double s = 2;
     rotkit::Matrix3X<double> x(3, 30), y(3, 30);
     for (int i = 0; i < 30; ++i) {
-      x.col(i) = Eigen::Vector3d(g(rng), g(rng), g(rng));
-      y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      x.col(i) = rotkit_test::draw<3>(g, rng);
+      y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t + rotkit_test::draw<3>(noise, rng);
     }
     const auto a = rotkit::align_points<double>(x, y);
     Eigen::Matrix<double, 7, 1> e;  // estimate minus truth: R̂ = exp([δ]×) R
@@ -563,7 +564,7 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
   const Eigen::Vector3d t = 1e-50 * Eigen::Vector3d(1, 2, 3);
   rotkit::Matrix3X<double> x(3, 8), y(3, 8);
   for (int i = 0; i < 8; ++i) {
-    x.col(i) = 1e-200 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    x.col(i) = 1e-200 * rotkit_test::draw<3>(g, rng);
     y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t;
   }
   const auto a = rotkit::align_points<double>(x, y, Eigen::VectorXd::Constant(8, 1e300));
@@ -575,8 +576,8 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
   // The same rotation from the same points in metres and in nanometres.
   rotkit::Matrix3X<double> xm(3, 8), ym(3, 8);
   for (int i = 0; i < 8; ++i) {
-    xm.col(i) = Eigen::Vector3d(g(rng), g(rng), g(rng));
-    ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + Eigen::Vector3d(g(rng), g(rng), g(rng)) * 1e-3;
+    xm.col(i) = rotkit_test::draw<3>(g, rng);
+    ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + rotkit_test::draw<3>(g, rng) * 1e-3;
   }
   const auto m = rotkit::align_points<double>(xm, ym, {}, false);
   const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, false);

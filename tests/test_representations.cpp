@@ -232,7 +232,10 @@ Eigen::Matrix<S, 3, 1> random_euler_angles(std::mt19937_64& rng, bool proper, do
   std::uniform_real_distribution<double> outer(-pi, pi);
   std::uniform_real_distribution<double> middle(proper ? margin : -pi / 2 + margin,
                                                 proper ? pi - margin : pi / 2 - margin);
-  return Eigen::Matrix<S, 3, 1>(S(outer(rng)), S(middle(rng)), S(outer(rng)));
+  const double first = outer(rng);
+  const double second = middle(rng);
+  const double third = outer(rng);
+  return Eigen::Matrix<S, 3, 1>(S(first), S(second), S(third));
 }
 
 }  // namespace

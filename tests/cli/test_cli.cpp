@@ -34,7 +34,14 @@ using nlohmann::json;
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-#if defined(__SANITIZE_ADDRESS__)
+// AddressSanitizer's shadow memory and quarantine multiply the footprint.
+// GCC defines __SANITIZE_ADDRESS__; clang answers __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ROTKIT_TEST_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(ROTKIT_TEST_UNDER_ASAN)
 constexpr long kPeakRssBoundMb = 768;
 #else
 constexpr long kPeakRssBoundMb = 200;
@@ -106,8 +113,8 @@ void require_usage_error(const Outcome& o, const std::string& reason) {
 
 rotkit::Rotationd rotation_of(const json& j) {
   Eigen::Matrix3d m;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) m(r, c) = j.at(r).at(c).get<double>();
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t c = 0; c < 3; ++c) m(Eigen::Index(r), Eigen::Index(c)) = j.at(r).at(c).get<double>();
   return rotkit::Rotationd::from_matrix(m);
 }
 

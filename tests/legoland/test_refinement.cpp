@@ -58,7 +58,10 @@ TEST_CASE("the noise model's variance matches the residuals of true segments", "
 
 TEST_CASE("refinement converges from a few degrees off, and its covariance is consistent", "[legoland][refinement]") {
   // 20 segments per direction, no background: the estimated variance factor
-  // has 57 degrees of freedom, E[NEES] = 3 · 57/55 = 3.11.
+  // has 57 degrees of freedom, E[NEES] = 3 · 57/55 = 3.11. Measured over 5
+  // seeds of 2000 trials: 3.24-3.32 (with the true labels 3.05-3.15; the
+  // classification's selection leaves ~5 % optimism), 3.37 before the
+  // variance factor was corrected for the truncation at the inlier threshold.
   std::mt19937_64 rng(22);
   SceneOptions so;
   so.background_segments = 0;
@@ -67,13 +70,13 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   const detail::NoiseModel model(options);
   double sum = 0;
   int supported = 0, total = 0;
-  const int trials = 400;
+  const int trials = 2000;
   for (int t = 0; t < trials; ++t) {
     const Scene scene = make_scene(rng, so);
     const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
     std::normal_distribution<double> off(0, 0.5 * detail::kDegree);  // a hypothesis' precision
     const Eigen::Matrix3d start =
-        rotkit::Rotationd::from_rotation_vector(Eigen::Vector3d(off(rng), off(rng), off(rng))).as_matrix() *
+        rotkit::Rotationd::from_rotation_vector(rotkit_test::draw<3>(off, rng)).as_matrix() *
         scene.rotation.as_matrix();
     const auto refined = detail::refine(obs, start, model, options);
     REQUIRE(refined.ok);
@@ -82,7 +85,7 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
     supported += refined.support[0] + refined.support[1] + refined.support[2];
     total += int(obs.size());
   }
-  CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(3.11, 0.4));
+  CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(3.11, 0.35));
   // beyond 3σ lie 0.27 % of true segments; a few more sit on two directions' lines
   CHECK(double(supported) / total >= 0.99);
 }

@@ -1,6 +1,6 @@
 // estimate_by_sphere_clustering (4.3): the constraint surfaces, the full-circle
 // erratum, noise-free recovery before and after refinement, the paper's
-// protocol over 500 scenes, two directions, agreement with grouping, errors.
+// protocol over 1000 scenes, two directions, agreement with grouping, errors.
 
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
@@ -57,7 +57,7 @@ TEST_CASE("every surface line is a set of rotations mapping an axis into the seg
   std::mt19937_64 rng(51);
   std::normal_distribution<double> g;
   for (int t = 0; t < 20; ++t) {
-    const Eigen::Vector3d n = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Vector3d n = rotkit_test::draw<3>(g, rng).normalized();
     for (int k = 0; k < 3; ++k) {
       // sample the same pencil as draw_segment_surface and test points on it
       GnomonicAccumulator acc(32, 0);
@@ -109,14 +109,9 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
   o.refinement.model_sigma_deg = 0;
   for (int s = 0; s < 30; ++s) {
     const Scene scene = make_scene(rng, so);
-    // the raw peak
+    // the best peak, as the estimator finds and places it
     GnomonicAccumulator acc(o.grid, o.margin);
-    const double step = acc.cell_size() * 2 / 1.37;
-    for (const auto& ob : detail::prepare(scene.segments, scene.io, 1.0, "test")) {
-      acc.begin_voter();
-      for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, ob.n, k, step, true);
-    }
-    const auto peaks = acc.peaks(1, 3, 1.0f);
+    const auto peaks = detail::vote_and_find_peaks(acc, detail::prepare(scene.segments, scene.io, 1.0, "test"), o);
     REQUIRE(!peaks.empty());
     // a cell is ~1.5° at 64³: the rotation of a cell's half diagonal
     const double bound = 2 * std::atan(std::sqrt(3.0) * acc.cell_size());
@@ -128,24 +123,26 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
   }
 }
 
-TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 background, 0.7 px, 500 scenes", "[legoland][sphere][protocol]") {
+TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 background, 0.7 px, 1000 scenes", "[legoland][sphere][protocol]") {
   // Issue #5: at least 99 % within 2° modulo the octahedral group (the paper:
-  // > 98 %) and a median ≤ 0.5° after refinement.
+  // > 98 %) and a median ≤ 0.5° after refinement. Measured over 4000 scenes
+  // (seeds 40000-43999): 99.55 %, median 0.264°; blocks of 500 vary from
+  // 99.0 to 100 %, so this runs 1000.
   const std::uint64_t seed = 40000;
   CAPTURE(seed);
   SceneOptions so;
   std::vector<double> errors;
-  for (int s = 0; s < 500; ++s) {
+  for (int s = 0; s < 1000; ++s) {
     std::mt19937_64 rng(seed + std::uint64_t(s));
     const Scene scene = make_scene(rng, so);
     errors.push_back(error_deg(estimate_by_sphere_clustering(scene.segments, scene.io, options_for(so.endpoint_sigma)), scene));
   }
   std::vector<double> sorted = errors;
   std::sort(sorted.begin(), sorted.end());
-  const double within = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) / 500;
-  INFO("within 2 deg " << 100 * within << " %, median " << sorted[250] << " deg");
+  const double within = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) / 1000;
+  INFO("within 2 deg " << 100 * within << " %, median " << sorted[500] << " deg");
   CHECK(within >= 0.99);
-  CHECK(sorted[250] <= 0.5);
+  CHECK(sorted[500] <= 0.5);
 }
 
 TEST_CASE("two directions only, and agreement with grouping", "[legoland][sphere]") {

@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+#include "support/draws.hpp"
+
 namespace rotkit_test {
 
 using LD = long double;
@@ -114,7 +116,7 @@ inline std::vector<AngleCase> edge_angle_cases(std::mt19937_64& rng, int per_ang
   for (LD a : angles) {
     for (const Vec3L& ax : axes) cases.push_back({ax, a});
     for (int n = 0; n < per_angle; ++n) {
-      cases.push_back({Vec3L(LD(g(rng)), LD(g(rng)), LD(g(rng))).normalized(), a});
+      cases.push_back({rotkit_test::draw<3, LD>(g, rng).normalized(), a});
     }
   }
   return cases;
@@ -123,7 +125,7 @@ inline std::vector<AngleCase> edge_angle_cases(std::mt19937_64& rng, int per_ang
 /// Uniformly distributed random unit quaternion (w, x, y, z), w ≥ 0.
 inline Vec4L random_quaternion_ld(std::mt19937_64& rng) {
   std::normal_distribution<double> g;
-  Vec4L q(LD(g(rng)), LD(g(rng)), LD(g(rng)), LD(g(rng)));
+  Vec4L q = rotkit_test::draw<4, LD>(g, rng);
   q.normalize();
   if (q(0) < 0) q = -q;
   return q;

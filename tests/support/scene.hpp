@@ -13,6 +13,8 @@
 #include <random>
 #include <vector>
 
+#include "support/draws.hpp"
+
 namespace rotkit_test {
 
 struct SceneOptions {
@@ -67,11 +69,6 @@ inline bool clip(Eigen::Vector2d& p, Eigen::Vector2d& q, double w, double h) {
 
 }  // namespace scene_detail
 
-inline rotkit::Rotationd random_rotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  return rotkit::Rotationd::from_quaternion(g(rng), g(rng), g(rng), g(rng));
-}
-
 inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptions()) {
   std::uniform_real_distribution<double> u(0, 1);
   std::normal_distribution<double> noise(0, o.endpoint_sigma);
@@ -79,7 +76,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   s.rotation = random_rotation(rng);
   const double c = o.principal_distance_min + (o.principal_distance_max - o.principal_distance_min) * u(rng);
   const Eigen::Vector2d centre((o.width - 1) / 2.0, (o.height - 1) / 2.0);
-  s.io = {centre + o.principal_point_jitter * Eigen::Vector2d(2 * u(rng) - 1, 2 * u(rng) - 1), c};
+  s.io = {centre + o.principal_point_jitter * (2 * draw<2>(u, rng) - Eigen::Vector2d::Ones()), c};
   const Eigen::Matrix3d r = s.rotation.as_matrix();
   auto project = [&](const Eigen::Vector3d& x) {
     return Eigen::Vector2d(s.io.principal_point.x() + c * x.x() / x.z(), s.io.principal_point.y() + c * x.y() / x.z());
@@ -88,8 +85,8 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     if (!scene_detail::clip(p, q, o.width, o.height)) return false;
     const double length = (q - p).norm();
     if (length < o.min_length || length > o.max_length) return false;
-    p += Eigen::Vector2d(noise(rng), noise(rng));
-    q += Eigen::Vector2d(noise(rng), noise(rng));
+    p += rotkit_test::draw<2>(noise, rng);
+    q += rotkit_test::draw<2>(noise, rng);
     s.segments.push_back({p, q});
     s.labels.push_back(label);
     return true;
@@ -100,7 +97,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     int made = 0;
     for (int attempt = 0; made < o.segments_per_direction && attempt < 10000; ++attempt) {
       // a point seen at a random pixel and depth, a segment along d through it
-      const Eigen::Vector2d pixel(u(rng) * (o.width - 1), u(rng) * (o.height - 1));
+      const Eigen::Vector2d pixel = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
       const double depth = 3 + 27 * u(rng);
       const Eigen::Vector3d x = depth * Eigen::Vector3d(pixel.x() - s.io.principal_point.x(),
                                                         pixel.y() - s.io.principal_point.y(), c)
@@ -112,7 +109,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     }
   }
   for (int n = 0, attempt = 0; n < o.background_segments && attempt < 10000; ++attempt) {
-    const Eigen::Vector2d m(u(rng) * (o.width - 1), u(rng) * (o.height - 1));
+    const Eigen::Vector2d m = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
     const double angle = 3.14159265358979323846 * u(rng);
     const double length = o.background_length_min + (o.background_length_max - o.background_length_min) * u(rng);
     const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
