@@ -3,10 +3,11 @@
 #
 #   tools/dev.sh demo           build and run the main job: the rotkit-legoland demo
 #   tools/dev.sh test           build everything and run the whole test suite (CTest)
-#   tools/dev.sh sanitize       the test suite under AddressSanitizer + UBSan
+#   tools/dev.sh sanitize       the test suite under AddressSanitizer + UBSan (clang)
 #   tools/dev.sh bench [ARGS]   build and run every benchmark (ARGS go to each)
 #   tools/dev.sh bench-smoke    run every benchmark once, briefly (CI)
 #   tools/dev.sh fuzz [SECONDS] build the libFuzzer targets with clang, run each
+#                               for SECONDS (default 30), as many at once as cores
 #
 # Each command first installs the Debian packages it needs when they are
 # missing (apt-get, as root or through sudo). Build trees go to build/<kind>.
@@ -41,6 +42,18 @@ configure() {
   cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
 }
 
+# The sanitizer tree, shared by `sanitize` and `fuzz`: clang (libFuzzer is
+# clang's; its ASan build of the suite also compiles in 2/3 of GCC's time,
+# and a second compiler checks the warnings), -O1 -g1 (half the compile
+# time of -O2 -g, line tables for the reports). What only tests the build
+# (each header alone) or is not run by the tests (benchmarks, the YUD
+# evaluation) is built in `test`.
+configure_sanitize() {
+  configure "$root/build/sanitize" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DROTKIT_SANITIZE=ON -DROTKIT_BUILD_FUZZERS=ON \
+    -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
+}
+
 cmd=${1:-}
 [ $# -gt 0 ] && shift
 case "$cmd" in
@@ -57,13 +70,8 @@ case "$cmd" in
     ctest --test-dir "$root/build/release" --output-on-failure -j "$jobs"
     ;;
   sanitize)
-    need "${base_packages[@]}"
-    # -O1 -g1: half the compile time of -O2 -g, line tables for the reports.
-    # What only tests the build (each header alone) or is not run by the
-    # tests (benchmarks, the YUD evaluation) was built in `test`.
-    configure "$root/build/sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROTKIT_SANITIZE=ON \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DROTKIT_BUILD_BENCHMARKS=OFF \
-      -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
+    need "${base_packages[@]}" "${fuzz_packages[@]}"
+    configure_sanitize
     cmake --build "$root/build/sanitize" -j "$jobs"
     # The packaging tests build consumers without sanitizers; they ran in `test`.
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
@@ -84,14 +92,12 @@ case "$cmd" in
   fuzz)
     need "${base_packages[@]}" "${fuzz_packages[@]}"
     seconds=${1:-30}
-    cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_COMPILER=clang++ -DROTKIT_BUILD_FUZZERS=ON -DROTKIT_BUILD_TESTS=OFF \
-      -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_EXAMPLES=OFF >/dev/null
-    cmake --build "$root/build/fuzz" -j "$jobs"
-    "$root/tests/fuzz/run_fuzzers.sh" "$root/build/fuzz/tests/fuzz" "$root/tests/fuzz/corpus" "$seconds"
+    configure_sanitize
+    cmake --build "$root/build/sanitize" -j "$jobs" --target fuzz_segments_file fuzz_rotation fuzz_estimators fuzz_legoland
+    "$root/tests/fuzz/run_fuzzers.sh" "$root/build/sanitize/tests/fuzz" "$root/tests/fuzz/corpus" "$seconds" "$jobs"
     ;;
   *)
-    sed -n '2,13p' "$0" >&2
+    sed -n '2,14p' "$0" >&2
     exit 2
     ;;
 esac

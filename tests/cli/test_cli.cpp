@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "demo_scene.hpp"
+#include "support/sanitizers.hpp"
 #include "support/scene.hpp"
 
 using nlohmann::json;
@@ -35,17 +36,7 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // AddressSanitizer's shadow memory and quarantine multiply the footprint.
-// GCC defines __SANITIZE_ADDRESS__; clang answers __has_feature.
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define ROTKIT_TEST_UNDER_ASAN 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(ROTKIT_TEST_UNDER_ASAN)
-constexpr long kPeakRssBoundMb = 768;
-#else
-constexpr long kPeakRssBoundMb = 200;
-#endif
+constexpr long kPeakRssBoundMb = rotkit_test::kUnderSanitizer ? 768 : 200;
 
 struct Outcome {
   int code = -1;  // exit status; -1 when the program died of a signal

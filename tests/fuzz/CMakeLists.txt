@@ -19,3 +19,14 @@ rotkit_add_fuzzer(fuzz_segments_file)
 rotkit_add_fuzzer(fuzz_rotation)
 rotkit_add_fuzzer(fuzz_estimators)
 rotkit_add_fuzzer(fuzz_legoland)
+
+# Every committed corpus input (the seeds and each finding's regression-*
+# input) replayed once as a CTest, so a finding stays fixed without fuzzing.
+if(ROTKIT_BUILD_TESTS)
+  foreach(name fuzz_segments_file fuzz_rotation fuzz_estimators fuzz_legoland)
+    string(REGEX REPLACE "^fuzz_" "" kind "${name}")
+    file(GLOB inputs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${kind}/*")
+    add_test(NAME "fuzz corpus replay: ${name}" COMMAND ${name} -runs=1 ${inputs})
+    set_tests_properties("fuzz corpus replay: ${name}" PROPERTIES LABELS fuzz TIMEOUT 120)
+  endforeach()
+endif()

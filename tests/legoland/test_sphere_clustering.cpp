@@ -6,10 +6,12 @@
 #include <rotkit/legoland/sphere_clustering.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "support/catch.hpp"
 #include "support/matchers.hpp"
+#include "support/sanitizers.hpp"
 #include "support/scene.hpp"
 
 using namespace rotkit::legoland;
@@ -127,22 +129,27 @@ TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 
   // Issue #5: at least 99 % within 2° modulo the octahedral group (the paper:
   // > 98 %) and a median ≤ 0.5° after refinement. Measured over 4000 scenes
   // (seeds 40000-43999): 99.55 %, median 0.264°; blocks of 500 vary from
-  // 99.0 to 100 %, so this runs 1000.
+  // 99.0 to 100 %, so this runs 1000. Under a sanitizer (8x slower) 100
+  // scenes exercise the same code; the statistics are the release build's.
   const std::uint64_t seed = 40000;
   CAPTURE(seed);
   SceneOptions so;
+  const int scenes = rotkit_test::kUnderSanitizer ? 100 : 1000;
   std::vector<double> errors;
-  for (int s = 0; s < 1000; ++s) {
+  for (int s = 0; s < scenes; ++s) {
     std::mt19937_64 rng(seed + std::uint64_t(s));
     const Scene scene = make_scene(rng, so);
     errors.push_back(error_deg(estimate_by_sphere_clustering(scene.segments, scene.io, options_for(so.endpoint_sigma)), scene));
   }
   std::vector<double> sorted = errors;
   std::sort(sorted.begin(), sorted.end());
-  const double within = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) / 1000;
-  INFO("within 2 deg " << 100 * within << " %, median " << sorted[500] << " deg");
-  CHECK(within >= 0.99);
-  CHECK(sorted[500] <= 0.5);
+  const double within = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) / scenes;
+  INFO("within 2 deg " << 100 * within << " %, median " << sorted[std::size_t(scenes / 2)] << " deg");
+  for (double e : errors) CHECK(std::isfinite(e));
+  if (!rotkit_test::kUnderSanitizer) {
+    CHECK(within >= 0.99);
+    CHECK(sorted[std::size_t(scenes / 2)] <= 0.5);
+  }
 }
 
 TEST_CASE("two directions only, and agreement with grouping", "[legoland][sphere]") {
