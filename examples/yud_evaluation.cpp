@@ -145,7 +145,7 @@ void print_row(const Row& r) {
   double mean = 0;
   for (double x : e) mean += x / n;
   const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
-  std::printf("| %s | %s | %.0f %% | %.0f %% | %.0f %% | %.2f° | %.2f° | %.2f | %.2f | %.2f | %.2f ms |\n", r.input.c_str(),
+  std::printf("| %s | %s | %.0f %% | %.0f %% | %.0f %% | %.2f° | %.2f° | %.3f | %.3f | %.3f | %.2f ms |\n", r.input.c_str(),
               r.method.c_str(), 100 * within(2), 100 * within(5), 100 * within(10), median, mean,
               area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), r.ms);
   if (!r.c_errors.empty()) {
@@ -164,13 +164,14 @@ int main(int argc, char** argv) {
   CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
   std::string root;
   double min_length = 30;
-  double sigma = -1, model_sigma = -1, threshold = -1;
+  double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1;
   std::string only;
   double c_ratio = 0;
   app.add_option("dataset", root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
   app.add_option("--lsd-min-length", min_length, "minimum LSD segment length in pixels (default 30)");
   app.add_option("--endpoint-sigma", sigma, "endpoint sigma of the noise model (default: the library's)");
   app.add_option("--model-sigma-deg", model_sigma, "model-error floor of the noise model, degrees");
+  app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
   app.add_option("--only", only, "labelled or lsd (default both)");
   app.add_option("--self-calibrate", c_ratio,
@@ -183,6 +184,9 @@ int main(int argc, char** argv) {
   SphereOptions sphere;
   if (sigma > 0) grouping.refinement.endpoint_sigma = sphere.refinement.endpoint_sigma = sigma;
   if (model_sigma >= 0) grouping.refinement.model_sigma_deg = sphere.refinement.model_sigma_deg = model_sigma;
+  if (direction_sigma >= 0) {
+    grouping.refinement.direction_sigma_deg = sphere.refinement.direction_sigma_deg = direction_sigma;
+  }
   if (threshold > 0) grouping.refinement.inlier_threshold = sphere.refinement.inlier_threshold = threshold;
   LsdOptions lsd;
   lsd.min_length = min_length;

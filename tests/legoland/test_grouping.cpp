@@ -21,9 +21,15 @@ double error_deg(const ManhattanEstimate& e, const Scene& s) {
   return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg : 180.0;
 }
 
+/// The noise model of the synthetic scenes, exactly pinhole and Manhattan:
+/// no direction deviates (the defaults allow for real buildings), and the
+/// model floor only covers the linearisation of the noise model (0.05°; 0
+/// loses 0.1 % of the protocol's scenes).
 GroupingOptions options_for(double sigma) {
   GroupingOptions o;
   o.refinement.endpoint_sigma = sigma;
+  o.refinement.model_sigma_deg = 0.05;
+  o.refinement.direction_sigma_deg = 0;
   return o;
 }
 

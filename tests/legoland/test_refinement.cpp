@@ -19,6 +19,7 @@ RefinementOptions options_for(double sigma) {
   RefinementOptions o;
   o.endpoint_sigma = sigma;
   o.model_sigma_deg = 0;  // the synthetic scenes are exactly pinhole and Manhattan
+  o.direction_sigma_deg = 0;
   return o;
 }
 
@@ -88,6 +89,42 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   CHECK_THAT(sum / trials, Catch::Matchers::WithinAbs(3.11, 0.35));
   // beyond 3σ lie 0.27 % of true segments; a few more sit on two directions' lines
   CHECK(double(supported) / total >= 0.99);
+}
+
+TEST_CASE("directions that deviate from orthogonality: the fused estimate and its covariance", "[legoland][refinement]") {
+  // Each direction turned by 0.6° (σ per tangent axis) off the orthogonal
+  // triple. The joint estimate, which trusts orthogonality, is overconfident;
+  // fusing the directions with σ_direction = 0.6° is consistent (NEES ≈ 3)
+  // and more accurate.
+  std::mt19937_64 rng(24);
+  SceneOptions so;
+  so.background_segments = 0;
+  so.segments_per_direction = 20;
+  so.direction_jitter_deg = 0.6;
+  RefinementOptions joint = options_for(so.endpoint_sigma), fused = joint;
+  fused.direction_sigma_deg = 0.6;
+  const detail::NoiseModel model(joint);
+  double nees_joint = 0, nees_fused = 0, error_joint = 0, error_fused = 0;
+  const int trials = 1000;
+  for (int t = 0; t < trials; ++t) {
+    const Scene scene = make_scene(rng, so);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    const auto a = detail::refine(obs, scene.rotation.as_matrix(), model, joint);
+    const auto b = detail::refine(obs, scene.rotation.as_matrix(), model, fused);
+    REQUIRE(a.ok);
+    REQUIRE(b.ok);
+    const Eigen::Vector3d da = (rotkit::Rotationd::from_matrix(a.r) * scene.rotation.inverse()).as_rotation_vector();
+    const Eigen::Vector3d db = (rotkit::Rotationd::from_matrix(b.r) * scene.rotation.inverse()).as_rotation_vector();
+    nees_joint += da.dot(a.covariance.ldlt().solve(da)) / trials;
+    nees_fused += db.dot(b.covariance.ldlt().solve(db)) / trials;
+    error_joint += da.norm() / trials;
+    error_fused += db.norm() / trials;
+  }
+  INFO("NEES joint " << nees_joint << ", fused " << nees_fused << "; mean error joint " << error_joint / detail::kDegree
+                     << " deg, fused " << error_fused / detail::kDegree << " deg");
+  CHECK(nees_joint > 6);
+  CHECK_THAT(nees_fused, Catch::Matchers::WithinAbs(3.0, 0.45));
+  CHECK(error_fused < 0.85 * error_joint);
 }
 
 TEST_CASE("finish reduces to the central cell and renumbers labels with the columns", "[legoland][refinement]") {

@@ -27,6 +27,10 @@ struct SceneOptions {
   int background_segments = 30;
   double endpoint_sigma = 0.7;  // pixels, per coordinate
   bool two_directions = false;  // no segments along the third direction
+  /// Not quite Manhattan: each direction's segments run along the column of
+  /// `rotation` turned by an isotropic random small angle of this σ (per
+  /// tangent axis, degrees), as real buildings and lenses do. 0: exact.
+  double direction_jitter_deg = 0;
   double min_length = 25;       // pixels, after clipping
   double max_length = 400;
   double background_length_min = 20;
@@ -93,7 +97,13 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   };
   const int directions = o.two_directions ? 2 : 3;
   for (int k = 0; k < directions; ++k) {
-    const Eigen::Vector3d d = r.col(k);
+    Eigen::Vector3d d = r.col(k);
+    if (o.direction_jitter_deg > 0) {
+      std::normal_distribution<double> jitter(0, o.direction_jitter_deg * 3.14159265358979323846 / 180);
+      const Eigen::Vector3d e1 = d.unitOrthogonal(), e2 = d.cross(e1);
+      const Eigen::Vector2d t = draw<2>(jitter, rng);
+      d = rotkit::Rotationd::from_rotation_vector(t.x() * e1 + t.y() * e2) * d;
+    }
     int made = 0;
     for (int attempt = 0; made < o.segments_per_direction && attempt < 10000; ++attempt) {
       // a point seen at a random pixel and depth, a segment along d through it

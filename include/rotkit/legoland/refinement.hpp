@@ -88,8 +88,19 @@ struct RefinementOptions {
   /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
   /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
   double endpoint_sigma = 0.5;
-  /// σ_model (degrees): the model-error floor of a residual's deviation.
-  double model_sigma_deg = 0.05;
+  /// σ_model (degrees): the model-error floor of a residual's deviation
+  /// (lens distortion, edges that are not quite straight).
+  double model_sigma_deg = 0.2;
+  /// σ_direction (degrees): how far each scene direction may deviate from
+  /// the orthogonal triple (real buildings are not exactly Manhattan). When
+  /// > 0, the rotation is finally fused from the three vanishing directions,
+  /// each estimated alone with its covariance plus σ_direction² — so that a
+  /// direction with many segments no longer dictates the others through the
+  /// orthogonality constraint. 0: the joint estimate only. The defaults of
+  /// σ_model and σ_direction were chosen on the training half of the York
+  /// Urban Database (a flat optimum: 0.4–1.0° and 0.1–0.3° change the median
+  /// error by ≤ 0.05°); synthetic, exactly Manhattan data want both 0.
+  double direction_sigma_deg = 0.6;
   /// A segment belongs to direction k when |z_k| ≤ this (and is the
   /// smallest of the three); else it is background (C0).
   double inlier_threshold = 3.0;
@@ -280,6 +291,37 @@ inline double msac_cost(const std::vector<Observation>& obs, const Eigen::Matrix
   return cost;
 }
 
+/// Each direction's segments on their own: A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i
+/// (variances at d_k = column k of R), the group sizes, and the directions
+/// alone, the eigenvectors of the A_k's smallest eigenvalues signed like d_k
+/// (d_k itself for a group of fewer than two).
+struct DirectionGroups {
+  std::array<Eigen::Matrix3d, 3> information;
+  std::array<int, 3> count;
+  Eigen::Matrix3d directions;
+};
+
+inline DirectionGroups directions_alone(const std::vector<Observation>& obs, const std::vector<int>& labels,
+                                        const Eigen::Matrix3d& r, const NoiseModel& model) {
+  DirectionGroups g{{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()}, {{0, 0, 0}}, r};
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int k = labels[i] - 1;
+    if (k < 0) continue;
+    double res, var;
+    model.residual(obs[i], r.col(k), res, var);
+    g.information[std::size_t(k)].noalias() += obs[i].n * obs[i].n.transpose() / var;
+    ++g.count[std::size_t(k)];
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (g.count[std::size_t(k)] < 2) continue;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(g.information[std::size_t(k)]);
+    const Eigen::Vector3d v = eig.eigenvectors().col(0);
+    g.directions.col(k) = v.dot(r.col(k)) < 0 ? Eigen::Vector3d(-v) : v;
+  }
+  return g;
+}
+
 /// Weighted vanishing directions of the groups (erratum 8, 4.2.2 step 3), in
 /// one pass: for group k the unit p minimising Σ w_i (n_i·p)², w_i = 1/var
 /// at the current direction d_k = column k of R, i.e. the eigenvector of the
@@ -287,25 +329,7 @@ inline double msac_cost(const std::vector<Observation>& obs, const Eigen::Matrix
 /// than two segments keeps d_k.
 inline Eigen::Matrix3d group_directions(const std::vector<Observation>& obs, const std::vector<int>& labels,
                                         const Eigen::Matrix3d& r, const NoiseModel& model) {
-  std::array<Eigen::Matrix3d, 3> m = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
-  std::array<int, 3> count = {{0, 0, 0}};
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int k = labels[i] - 1;
-    if (k < 0) continue;
-    double res, var;
-    model.residual(obs[i], r.col(k), res, var);
-    m[std::size_t(k)].noalias() += obs[i].n * obs[i].n.transpose() / var;
-    ++count[std::size_t(k)];
-  }
-  Eigen::Matrix3d p = r;
-  for (int k = 0; k < 3; ++k) {
-    if (count[std::size_t(k)] < 2) continue;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-    eig.computeDirect(m[std::size_t(k)]);
-    const Eigen::Vector3d v = eig.eigenvectors().col(0);
-    p.col(k) = v.dot(r.col(k)) < 0 ? Eigen::Vector3d(-v) : v;
-  }
-  return p;
+  return directions_alone(obs, labels, r, model).directions;
 }
 
 /// Result of a refinement, before the octahedral reduction.
@@ -346,6 +370,64 @@ inline Eigen::Matrix3d gauss_newton(const std::vector<Observation>& obs, const s
     if (delta.norm() < 1e-13) break;
   }
   return orthonormalize<double>(r).as_matrix();  // a rotation to working precision
+}
+
+/// The rotation fused from the directions found, each estimated alone (the
+/// smallest eigenvector of A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i) with the
+/// covariance C_k = σ̂0² (T_kᵀ A_k T_k)⁻¹ + σ_d² I in its tangent plane T_k,
+/// by Gauss–Newton on min_R Σ_k ρ_kᵀ C_k⁻¹ ρ_k, ρ_k = T_kᵀ R e_k; returns
+/// false (and leaves r alone) when fewer than two directions have support.
+/// The covariance of the left error δ is (Σ_k J_kᵀ C_k⁻¹ J_k)⁻¹ with
+/// J_k = −T_kᵀ [R e_k]×. With σ_d = 0 it is the two-stage form of the joint
+/// estimate (the same to first order).
+inline bool fuse_directions(const std::vector<Observation>& obs, const std::vector<int>& labels,
+                            const NoiseModel& model, double sigma0, double direction_sigma, Eigen::Matrix3d& r,
+                            Eigen::Matrix3d& covariance) {
+  const DirectionGroups groups = directions_alone(obs, labels, r, model);
+  std::array<int, 3> count = groups.count;
+  std::array<Eigen::Vector3d, 3> d;
+  std::array<Eigen::Matrix<double, 3, 2>, 3> tangent;
+  std::array<Eigen::Matrix2d, 3> weight;
+  int used = 0;
+  const double sd2 = std::pow(std::sin(direction_sigma * kDegree), 2);
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (count[k] < 2) continue;
+    const Eigen::Matrix3d& a_k = groups.information[k];
+    d[k] = groups.directions.col(int(k));
+    tangent[k].col(0) = d[k].unitOrthogonal();
+    tangent[k].col(1) = d[k].cross(tangent[k].col(0));
+    const Eigen::Matrix2d info = tangent[k].transpose() * a_k * tangent[k];
+    const Eigen::Matrix2d c = sigma0 * sigma0 * info.inverse() + sd2 * Eigen::Matrix2d::Identity();
+    if (!c.allFinite() || !(c.determinant() > 0)) continue;
+    weight[k] = c.inverse();
+    count[k] = -1;  // marks a usable direction
+    ++used;
+  }
+  if (used < 2) return false;
+  Eigen::Matrix3d q = r, normal = Eigen::Matrix3d::Zero();
+  for (int it = 0; it < 8; ++it) {
+    normal.setZero();
+    Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (count[k] != -1) continue;
+      const Eigen::Vector3d x = q.col(int(k));
+      const Eigen::Vector2d rho = tangent[k].transpose() * x;
+      const Eigen::Matrix<double, 2, 3> j = -tangent[k].transpose() * skew(x);
+      normal.noalias() += j.transpose() * weight[k] * j;
+      gradient.noalias() += j.transpose() * weight[k] * rho;
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
+    if (ldlt.info() != Eigen::Success) return false;
+    const Eigen::Vector3d delta = -ldlt.solve(gradient);
+    if (!delta.allFinite()) return false;
+    q = Rotationd::from_rotation_vector(delta).as_matrix() * q;
+    if (delta.norm() < 1e-13) break;
+  }
+  const Eigen::Matrix3d cov = normal.inverse();
+  if (!cov.allFinite()) return false;
+  r = orthonormalize<double>(q).as_matrix();
+  covariance = cov;
+  return true;
 }
 
 /// The joint estimate (erratum 8, 4.2.2 steps 3–4) from a hypothesis R0:
@@ -433,6 +515,9 @@ inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d
   out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / ((inliers - 3) * model.truncation)) : 1.0;
   out.covariance = out.ok ? Eigen::Matrix3d(out.sigma0 * out.sigma0 * normal.inverse())
                           : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (out.ok && options.direction_sigma_deg > 0) {
+    fuse_directions(obs, out.labels, model, out.sigma0, options.direction_sigma_deg, out.r, out.covariance);
+  }
   return out;
 }
 
