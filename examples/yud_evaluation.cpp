@@ -165,12 +165,14 @@ int main(int argc, char** argv) {
   std::string root;
   double min_length = 30;
   double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1;
+  bool per_image = false;
   std::string only;
   double c_ratio = 0;
   app.add_option("dataset", root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
   app.add_option("--lsd-min-length", min_length, "minimum LSD segment length in pixels (default 30)");
   app.add_option("--endpoint-sigma", sigma, "endpoint sigma of the noise model (default: the library's)");
   app.add_option("--model-sigma-deg", model_sigma, "model-error floor of the noise model, degrees");
+  app.add_flag("--per-image", per_image, "print each image's errors on stderr");
   app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
   app.add_option("--only", only, "labelled or lsd (default both)");
@@ -225,7 +227,13 @@ int main(int argc, char** argv) {
                    double(images.size());
         const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
         row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDeg : 90.0);
-        for (double a : axis_errors(e, im.truth)) row->axes.push_back(a);
+        const std::array<double, 3> axes = axis_errors(e, im.truth);
+        for (double a : axes) row->axes.push_back(a);
+        if (per_image) {
+          std::fprintf(stderr, "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), %zu segments, %d of them labelled\n",
+                       im.name.c_str(), input.c_str(), row->method.c_str(), row->errors.back(), axes[0], axes[1], axes[2],
+                       segments.size(), e.support[0] + e.support[1] + e.support[2]);
+        }
       }
     }
     rows.push_back(g);
