@@ -357,6 +357,31 @@ TEST_CASE("directions are normalised and weights act", "[estimators][align]") {
   for (AlignMethod m : kMethods) CHECK_THAT(rotkit::align_directions<double>(x, y, w, m).rotation, IsRotationNear(r, 1e-12));
 }
 
+TEST_CASE("only the weights' ratios act: weights of 1e-300 and 1e300 give the same answer", "[estimators][align][edge]") {
+  // A fuzz finding: weights of 1e-105 underflowed the normal matrix's
+  // determinant test and gave an infinite covariance.
+  std::mt19937_64 rng(19);
+  const auto r = random_rotation<double>(rng);
+  const auto x = random_directions<double>(rng, 6);
+  const auto y = rotate_noisy<double>(rng, r, x, 1e-3);
+  rotkit::VectorX<double> w(6);
+  for (int i = 0; i < 6; ++i) w(i) = 1 + 0.25 * i;
+  for (AlignMethod m : kMethods) {
+    const auto reference = rotkit::align_directions<double>(x, y, w, m);
+    for (double scale : {1e-300, 1e-105, 1e250}) {
+      CAPTURE(name(m), scale);
+      const auto a = rotkit::align_directions<double>(x, y, rotkit::VectorX<double>(scale * w), m);
+      CHECK_THAT(a.rotation, IsRotationNear(reference.rotation, 1e-14));
+      REQUIRE(a.covariance.allFinite());
+      INFO("covariance " << a.covariance.norm() << " vs " << reference.covariance.norm() << ", rms " << a.rms << " vs " << reference.rms);
+      // scale * w rounds, and the residual sum of squares comes from a
+      // difference (Σw − Σ R∘H), which turns 1e-16 into ~1e-10 here
+      CHECK((a.covariance - reference.covariance).norm() <= 1e-8 * reference.covariance.norm());
+      CHECK(std::abs(a.rms - reference.rms) <= 1e-8 * reference.rms);
+    }
+  }
+}
+
 TEST_CASE("covariances are consistent: mean NEES ~ 3 over 1000 noisy trials", "[estimators][align][statistics]") {
   // 50 directions, 0.01 per component on y: the estimated variance factor has
   // 97 degrees of freedom, so E[NEES] = 3 · 97/95 = 3.06.

@@ -373,10 +373,13 @@ namespace detail {
 /// below ~ degenerate_relative · λ).
 template <typename S>
 Matrix3<S> inverse_of_normal_matrix(const Matrix3<S>& n, const char* where, const char* why) {
+  // The test and the inverse on n / (tr n / 3): the cube of a tiny trace
+  // would underflow, and the inverse of a tiny n overflow.
   const S third = n.trace() / S(3);
-  const S det = n.determinant();
-  if (!(det > Tolerances<S>::degenerate_relative() * third * third * third)) fail(where, why);
-  return n.inverse();
+  if (!(third > S(0)) || !std::isfinite(third)) fail(where, why);
+  const Matrix3<S> m = n / third;
+  if (!(m.determinant() > Tolerances<S>::degenerate_relative())) fail(where, why);
+  return m.inverse() / third;
 }
 
 /// Column i of m as a unit vector (as is when already unit to working
@@ -576,9 +579,19 @@ Alignment<S> align_directions(const Matrix3X<S>& x, const Matrix3X<S>& y, const 
     out << "x has " << x.cols() << " directions and y has " << y.cols();
     detail::fail(where, out.str());
   }
-  if (weights.size() != 0) detail::checked_weights(weights, x.cols(), where);
-  const detail::DirectionSums<S> sums =
-      detail::direction_sums(x, y, weights, method == AlignMethod::cayley, where);
+  // Only the weights' ratios act, on the rotation and (the variance factor
+  // being estimated from the residuals) on the covariance: they are scaled
+  // exactly, by a power of two, to a maximum in [1/2, 1), so that tiny ones
+  // cannot underflow the sums (a fuzz finding: weights of 1e-105 gave an
+  // infinite covariance).
+  VectorX<S> w = weights;
+  if (w.size() != 0) {
+    detail::checked_weights(weights, x.cols(), where);
+    int exponent = 0;
+    std::frexp(w.maxCoeff(), &exponent);
+    w *= std::ldexp(S(1), -exponent);
+  }
+  const detail::DirectionSums<S> sums = detail::direction_sums(x, y, w, method == AlignMethod::cayley, where);
   if (sums.used < 2) detail::fail(where, "need at least two directions with positive weight");
   Alignment<S> result{Rotation<S>::identity(), Matrix3<S>::Zero(), S(0)};
   switch (method) {
@@ -592,7 +605,7 @@ Alignment<S> align_directions(const Matrix3X<S>& x, const Matrix3X<S>& y, const 
       result.rotation = detail::rotation_from_sums_cayley(sums, options.cayley_iterations);
       break;
   }
-  detail::direction_covariance(x, y, weights, sums, result.rotation, result.covariance, result.rms, where);
+  detail::direction_covariance(x, y, w, sums, result.rotation, result.covariance, result.rms, where);
   return result;
 }
 
