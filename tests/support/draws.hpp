@@ -2,8 +2,8 @@
 // Seeded random vectors drawn in a fixed order.
 //
 // The order in which a call's arguments are evaluated is unspecified: GCC
-// evaluates rotkit_test::draw<3>(g, rng) right to left, clang left
-// to right, so the same seed gives different vectors, scenes and test
+// evaluates Eigen::Vector3d(g(rng), g(rng), g(rng)) right to left, clang
+// left to right, so the same seed gives different vectors, scenes and test
 // verdicts under the two compilers. draw() takes one component per
 // statement, so a seed means the same data everywhere.
 

@@ -262,8 +262,19 @@ class GnomonicAccumulator {
     constexpr int kPlateauRadius = 4;
     constexpr int kBox = 2 * kPlateauRadius + 1;
     const float v = value(index(c.x(), c.y(), c.z()));
-    // the plateau: cells of value v connected to c (26-neighbourhood)
+    // the plateau: cells of value v connected to c (26-neighbourhood); most
+    // maxima are strict, and skip the search and its allocations
+    bool tied = false;
+    for (int dz = -1; dz <= 1 && !tied; ++dz) {
+      for (int dy = -1; dy <= 1 && !tied; ++dy) {
+        for (int dx = -1; dx <= 1 && !tied; ++dx) {
+          const Eigen::Vector3i q = c + Eigen::Vector3i(dx, dy, dz);
+          tied = q != c && inside(q) && value(index(q.x(), q.y(), q.z())) == v;
+        }
+      }
+    }
     std::vector<Eigen::Vector3i> plateau{c};
+    if (!tied) return parabola(c, v, value);
     std::vector<bool> seen(std::size_t(kBox * kBox * kBox), false);
     auto slot = [&](const Eigen::Vector3i& q) {
       const Eigen::Vector3i r = q - c + Eigen::Vector3i::Constant(kPlateauRadius);
@@ -283,11 +294,14 @@ class GnomonicAccumulator {
         }
       }
     }
-    if (plateau.size() > 1) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (const Eigen::Vector3i& p : plateau) sum += centre_of(p);
-      return sum / double(plateau.size());
-    }
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3i& p : plateau) sum += centre_of(p);
+    return sum / double(plateau.size());
+  }
+
+  /// A strict maximum v at cell c, refined by a parabola along each axis.
+  template <typename Value>
+  Eigen::Vector3d parabola(const Eigen::Vector3i& c, float v, const Value& value) const {
     Eigen::Vector3d u = centre_of(c);
     for (int axis = 0; axis < 3; ++axis) {
       Eigen::Vector3i lo = c, hi = c;

@@ -384,23 +384,21 @@ inline bool fuse_directions(const std::vector<Observation>& obs, const std::vect
                             const NoiseModel& model, double sigma0, double direction_sigma, Eigen::Matrix3d& r,
                             Eigen::Matrix3d& covariance) {
   const DirectionGroups groups = directions_alone(obs, labels, r, model);
-  std::array<int, 3> count = groups.count;
-  std::array<Eigen::Vector3d, 3> d;
+  std::array<bool, 3> usable{{false, false, false}};
   std::array<Eigen::Matrix<double, 3, 2>, 3> tangent;
   std::array<Eigen::Matrix2d, 3> weight;
   int used = 0;
   const double sd2 = std::pow(std::sin(direction_sigma * kDegree), 2);
   for (std::size_t k = 0; k < 3; ++k) {
-    if (count[k] < 2) continue;
-    const Eigen::Matrix3d& a_k = groups.information[k];
-    d[k] = groups.directions.col(int(k));
-    tangent[k].col(0) = d[k].unitOrthogonal();
-    tangent[k].col(1) = d[k].cross(tangent[k].col(0));
-    const Eigen::Matrix2d info = tangent[k].transpose() * a_k * tangent[k];
+    if (groups.count[k] < 2) continue;
+    const Eigen::Vector3d d = groups.directions.col(int(k));
+    tangent[k].col(0) = d.unitOrthogonal();
+    tangent[k].col(1) = d.cross(tangent[k].col(0));
+    const Eigen::Matrix2d info = tangent[k].transpose() * groups.information[k] * tangent[k];
     const Eigen::Matrix2d c = sigma0 * sigma0 * info.inverse() + sd2 * Eigen::Matrix2d::Identity();
     if (!c.allFinite() || !(c.determinant() > 0)) continue;
     weight[k] = c.inverse();
-    count[k] = -1;  // marks a usable direction
+    usable[k] = true;
     ++used;
   }
   if (used < 2) return false;
@@ -409,7 +407,7 @@ inline bool fuse_directions(const std::vector<Observation>& obs, const std::vect
     normal.setZero();
     Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
     for (std::size_t k = 0; k < 3; ++k) {
-      if (count[k] != -1) continue;
+      if (!usable[k]) continue;
       const Eigen::Vector3d x = q.col(int(k));
       const Eigen::Vector2d rho = tangent[k].transpose() * x;
       const Eigen::Matrix<double, 2, 3> j = -tangent[k].transpose() * skew(x);
