@@ -355,6 +355,14 @@ TEST_CASE("directions are normalised and weights act", "[estimators][align]") {
   rotkit::VectorX<double> w = rotkit::VectorX<double>::Ones(8);
   w(0) = 0;
   for (AlignMethod m : kMethods) CHECK_THAT(rotkit::align_directions<double>(x, y, w, m).rotation, IsRotationNear(r, 1e-12));
+  // Directions of any finite magnitude: |x|² under- or overflows for these,
+  // which were once rejected as if they were zero or infinite.
+  for (double scale : {1e-300, 1e-200, 1e200, 1e308}) {
+    CAPTURE(scale);
+    rotkit::Matrix3X<double> xt = scale * x, yt = y;
+    yt.col(3) *= scale;
+    CHECK_THAT(rotkit::align_directions<double>(xt, yt).rotation, IsRotationNear(r, 1e-13));
+  }
 }
 
 TEST_CASE("only the weights' ratios act: weights of 1e-300 and 1e300 give the same answer", "[estimators][align][edge]") {
@@ -493,6 +501,12 @@ TEMPLATE_TEST_CASE("rotation_between maps a onto b at every angle, antiparallel 
   CHECK(exact_miss<S>(rotkit::rotation_between<S>(a, V(-a)), a, V(-a)) <= 4 * eps);
   CHECK(double(rotkit::rotation_between<S>(a, a).angle()) <= 4 * eps);
   CHECK(exact_miss<S>(rotkit::rotation_between<S>(V(S(3) * a), V(-S(0.5) * a)), a, V(-a)) <= 4 * eps);
+  // any finite magnitude: |v| overflows for the largest, |v|² underflows for the smallest
+  const V b = V(S(-0.3), S(0.9), S(2)).normalized();
+  const S huge = std::numeric_limits<S>::max(), tiny = std::numeric_limits<S>::denorm_min();
+  CHECK(exact_miss<S>(rotkit::rotation_between<S>(V(huge, -huge, huge / 2), b), V(V(2, -2, 1) / 3), b) <= 4 * eps);
+  CHECK(exact_miss<S>(rotkit::rotation_between<S>(V(S(1e4) * tiny, 0, 0), V(S(-huge), huge, 0)),
+                      V::UnitX(), V(V(-1, 1, 0).normalized())) <= 4 * eps);
 }
 
 TEST_CASE("rotation_between stays exact near antiparallel, where Eigen's FromTwoVectors has a sqrt(eps) floor",

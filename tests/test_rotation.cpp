@@ -261,5 +261,18 @@ TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes"
   CHECK_THAT(R::from_axis_angle(Eigen::Vector3d(1e308, -1e308, 0), 0.5),
              IsRotationNear(R::from_axis_angle(Eigen::Vector3d(1, -1, 0), 0.5), 1e-15));
   CHECK(R::from_rotation_vector(Eigen::Vector3d(1e308, 1e308, 1e308)).as_matrix().allFinite());
+  // Fuzz finding (fuzz_rotation, corpus regression-rotation-vector-overflow):
+  // |v| beyond the largest double made the angle inf and the rotation NaN.
+  // rotkit uses h = v/2, whose norm is finite. At such magnitudes one ulp of
+  // the angle is ~1e292 rad, so the angle carries no information; what is
+  // defined is a valid rotation about v's direction.
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(7.7e-308, -8.7076446995867195e307, -1.646645567573389e308),
+                                   Eigen::Vector3d(1.7e308, 1.7e308, -1.7e308)}) {
+    const R r = R::from_rotation_vector(v);
+    const Eigen::Matrix3d rm = r.as_matrix();
+    CHECK((rm.transpose() * rm - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-15);
+    const Eigen::Vector3d direction = (0.5 * v).normalized();
+    CHECK((r.as_axis_angle().axis.cross(direction)).norm() <= 1e-15);
+  }
   CHECK(R::from_rotation_vector(Eigen::Vector3d(4e-320, 0, 0)).angle() == Approx(4e-320).epsilon(1e-3));
 }

@@ -391,12 +391,13 @@ EIGEN_STRONG_INLINE Vector3<S> unit_column(const Matrix3X<S>& m, Eigen::Index i,
   const Vector3<S> c = m.col(i);
   const S n2 = c.squaredNorm();
   if (abs(n2 - S(1)) <= S(4) * Tolerances<S>::epsilon()) return c;
-  if (!(n2 > S(0)) || !(n2 <= std::numeric_limits<S>::max())) {
+  if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) return c / sqrt(n2);
+  if (!c.allFinite() || c.isZero(S(0))) {
     std::ostringstream out;
     out << name << " column " << i << " is " << format_values(c) << "; directions must be finite and non-zero";
     fail(where, out.str());
   }
-  return c / sqrt(n2);
+  return normalized_by_largest(c);  // a finite direction of any magnitude, 1e-320 or 1e300
 }
 
 /// Calls f(x_i, y_i, w_i) for the pairs with w_i > 0, the directions unit.
@@ -625,9 +626,8 @@ Rotation<S> rotation_between(const Vector3<S>& a_in, const Vector3<S>& b_in) {
   const char* where = "rotation_between";
   auto unit = [&](const Vector3<S>& v, const char* name) -> Vector3<S> {
     detail::require_finite(v, where, name);
-    const S n = detail::norm_robust(v);
-    if (!(n > S(0))) detail::fail(where, std::string(name) + " is the zero vector");
-    return v / n;
+    if (v.isZero(S(0))) detail::fail(where, std::string(name) + " is the zero vector");
+    return detail::normalized_robust(v);
   };
   const Vector3<S> a = unit(a_in, "a"), b = unit(b_in, "b");
   Vector3<S> v = a.cross(b);  // sin θ n

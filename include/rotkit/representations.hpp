@@ -127,6 +127,25 @@ EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_matrix(const Matrix3<
 
 namespace detail {
 
+/// v / |v| for a finite, non-zero v of any magnitude: dividing by the
+/// largest component first makes a subnormal or huge v an ordinary one (the
+/// slow path; callers check finiteness and zero).
+template <typename S, int N>
+Eigen::Matrix<S, N, 1> normalized_by_largest(const Eigen::Matrix<S, N, 1>& v) {
+  const Eigen::Matrix<S, N, 1> scaled = v / v.cwiseAbs().maxCoeff();
+  return scaled / scaled.norm();
+}
+
+/// v / |v| for any finite non-zero v, also when |v|² would overflow or
+/// underflow (|v| itself may exceed the largest finite number).
+template <typename S>
+Vector3<S> normalized_robust(const Vector3<S>& v) {
+  using std::sqrt;
+  const S n2 = v.squaredNorm();
+  if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) return v / sqrt(n2);
+  return normalized_by_largest(v);
+}
+
 /// q / |q| for any finite non-zero q, also when |q|² would overflow or
 /// underflow (norms from 1e-300 to 1e300 are legal input).
 template <typename S>
@@ -143,12 +162,8 @@ Quaternion<S> normalized_robust(const Quaternion<S>& q, const char* where) {
     return Quaternion<S>(q.coeffs() / sqrt(n2));
   }
   require_finite(q.coeffs(), where, "quaternion");
-  const S largest = q.coeffs().cwiseAbs().maxCoeff();
-  if (largest == S(0)) {
-    fail(where, "the zero quaternion is not a rotation");
-  }
-  const Vector4<S> scaled = q.coeffs() / largest;
-  return Quaternion<S>(scaled / scaled.norm());
+  if (q.coeffs().isZero(S(0))) fail(where, "the zero quaternion is not a rotation");
+  return Quaternion<S>(normalized_by_largest(Vector4<S>(q.coeffs())));
 }
 
 /// q / |q| for a q known to be within √ε of unit norm: one Newton step for
@@ -166,7 +181,8 @@ EIGEN_STRONG_INLINE Quaternion<S> renormalized_near_unit(const Quaternion<S>& q)
   return Quaternion<S>(q.coeffs() * (S(1.5) - S(0.5) * n2));
 }
 
-/// |v| without overflow or underflow of |v|².
+/// |v| without overflow or underflow of |v|² (|v| itself overflows to inf
+/// when it exceeds the largest finite number, e.g. for (1e308, 1e308, 1e308)·1.1).
 template <typename S>
 S norm_robust(const Vector3<S>& v) {
   const S n2 = v.squaredNorm();
@@ -208,10 +224,12 @@ EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_vector(const Vector3<
     const S k = S(0.5) - theta2 / S(48);
     return Quaternion<S>(w, k * v.x(), k * v.y(), k * v.z());
   }
-  const S theta = detail::norm_robust(v);  // |v|² may overflow for absurd vectors
-  const S half = S(0.5) * theta;
-  const S k = sin(half) / theta;
-  return Quaternion<S>(cos(half), k * v.x(), k * v.y(), k * v.z());
+  // With h = v/2 (exact here: v is not tiny), q = (cos|h|, sin|h| h/|h|).
+  // |h| ≤ (√3/2)·max never overflows, where |v|, and |v|², may.
+  const Vector3<S> h = S(0.5) * v;
+  const S half = detail::norm_robust(h);
+  const S k = sin(half) / half;
+  return Quaternion<S>(cos(half), k * h.x(), k * h.y(), k * h.z());
 }
 
 /// Rotation vector of a unit quaternion, φ ∈ [0, π]. φ = 2 atan2(|q|, |w|)

@@ -211,12 +211,8 @@ class Rotation {
     const char* where = "Rotation::from_axis_angle";
     detail::require_finite(axis, where, "axis");
     detail::require_finite(angle, where, "angle");
-    const S largest = axis.cwiseAbs().maxCoeff();
-    if (largest == S(0)) detail::fail(where, "the axis is the zero vector");
-    // Divide by the largest component before normalising: a tiny
-    // (subnormal) or huge axis is then an ordinary one.
-    const Vector3<S> scaled = axis / largest;
-    return Rotation(quaternion_from_axis_angle<S>(scaled / scaled.norm(), angle));
+    if (axis.isZero(S(0))) detail::fail(where, "the axis is the zero vector");
+    return Rotation(quaternion_from_axis_angle<S>(detail::normalized_by_largest(axis), angle));
   }
 
   [[noreturn]] EIGEN_DONT_INLINE static void reject_matrix(const Matrix3<S>& m) {
