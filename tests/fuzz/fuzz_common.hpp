@@ -48,6 +48,16 @@ class Bytes {
     return unit * scales[kind % 8];
   }
 
+  /// N numbers, read in order. (Vector3d(number(), number(), number()) would
+  /// read them in an order the compiler chooses: GCC right to left, clang
+  /// left to right, so an input would decode differently under each.)
+  template <int N>
+  Eigen::Matrix<double, N, 1> numbers() {
+    Eigen::Matrix<double, N, 1> v;
+    for (int k = 0; k < N; ++k) v(k) = number();
+    return v;
+  }
+
  private:
   const std::uint8_t* data_;
   std::size_t size_;

@@ -33,7 +33,7 @@ rotkit::Matrix3X<double> directions(Bytes& in, Eigen::Index n) {
     } else if (i > 0 && how % 4 == 1) {
       x.col(i) = in.number() * x.col(i - 1);  // parallel or antiparallel, any length
     } else {
-      x.col(i) = rotkit::Vector3<double>(in.number(), in.number(), in.number());
+      x.col(i) = in.numbers<3>();
     }
   }
   return x;
@@ -46,7 +46,7 @@ void alignments(Bytes& in) {
   const std::uint8_t mode = in.byte();
   if (mode & 1) {
     // y = R x: the noise-free case
-    const rotkit::Vector3<double> v(in.number(), in.number(), in.number());
+    const rotkit::Vector3<double> v = in.numbers<3>();
     const rotkit::Rotationd r =
         v.allFinite() ? rotkit::Rotationd::from_rotation_vector(v.cwiseMin(1e3).cwiseMax(-1e3)) : rotkit::Rotationd();
     y = r.as_matrix() * x;
@@ -100,7 +100,8 @@ void means(Bytes& in) {
       continue;
     }
     try {
-      rotations.push_back(rotkit::Rotationd::from_quaternion(in.number(), in.number(), in.number(), in.number()));
+      const Eigen::Vector4d wxyz = in.numbers<4>();
+      rotations.push_back(rotkit::Rotationd::from_wxyz(wxyz));
     } catch (const rotkit::invalid_input&) {
       rotations.push_back(rotkit::Rotationd());
     }

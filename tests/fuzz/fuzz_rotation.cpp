@@ -38,7 +38,7 @@ template <typename S>
 void exercise(rotkit_fuzz::Bytes& in) {
   using R = rotkit::Rotation<S>;
   using V3 = rotkit::Vector3<S>;
-  const auto v3 = [&] { return V3(S(in.number()), S(in.number()), S(in.number())); };
+  const auto v3 = [&] { return V3(in.numbers<3>().template cast<S>()); };
   static const std::array<const char*, 13> sequences = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX",
                                                         "zyz", "xyz", "zxz", "yxy", "ZYZ", "QQQ"};
   const std::uint8_t which = in.byte();
@@ -51,8 +51,7 @@ void exercise(rotkit_fuzz::Bytes& in) {
         break;
       }
       case 1: {
-        const S w = S(in.number()), x = S(in.number()), y = S(in.number()), z = S(in.number());
-        check_outputs(R::from_quaternion(w, x, y, z));
+        check_outputs(R::from_wxyz(in.numbers<4>().template cast<S>()));
         break;
       }
       case 2: {
