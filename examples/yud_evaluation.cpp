@@ -164,6 +164,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
   std::string root;
   double min_length = 30;
+  LsdOptions lsd;
   double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1;
   bool per_image = false;
   std::string only;
@@ -175,6 +176,8 @@ int main(int argc, char** argv) {
   app.add_flag("--per-image", per_image, "print each image's errors on stderr");
   app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
+  app.add_option("--lsd-scale", lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
+  app.add_option("--lsd-sigma-scale", lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
   app.add_option("--only", only, "labelled or lsd (default both)");
   app.add_option("--self-calibrate", c_ratio,
                  "estimate the principal distance, starting from this multiple of the image width");
@@ -190,7 +193,6 @@ int main(int argc, char** argv) {
     grouping.refinement.direction_sigma_deg = sphere.refinement.direction_sigma_deg = direction_sigma;
   }
   if (threshold > 0) grouping.refinement.inlier_threshold = sphere.refinement.inlier_threshold = threshold;
-  LsdOptions lsd;
   lsd.min_length = min_length;
 
   std::vector<Row> rows;
