@@ -239,6 +239,10 @@ TEST_CASE("Rodrigues and Cayley vectors of a 180 degree rotation throw", "[rotat
 TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes", "[rotation][edge]") {
   using R = rotkit::Rotationd;
   const double pi = 3.14159265358979323846;
+  const auto off_orthonormal = [](const R& r) {
+    const Eigen::Matrix3d m = r.as_matrix();
+    return (m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  };
   // Euler angles of 1e6 rad are the angles modulo 2π (1e6 is exact, so is
   // the reduction inside sin and cos); the round trip returns the reduced ones.
   const Eigen::Vector3d huge(1e6, -1e6, 2e6);
@@ -254,8 +258,7 @@ TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes"
   // Eigen's stableNorm scales by the reciprocal of the largest component,
   // which overflows. Scaling by the component itself is exact enough.
   const R sub = R::from_axis_angle(Eigen::Vector3d(5.80557015e-316, 1.7484707e-317, 0), 2.817009053697094e+209);
-  const Eigen::Matrix3d m = sub.as_matrix();
-  CHECK((m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-15);
+  CHECK(off_orthonormal(sub) <= 1e-15);
   CHECK_THAT(R::from_axis_angle(Eigen::Vector3d(4e-320, 3e-320, 0), 1.0),
              IsRotationNear(R::from_axis_angle(Eigen::Vector3d(0.8, 0.6, 0), 1.0), 1e-12));
   CHECK_THAT(R::from_axis_angle(Eigen::Vector3d(1e308, -1e308, 0), 0.5),
@@ -269,10 +272,9 @@ TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes"
   for (const Eigen::Vector3d& v : {Eigen::Vector3d(7.7e-308, -8.7076446995867195e307, -1.646645567573389e308),
                                    Eigen::Vector3d(1.7e308, 1.7e308, -1.7e308)}) {
     const R r = R::from_rotation_vector(v);
-    const Eigen::Matrix3d rm = r.as_matrix();
-    CHECK((rm.transpose() * rm - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-15);
+    CHECK(off_orthonormal(r) <= 1e-15);
     const Eigen::Vector3d direction = (0.5 * v).normalized();
-    CHECK((r.as_axis_angle().axis.cross(direction)).norm() <= 1e-15);
+    CHECK(r.as_axis_angle().axis.cross(direction).norm() <= 1e-15);
   }
   CHECK(R::from_rotation_vector(Eigen::Vector3d(4e-320, 0, 0)).angle() == Approx(4e-320).epsilon(1e-3));
 }
