@@ -3,8 +3,8 @@
 //
 //   rotkit-legoland [IMAGE...] [--segments FILE] [--size WxH]
 //                   [--principal-distance C] [--principal-point X,Y]
-//                   [--method grouping|sphere] [--json] [--overlay OUT.png]
-//                   [--demo]
+//                   [--method grouping|sphere] [--min-length PX] [--json]
+//                   [--overlay OUT.png] [--demo]
 //
 // Segments come from OpenCV's LSD on the image, or from --segments. Without
 // --principal-distance it is estimated from the vanishing points
@@ -55,6 +55,7 @@ struct Settings {
   std::vector<std::string> images;
   std::string segments_path, size, principal_point, overlay, method = "grouping";
   std::optional<double> principal_distance;
+  double min_length = 20;  // LSD's minimum segment length, pixels
   bool json = false, demo = false;
 };
 
@@ -183,9 +184,10 @@ void read_segments(const std::string& path, Job& job) {
   }
 }
 
-void detect(Job& job) {
+void detect(Job& job, double min_length) {
   const auto t0 = std::chrono::steady_clock::now();
   LsdOptions lsd;
+  lsd.min_length = min_length;
   job.segments = detect_segments(job.image, lsd);
   job.detection_ms = milliseconds_since(t0);
   job.segments_read = job.segments.size();
@@ -270,6 +272,21 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
     out["vanishing_points"] = nullptr;
   }
   out["directions_found"] = e.directions_found;
+  out["support"] = {e.support[0], e.support[1], e.support[2]};
+  out["log10_nfa"] = std::isfinite(e.log10_nfa) ? json(e.log10_nfa) : json(nullptr);
+  json direction_nfa = json::array();
+  for (double v : e.direction_log10_nfa) direction_nfa.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+  out["direction_log10_nfa"] = direction_nfa;
+  json others = json::array();
+  for (const OtherDirection& d : e.other_directions) {
+    others.push_back({{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
+                      {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
+                      {"support", d.segments.size()},
+                      {"segments", d.segments},
+                      {"log10_nfa", d.log10_nfa},
+                      {"angle_to_frame_deg", d.angle_to_frame_deg}});
+  }
+  out["other_directions"] = others;
   out["image_size"] = {job.width, job.height};
   out["principal_point"] = {r.io.principal_point.x(), r.io.principal_point.y()};
   out["principal_point_source"] = r.principal_point_source;
@@ -326,6 +343,16 @@ void print_summary(const Job& job, const Result& r, const Settings& settings) {
     for (int k = 0; k < 3; ++k) {
       std::printf("  vanishing point %d   %s\n", k + 1, point_text(e.vanishing_points[std::size_t(k)]).c_str());
     }
+    for (std::size_t k = 0; k < e.other_directions.size(); ++k) {
+      const OtherDirection& d = e.other_directions[k];
+      std::printf("  other direction %zu   %s, %zu segments, %.1f° / %.1f° / %.1f° from directions 1 / 2 / 3\n", k + 1,
+                  point_text(d.vanishing_point).c_str(), d.segments.size(), d.angle_to_frame_deg[0],
+                  d.angle_to_frame_deg[1], d.angle_to_frame_deg[2]);
+    }
+  }
+  if (std::isfinite(e.log10_nfa)) {
+    std::printf("  evidence            NFA 10^%.1f (random segments would give a frame this well supported %s)\n",
+                e.log10_nfa, e.log10_nfa <= 0 ? "less than once" : "about as often");
   }
   std::printf("  principal point     (%.1f, %.1f), %s\n", r.io.principal_point.x(), r.io.principal_point.y(),
               r.principal_point_source.c_str());
@@ -371,7 +398,7 @@ int run_demo(const Settings& settings) {
   job.image = scene.image;
   job.width = scene.image.cols;
   job.height = scene.image.rows;
-  detect(job);
+  detect(job, settings.min_length);
   const Result r = estimate(job, settings);
   const bool ok = r.estimate.ok();
   const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.estimate.rotation, scene.rotation) / kDeg
@@ -457,7 +484,7 @@ void load(Job& job, const Settings& settings) {
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
   } else {
-    detect(job);
+    detect(job, settings.min_length);
   }
 }
 
@@ -514,6 +541,7 @@ int main(int argc, char** argv) {
                                   "principal distance in pixels (default: estimated from the vanishing points)");
   app.add_option("--principal-point", settings.principal_point, "principal point X,Y in pixels (default: image centre)");
   app.add_option("--method", settings.method, "grouping (default) or sphere");
+  app.add_option("--min-length", settings.min_length, "LSD's minimum segment length in pixels (default 20)");
   app.add_flag("--json", settings.json, "print one JSON object per input");
   app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
   app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
@@ -528,6 +556,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (!std::isfinite(settings.min_length) || settings.min_length < 0) {
+      throw UsageError("--min-length must be a non-negative number of pixels");
+    }
     if (settings.method != "grouping" && settings.method != "sphere") {
       throw UsageError("unknown method '" + settings.method + "': use grouping or sphere");
     }

@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -115,6 +116,16 @@ std::array<double, 3> axis_errors(const ManhattanEstimate& e, const Eigen::Matri
   return err;
 }
 
+/// NEES δᵀ Σ⁻¹ δ of the estimate's left error δ against the truth (matched
+/// through the octahedral group): χ² with 3 degrees of freedom, median 2.37,
+/// when the covariance is honest.
+double normalized_error(const ManhattanEstimate& e, const rotkit::Rotationd& truth) {
+  const auto& o = rotkit::FiniteGroup<double>::octahedral();
+  const rotkit::Rotationd t = truth * o.elements()[o.reduce(e.rotation.inverse() * truth).element];  // ≈ e
+  const Eigen::Vector3d d = (e.rotation * t.inverse()).as_rotation_vector();
+  return d.dot(e.covariance.ldlt().solve(d));
+}
+
 double area_under_recall(std::vector<double> errors, double tau) {
   std::sort(errors.begin(), errors.end());
   // ∫₀^τ recall(e) de / τ with recall a step function
@@ -131,7 +142,10 @@ double area_under_recall(std::vector<double> errors, double tau) {
 
 struct Row {
   std::string input, method;
-  std::vector<double> errors, axes;
+  std::vector<double> errors, axes, nees;
+  std::string worst_image;
+  double worst_error = -1;
+  int no_estimate = 0;
   double ms = 0;
   std::vector<double> c_errors;
   int c_iterations = 0;
@@ -145,9 +159,14 @@ void print_row(const Row& r) {
   double mean = 0;
   for (double x : e) mean += x / n;
   const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
-  std::printf("| %s | %s | %.0f %% | %.0f %% | %.0f %% | %.2f° | %.2f° | %.3f | %.3f | %.3f | %.2f ms |\n", r.input.c_str(),
-              r.method.c_str(), 100 * within(2), 100 * within(5), 100 * within(10), median, mean,
-              area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), r.ms);
+  std::vector<double> nees = r.nees;
+  std::sort(nees.begin(), nees.end());
+  const double nees_median = nees.empty() ? std::numeric_limits<double>::quiet_NaN() : nees[nees.size() / 2];
+  std::printf("| %s | %s | %.0f %% | %.0f %% | %.0f %% | %.2f° | %.2f° | %.3f | %.3f | %.3f | %.2f | %s %.2f° | %.2f ms |\n",
+              r.input.c_str(), r.method.c_str(), 100 * within(2), 100 * within(5), 100 * within(10), median, mean,
+              area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), nees_median,
+              r.worst_image.c_str(), r.worst_error, r.ms);
+  if (r.no_estimate > 0) std::printf("|   | no estimate on %d images (counted as 90°) |\n", r.no_estimate);
   if (!r.c_errors.empty()) {
     std::vector<double> a;
     for (double x : r.c_errors) a.push_back(std::abs(x));
@@ -199,7 +218,10 @@ int main(int argc, char** argv) {
   double lsd_ms = 0, lsd_count = 0;
   for (const std::string input : {"labelled", "lsd"}) {
     if (!only.empty() && only != input) continue;
-    Row g{input, "grouping", {}, {}, 0, {}, 0}, s{input, "sphere", {}, {}, 0, {}, 0};
+    Row g, s;
+    g.input = s.input = input;
+    g.method = "grouping";
+    s.method = "sphere";
     for (const Image& im : images) {
       std::vector<Segment> segments = im.labelled;
       if (std::string(input) == "lsd") {
@@ -229,12 +251,24 @@ int main(int argc, char** argv) {
                    double(images.size());
         const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
         row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDeg : 90.0);
+        if (e.ok()) {
+          row->nees.push_back(normalized_error(e, t));
+        } else {
+          ++row->no_estimate;
+        }
+        if (row->errors.back() > row->worst_error) {
+          row->worst_error = row->errors.back();
+          row->worst_image = im.name;
+        }
         const std::array<double, 3> axes = axis_errors(e, im.truth);
         for (double a : axes) row->axes.push_back(a);
         if (per_image) {
-          std::fprintf(stderr, "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), %zu segments, %d of them labelled\n",
+          std::fprintf(stderr,
+                       "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, log10 NFA %.1f, %zu segments, %d of them "
+                       "labelled, %zu other directions\n",
                        im.name.c_str(), input.c_str(), row->method.c_str(), row->errors.back(), axes[0], axes[1], axes[2],
-                       segments.size(), e.support[0] + e.support[1] + e.support[2]);
+                       e.ok() ? row->nees.back() : std::numeric_limits<double>::quiet_NaN(), e.log10_nfa, segments.size(),
+                       e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
         }
       }
     }
@@ -243,8 +277,8 @@ int main(int argc, char** argv) {
   }
   std::printf("York Urban Database, %zu images (camera: f = %.1f px, principal point (%.1f, %.1f))\n\n", images.size(),
               io.principal_distance, io.principal_point.x(), io.principal_point.y());
-  std::printf("| segments | method | within 2° | within 5° | within 10° | median | mean | AA@3° | AA@5° | AA@10° | time/image |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| segments | method | within 2° | within 5° | within 10° | median | mean | AA@3° | AA@5° | AA@10° | median NEES | worst | time/image |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) print_row(r);
   if (lsd_count > 0) {
     std::printf("\nLSD (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times above).\n",

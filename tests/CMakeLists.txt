@@ -40,6 +40,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_vanishing_points.cpp
     legoland/test_refinement.cpp
     legoland/test_grouping.cpp
+    legoland/test_false_alarms.cpp
     legoland/test_accumulator.cpp
     legoland/test_sphere_clustering.cpp
     legoland/test_self_calibration.cpp

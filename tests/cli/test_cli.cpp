@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -313,6 +314,51 @@ TEST_CASE("an image without lines: exit 1 with the status message", "[cli][hosti
     CHECK(j.at("status") != "ok");
     CHECK(j.at("rotation").is_null());
   }
+}
+
+TEST_CASE("random segments: exit 1, status no_structure with the evidence; a scene's JSON has the evidence fields",
+          "[cli][segments]") {
+  std::mt19937_64 rng(77);
+  const rotkit_test::Scene noise = rotkit_test::make_structureless(rng, 200);
+  const std::string random_file = write_scene(noise, "random.csv");
+  const Outcome o = run_cli("--segments " + quoted(random_file) + " --size 640x480 --principal-distance 600 --json");
+  INFO(o.err);
+  CHECK(o.code == 1);
+  CHECK(o.err.find("NFA") != std::string::npos);
+  const json none = json::parse(o.out);
+  CHECK(none.at("status") == "no_structure");
+  CHECK(none.at("rotation").is_null());
+  CHECK(none.at("log10_nfa").get<double>() > 0);
+
+  const rotkit_test::Scene scene = scene_with_seed(12);
+  const std::string file = write_scene(scene, "evidence.csv");
+  const Outcome ok = run_cli("--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true) + " --json");
+  INFO(ok.err);
+  REQUIRE(ok.code == 0);
+  const json j = json::parse(ok.out);
+  CHECK(j.at("log10_nfa").get<double>() <= 0);
+  REQUIRE(j.at("direction_log10_nfa").size() == 3);
+  REQUIRE(j.at("support").size() == 3);
+  int support = 0;
+  for (const json& v : j.at("support")) support += v.get<int>();
+  CHECK(support == j.at("segment_counts").at("direction_1").get<int>() + j.at("segment_counts").at("direction_2").get<int>() +
+                       j.at("segment_counts").at("direction_3").get<int>());
+  CHECK(j.at("other_directions").is_array());
+}
+
+TEST_CASE("LSD's minimum segment length is set by --min-length", "[cli][image]") {
+  const std::string image = demo_image();
+  const Outcome at20 = run_cli(quoted(image) + " --json");
+  const Outcome at60 = run_cli(quoted(image) + " --json --min-length 60");
+  REQUIRE(at20.code == 0);
+  REQUIRE(at60.code == 0);
+  const json a = json::parse(at20.out), b = json::parse(at60.out);
+  CHECK(b.at("segments").size() < a.at("segments").size());
+  for (const json& s : b.at("segments")) {
+    CHECK(std::hypot(s[2].get<double>() - s[0].get<double>(), s[3].get<double>() - s[1].get<double>()) >= 60);
+  }
+  CHECK(b.at("segments_source").get<std::string>().find("60") != std::string::npos);
+  require_usage_error(run_cli(quoted(image) + " --min-length -1"), "--min-length");
 }
 
 TEST_CASE("malformed segments files: exit 2 naming the line", "[cli][hostile]") {

@@ -35,13 +35,23 @@ struct SceneOptions {
   double max_length = 400;
   double background_length_min = 20;
   double background_length_max = 150;
+  /// A second structure that competes with the building (a fence, a path, a
+  /// second building turned about the vertical): this many segments along
+  /// one more direction, a scene axis turned about another scene axis by an
+  /// angle of random sign and a magnitude uniform in [min, max] degrees.
+  /// Their label is 4. 0: none (and no random numbers are drawn for it, so
+  /// the scenes of a seed are those without the option).
+  int competing_segments = 0;
+  double competing_angle_min_deg = 10;
+  double competing_angle_max_deg = 45;
 };
 
 struct Scene {
   rotkit::Rotationd rotation;  // columns: the scene directions in the camera frame
   rotkit::legoland::InteriorOrientation io;
   std::vector<rotkit::legoland::Segment> segments;
-  std::vector<int> labels;  // 0 background, k = 1..3 column k of `rotation`
+  std::vector<int> labels;  // 0 background, k = 1..3 column k of `rotation`, 4 competing
+  Eigen::Vector3d competing_direction = Eigen::Vector3d::Zero();  // camera frame; 0 without one
 };
 
 namespace scene_detail {
@@ -95,6 +105,21 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     s.labels.push_back(label);
     return true;
   };
+  // segments along d through points seen at random pixels and depths
+  auto add_along = [&](const Eigen::Vector3d& d, int label, int count) {
+    int made = 0;
+    for (int attempt = 0; made < count && attempt < 10000; ++attempt) {
+      const Eigen::Vector2d pixel = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
+      const double depth = 3 + 27 * u(rng);
+      const Eigen::Vector3d x = depth * Eigen::Vector3d(pixel.x() - s.io.principal_point.x(),
+                                                        pixel.y() - s.io.principal_point.y(), c)
+                                            .normalized();
+      const double half = (0.25 + 2.5 * u(rng)) * depth / 10;
+      const Eigen::Vector3d a = x - half * d, b = x + half * d;
+      if (a.z() < 0.5 || b.z() < 0.5) continue;
+      made += add(project(a), project(b), label) ? 1 : 0;
+    }
+  };
   const int directions = o.two_directions ? 2 : 3;
   for (int k = 0; k < directions; ++k) {
     Eigen::Vector3d d = r.col(k);
@@ -104,19 +129,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
       const Eigen::Vector2d t = draw<2>(jitter, rng);
       d = rotkit::Rotationd::from_rotation_vector(t.x() * e1 + t.y() * e2) * d;
     }
-    int made = 0;
-    for (int attempt = 0; made < o.segments_per_direction && attempt < 10000; ++attempt) {
-      // a point seen at a random pixel and depth, a segment along d through it
-      const Eigen::Vector2d pixel = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
-      const double depth = 3 + 27 * u(rng);
-      const Eigen::Vector3d x = depth * Eigen::Vector3d(pixel.x() - s.io.principal_point.x(),
-                                                        pixel.y() - s.io.principal_point.y(), c)
-                                            .normalized();
-      const double half = (0.25 + 2.5 * u(rng)) * depth / 10;
-      const Eigen::Vector3d a = x - half * d, b = x + half * d;
-      if (a.z() < 0.5 || b.z() < 0.5) continue;
-      made += add(project(a), project(b), k + 1) ? 1 : 0;
-    }
+    add_along(d, k + 1, o.segments_per_direction);
   }
   for (int n = 0, attempt = 0; n < o.background_segments && attempt < 10000; ++attempt) {
     const Eigen::Vector2d m = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
@@ -125,16 +138,61 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
     n += add(m - h, m + h, 0) ? 1 : 0;
   }
+  if (o.competing_segments > 0) {
+    // scene axis `turned` rotated about scene axis `about` (≠ turned)
+    std::uniform_int_distribution<int> axis(0, 2), other(1, 2);
+    const int about = axis(rng);
+    const int turned = (about + other(rng)) % 3;
+    const double magnitude =
+        o.competing_angle_min_deg + (o.competing_angle_max_deg - o.competing_angle_min_deg) * u(rng);
+    const double angle = (u(rng) < 0.5 ? -1 : 1) * magnitude * 3.14159265358979323846 / 180;
+    s.competing_direction = rotkit::Rotationd::from_axis_angle(r.col(about), angle) * Eigen::Vector3d(r.col(turned));
+    add_along(s.competing_direction, 4, o.competing_segments);
+  }
   // shuffle so that order carries no information
   std::vector<std::size_t> perm(s.segments.size());
   for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
   std::shuffle(perm.begin(), perm.end(), rng);
-  Scene shuffled{s.rotation, s.io, {}, {}};
+  Scene shuffled{s.rotation, s.io, {}, {}, s.competing_direction};
   for (std::size_t i : perm) {
     shuffled.segments.push_back(s.segments[i]);
     shuffled.labels.push_back(s.labels[i]);
   }
   return shuffled;
+}
+
+/// A set without structure (the null hypothesis of the false-alarm
+/// control): `count` segments uniform in position and orientation, lengths
+/// uniform in [length_min, length_max] pixels, each wholly inside a
+/// width × height image seen with principal distance c at the image centre.
+struct StructurelessOptions {
+  int width = 640;
+  int height = 480;
+  double principal_distance = 600;
+  double length_min = 20;
+  double length_max = 120;
+};
+
+inline Scene make_structureless(std::mt19937_64& rng, int count,
+                                const StructurelessOptions& o = StructurelessOptions()) {
+  std::uniform_real_distribution<double> u(0, 1);
+  Scene s;
+  s.rotation = rotkit::Rotationd::identity();
+  s.io = {Eigen::Vector2d((o.width - 1) / 2.0, (o.height - 1) / 2.0), o.principal_distance};
+  const Eigen::Vector2d size(o.width - 1, o.height - 1);
+  while (int(s.segments.size()) < count) {
+    const Eigen::Vector2d m = draw<2>(u, rng).cwiseProduct(size);
+    const double angle = 3.14159265358979323846 * u(rng);
+    const double length = o.length_min + (o.length_max - o.length_min) * u(rng);
+    const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    const Eigen::Vector2d p = m - h, q = m + h;
+    const bool inside = p.minCoeff() >= 0 && q.minCoeff() >= 0 && (size - p).minCoeff() >= 0 &&
+                        (size - q).minCoeff() >= 0;
+    if (!inside) continue;  // uniform over the placements that fit
+    s.segments.push_back({p, q});
+    s.labels.push_back(0);
+  }
+  return s;
 }
 
 }  // namespace rotkit_test

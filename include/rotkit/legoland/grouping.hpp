@@ -255,36 +255,40 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
   std::vector<char> none(scoring.size(), 0), in_first(scoring.size(), 0);
   int first_only = 0;
   std::size_t best_hypothesis = 0;
+  // 4.2.4 from a first vanishing point p1 (refined on its supporters, which
+  // are then left out): the second and third on the circle ⊥ p1, mod π/2.
+  // Adds a hypothesis per peak; false when there is none.
+  auto second_stage = [&](Eigen::Vector3d p1, int from_try) {
+    std::vector<int> labels(scoring.size(), 0);
+    for (std::size_t i = 0; i < scoring.size(); ++i) {
+      labels[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1) ? 1 : 0;
+    }
+    Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
+    frame.col(0) = p1;
+    p1 = detail::group_directions(scoring, labels, frame, model).col(0);
+    for (std::size_t i = 0; i < scoring.size(); ++i) {
+      in_first[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1);
+    }
+    const auto seconds = detail::circle_peaks(scoring, p1, detail::kHalfPi, in_first, -1, model, options,
+                                              options.min_second_votes, options.peaks_per_histogram);
+    for (const Eigen::Vector3d& p2 : seconds) {
+      Eigen::Matrix3d r;
+      r << p1, p2, p1.cross(p2);
+      r = orthonormalize<double>(r).as_matrix();
+      const double cost = detail::evidence_cost(scoring, r, model, options.refinement.inlier_prior);
+      hypotheses.push_back({r, cost, from_try});
+      if (cost < hypotheses[best_hypothesis].cost) best_hypothesis = hypotheses.size() - 1;
+    }
+    return !seconds.empty();
+  };
   const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
   for (int t = 0; t < tries; ++t) {
     const int j = t;  // scoring holds the segments longest first
     // 4.2.3: candidates for the first vanishing point, on the circle ⊥ n_j.
-    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, 3.14159265358979323846, none, j, model,
+    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, detail::kPi, none, j, model,
                                              options, options.min_first_votes, options.peaks_per_histogram);
-    for (Eigen::Vector3d p1 : firsts) {
-      // refine p1 on its supporters, then leave them out for the second point
-      std::vector<int> labels(scoring.size(), 0);
-      for (std::size_t i = 0; i < scoring.size(); ++i) {
-        labels[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1) ? 1 : 0;
-      }
-      Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
-      frame.col(0) = p1;
-      p1 = detail::group_directions(scoring, labels, frame, model).col(0);
-      for (std::size_t i = 0; i < scoring.size(); ++i) {
-        in_first[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1);
-      }
-      // 4.2.4: the second and third, on the circle ⊥ p1, mod π/2.
-      const auto seconds = detail::circle_peaks(scoring, p1, 3.14159265358979323846 / 2, in_first, -1, model, options,
-                                                options.min_second_votes, options.peaks_per_histogram);
-      if (seconds.empty()) ++first_only;
-      for (const Eigen::Vector3d& p2 : seconds) {
-        Eigen::Matrix3d r;
-        r << p1, p2, p1.cross(p2);
-        r = orthonormalize<double>(r).as_matrix();
-        const double cost = detail::evidence_cost(scoring, r, model, options.refinement.inlier_prior);
-        hypotheses.push_back({r, cost, t});
-        if (cost < hypotheses[best_hypothesis].cost) best_hypothesis = hypotheses.size() - 1;
-      }
+    for (const Eigen::Vector3d& p1 : firsts) {
+      if (!second_stage(p1, t)) ++first_only;
     }
     // Stop when the best hypothesis has been found from enough different
     // tries (agreement within 1° modulo the octahedral group).
@@ -298,6 +302,28 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
       }
     }
     if (!hypotheses.empty() && int(confirming.size()) >= options.agreeing_tries) break;
+  }
+  // Joint support: a second structure that shares a direction with the
+  // building (a fence or a path sharing its vertical) can give the strongest
+  // single directions, and the tries can agree on its frame before the
+  // building's is seen. So every direction of the best distinct hypotheses
+  // serves once more as the first vanishing point: the pair ⊥ it that
+  // explains most evidence (the building's two horizontals, 90° apart, fold
+  // onto one peak mod π/2) then competes on the evidence of all three.
+  {
+    std::sort(hypotheses.begin(), hypotheses.end(),
+              [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
+    std::vector<Rotationd> completed;
+    const std::size_t count = hypotheses.size();
+    for (std::size_t h = 0; h < count && int(completed.size()) < options.refined_hypotheses; ++h) {
+      const Rotationd rot = Rotationd::from_matrix(hypotheses[h].r);
+      bool seen = false;
+      for (const Rotationd& c : completed) seen = seen || octahedral.distance(c, rot) < detail::kDegree;
+      if (seen) continue;
+      completed.push_back(rot);
+      const Eigen::Matrix3d frame = hypotheses[h].r;
+      for (int k = 0; k < 3; ++k) second_stage(frame.col(k), tries + int(h));
+    }
   }
   if (hypotheses.empty()) {
     return first_only > 0

@@ -118,7 +118,8 @@ struct OverlayOptions {
 
 /// Draws an estimate over `image` (converted to 3-channel BGR if needed):
 /// segments coloured by their direction label (1 red, 2 green, 3 blue,
-/// background grey), the vanishing points that lie in or near the image,
+/// background grey; the segments of other directions outside the frame,
+/// estimate.other_directions, magenta), the vanishing points that lie in or near the image,
 /// the horizon — the vanishing line of the plane ⊥ the direction closest to
 /// the image's vertical — where it crosses the image, and a legend. Throws
 /// invalid_input when labels and segments differ in number.
@@ -135,13 +136,25 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
   if (image.depth() != CV_8U) image.convertTo(image, CV_8U);
   const cv::Scalar colours[4] = {cv::Scalar(150, 150, 150), cv::Scalar(40, 40, 230), cv::Scalar(40, 200, 40),
                                  cv::Scalar(230, 120, 30)};
+  const cv::Scalar other_colour(200, 60, 200);
   const double width = image.cols, height = image.rows;
+  std::vector<char> other(segments.size(), 0);
+  int other_count = 0;
+  for (const OtherDirection& d : estimate.other_directions) {
+    for (int i : d.segments) {
+      if (i >= 0 && std::size_t(i) < segments.size() && !other[std::size_t(i)]) {
+        other[std::size_t(i)] = 1;
+        ++other_count;
+      }
+    }
+  }
   std::array<int, 4> counts{{0, 0, 0, 0}};
   for (std::size_t i = 0; i < segments.size(); ++i) {
     const int label = estimate.labels.empty() ? 0 : std::clamp(estimate.labels[i], 0, 3);
-    ++counts[std::size_t(label)];
-    cv::line(image, detail::to_cv(segments[i].start), detail::to_cv(segments[i].end), colours[label],
-             label == 0 ? 1 : options.thickness, cv::LINE_AA);
+    const bool is_other = label == 0 && other[i];
+    if (!is_other) ++counts[std::size_t(label)];
+    cv::line(image, detail::to_cv(segments[i].start), detail::to_cv(segments[i].end),
+             is_other ? other_colour : colours[label], label == 0 && !is_other ? 1 : options.thickness, cv::LINE_AA);
   }
   if (estimate.ok()) {
     const Eigen::Matrix3d r = estimate.rotation.as_matrix();
@@ -168,14 +181,14 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
     }
   }
   if (options.legend) {
-    const char* names[4] = {"background", "direction 1", "direction 2", "direction 3"};
-    const int row = 18;
-    cv::rectangle(image, cv::Rect(4, 4, 170, 4 * row + 8), cv::Scalar(255, 255, 255), cv::FILLED);
-    for (int k = 0; k < 4; ++k) {
+    const char* names[5] = {"background", "direction 1", "direction 2", "direction 3", "other directions"};
+    const int row = 18, rows = estimate.other_directions.empty() ? 4 : 5;
+    cv::rectangle(image, cv::Rect(4, 4, 170, rows * row + 8), cv::Scalar(255, 255, 255), cv::FILLED);
+    for (int k = 0; k < rows; ++k) {
       const int y = 4 + row * (k + 1);
-      cv::line(image, cv::Point(10, y - 5), cv::Point(30, y - 5), colours[k], 2, cv::LINE_AA);
+      cv::line(image, cv::Point(10, y - 5), cv::Point(30, y - 5), k < 4 ? colours[k] : other_colour, 2, cv::LINE_AA);
       std::ostringstream text;
-      text << names[k] << " (" << counts[std::size_t(k)] << ")";
+      text << names[k] << " (" << (k < 4 ? counts[std::size_t(k)] : other_count) << ")";
       cv::putText(image, text.str(), cv::Point(36, y), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(20, 20, 20), 1,
                   cv::LINE_AA);
     }

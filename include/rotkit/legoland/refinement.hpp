@@ -1,20 +1,14 @@
 #pragma once
 // rotkit::legoland — what both Manhattan estimators share (Förstner 1999,
-// sec. 4.2.2 steps 3–4, PAPER.md erratum 8): the result type, the noise model
-// of a segment, the classification of segments into C0…C3, the weighted
+// sec. 4.2.2 steps 3–4, PAPER.md erratum 8): the evidence that ranks
+// hypotheses, the classification of segments into C0…C3, the weighted
 // vanishing point of a group, the joint estimate of the rotation under the
 // orthogonality constraint with its covariance, and the reduction of the
-// result to the central Voronoi cell of the octahedral group.
+// result to the central Voronoi cell of the octahedral group, checked
+// against chance (false_alarms.hpp), with the directions outside the frame.
 //
-// Noise model. A segment's interpretation plane has the normal
-// n = N(a × b), a and b the endpoint rays (x − x0, y − y0, c). For a scene
-// direction d the residual is r = n·d (the sine of the angle between d and
-// the plane). With isotropic endpoint noise σ (pixels), first-order
-// propagation through m = a × b gives
-//   var r = σ² (|(b × d)_xy|² + |(d × a)_xy|²) / |m|²  +  σ_model²,
-// which grows for short segments and for segments far from d's vanishing
-// point; σ_model is a floor for what the pinhole-and-Manhattan model misses
-// (lens distortion, not quite orthogonal buildings). z = r / √(var r).
+// The noise model of a segment is in noise_model.hpp, the false-alarm
+// control in false_alarms.hpp, the result type in estimate.hpp.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -30,178 +24,16 @@
 #include "rotkit/estimators.hpp"
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/false_alarms.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/other_directions.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
 #include "rotkit/rotation.hpp"
 
 namespace rotkit {
 namespace legoland {
-
-/// Why an estimate exists or not.
-enum class Status {
-  ok,                  ///< an estimate with at least two supported directions
-  too_few_segments,    ///< fewer usable segments than two per direction
-  no_pronounced_peak,  ///< no histogram or accumulator peak stood out
-  one_direction_only,  ///< only one direction found: the rotation about it is free
-};
-
-inline const char* to_string(Status s) {
-  switch (s) {
-    case Status::ok:
-      return "ok";
-    case Status::too_few_segments:
-      return "too_few_segments";
-    case Status::no_pronounced_peak:
-      return "no_pronounced_peak";
-    case Status::one_direction_only:
-      return "one_direction_only";
-  }
-  return "unknown";
-}
-
-/// A Manhattan estimate (DESIGN.md): the rotation whose columns are the three
-/// scene directions in the camera frame, reported as the representative of
-/// its octahedral class closest to the identity.
-struct ManhattanEstimate {
-  Status status = Status::too_few_segments;
-  std::string message;
-  Rotationd rotation;
-  /// Covariance of the left error δ (R̂ = exp([δ]×) R, camera frame), scaled
-  /// by the estimated variance factor; invariant under the octahedral
-  /// ambiguity. NaN when there is no estimate.
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  /// K r_k for the columns r_k, homogeneous with w ≥ 0 (w = 0: at infinity).
-  std::array<Eigen::Vector3d, 3> vanishing_points{};
-  /// Per input segment: 0 background (or unusable), k = 1..3 column k.
-  std::vector<int> labels;
-  /// Directions with at least two segments.
-  int directions_found = 0;
-  /// Diagnostics: segments per direction, and the estimated standard
-  /// deviation of unit weight (≈ 1 when the a-priori noise model fits).
-  std::array<int, 3> support{{0, 0, 0}};
-  double sigma0 = std::numeric_limits<double>::quiet_NaN();
-
-  bool ok() const { return status == Status::ok; }
-};
-
-/// Options of the classification and the refinement, shared by both estimators.
-struct RefinementOptions {
-  /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
-  /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
-  double endpoint_sigma = 0.5;
-  /// σ_model (degrees): the model-error floor of a residual's deviation
-  /// (lens distortion, edges that are not quite straight).
-  double model_sigma_deg = 0.2;
-  /// σ_direction (degrees): how far each scene direction may deviate from
-  /// the orthogonal triple (real buildings are not exactly Manhattan). When
-  /// > 0, the rotation is finally fused from the three vanishing directions,
-  /// each estimated alone with its covariance plus σ_direction² — so that a
-  /// direction with many segments no longer dictates the others through the
-  /// orthogonality constraint. 0: the joint estimate only. The defaults of
-  /// σ_model and σ_direction were chosen on the training half of the York
-  /// Urban Database (a flat optimum: 0.4–1.0° and 0.1–0.3° change the median
-  /// error by ≤ 0.05°); synthetic, exactly Manhattan data want both 0.
-  double direction_sigma_deg = 0.6;
-  /// A segment belongs to direction k when |z_k| ≤ this (and is the
-  /// smallest of the three); else it is background (C0).
-  double inlier_threshold = 3.0;
-  /// γ: the prior probability that a segment lies along one of the three
-  /// directions, in the evidence that ranks hypotheses (evidence_cost).
-  double inlier_prior = 0.5;
-  /// Refinement starts by grouping segments within this angle (degrees) of
-  /// the hypothesis' directions: about the precision of a hypothesis.
-  double start_tolerance_deg = 1.5;
-  /// Gauss–Newton iterations per classification, and reclassifications.
-  int max_iterations = 15;
-  int max_reclassifications = 10;
-};
-
 namespace detail {
-
-constexpr double kDegree = 3.14159265358979323846 / 180;
-
-/// A usable segment, prepared once.
-struct Observation {
-  Eigen::Vector3d n;  // unit normal of the interpretation plane
-  Eigen::Vector3d a;  // ray of the start point (x − x0, y − y0, c)
-  Eigen::Vector3d b;  // ray of the end point
-  Eigen::Vector3d along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
-  Eigen::Vector3d along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
-  double inv_m2;      // 1 / |a × b|²
-  double length;      // pixels
-  int index;          // position in the input
-};
-
-/// The usable segments (finite, at least `min_length` long), in input order.
-/// Throws for non-finite coordinates and a bad interior orientation.
-inline std::vector<Observation> prepare(const std::vector<Segment>& segments, const InteriorOrientation& io,
-                                        double min_length, const char* where) {
-  check_interior_orientation(io, where);
-  std::vector<Observation> obs;
-  obs.reserve(segments.size());
-  for (std::size_t i = 0; i < segments.size(); ++i) {
-    const Segment& s = segments[i];
-    if (!s.start.allFinite() || !s.end.allFinite()) {
-      std::ostringstream out;
-      out << "segment " << i << " has a non-finite coordinate";
-      rotkit::detail::fail(where, out.str());
-    }
-    const double length = s.length();
-    if (!(length >= min_length) || length == 0) continue;
-    Observation o;
-    o.a = ray(s.start, io);
-    o.b = ray(s.end, io);
-    const Eigen::Vector3d m = o.a.cross(o.b);
-    const double m2 = m.squaredNorm();
-    if (!(m2 > 0) || !std::isfinite(m2)) continue;
-    o.n = m / std::sqrt(m2);
-    o.along_a = o.n.cross(o.a) / o.a.norm();
-    o.along_b = o.b.cross(o.n) / o.b.norm();
-    o.inv_m2 = 1 / m2;
-    o.length = length;
-    o.index = int(i);
-    obs.push_back(o);
-  }
-  return obs;
-}
-
-/// The noise model in the units of r = n·d.
-struct NoiseModel {
-  double sigma2;  // endpoint σ² (pixels²)
-  double floor2;  // sin²(σ_model)
-  double threshold2;
-  /// E[z² | |z| ≤ t] for z ~ N(0, 1): the inliers are the residuals within
-  /// the threshold t, so Σ z² over them falls short of its untruncated
-  /// expectation by this factor, 1 − 2tφ(t)/(2Φ(t) − 1) (0.973 for t = 3).
-  /// The variance factor divides by it; without, the covariance was 7 %
-  /// optimistic on the synthetic protocol (mean NEES 3.37 for 3.11).
-  double truncation;
-
-  explicit NoiseModel(const RefinementOptions& o)
-      : sigma2(o.endpoint_sigma * o.endpoint_sigma),
-        floor2(std::pow(std::sin(o.model_sigma_deg * kDegree), 2)),
-        threshold2(o.inlier_threshold * o.inlier_threshold),
-        truncation(truncated_second_moment(o.inlier_threshold)) {}
-
-  static double truncated_second_moment(double t) {
-    if (!(t > 0)) return 1;
-    const double density = std::exp(-0.5 * t * t) / std::sqrt(2 * 3.14159265358979323846);
-    const double mass = std::erf(t / std::sqrt(2.0));
-    return mass > 0 ? std::max(1 - 2 * t * density / mass, 1e-3) : 1;
-  }
-
-  /// r = n·d and its variance.
-  void residual(const Observation& o, const Eigen::Vector3d& d, double& r, double& var) const {
-    r = o.n.dot(d);
-    const double bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
-    const double ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
-    var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
-  }
-  double z2(const Observation& o, const Eigen::Vector3d& d) const {
-    double r, var;
-    residual(o, d, r, var);
-    return r * r / var;
-  }
-};
 
 /// The evidence against a rotation, to rank hypotheses: −Σ_i max(0, max_k g_ik)
 /// with g_ik = 2 log LR_ik, the log-likelihood ratio of "segment i lies along
@@ -216,24 +48,15 @@ struct NoiseModel {
 /// synthetic protocol by a third.
 inline double evidence_cost(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model,
                             double prior) {
-  const double k = prior * std::sqrt(3.14159265358979323846 / 2) / (3 * (1 - prior));
-  // |dr/dθ| for a rotation of the segment about its midpoint: its endpoints
-  // move by ∓(L/2) dθ along the image normal ν, and dr = (dp_s·(b × d)_xy +
-  // dp_e·(d × a)_xy) / |m| (the propagation of the noise model).
+  const double k = prior * std::sqrt(kPi / 2) / (3 * (1 - prior));
   double cost = 0;
   for (const Observation& o : obs) {
-    // the segment's unit normal in the image, and half its length
-    const Eigen::Vector2d t = (o.b - o.a).head<2>().normalized();
-    const Eigen::Vector2d nu(-t.y(), t.x());
-    const double half = 0.5 * o.length;
     double best = 0;
     for (int j = 0; j < 3; ++j) {
       const Eigen::Vector3d d = r.col(j);
       double res, var;
       model.residual(o, d, res, var);
-      const Eigen::Vector2d bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
-      const Eigen::Vector2d da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
-      const double slope = half * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
+      const double slope = NoiseModel::turn_slope(o, d);
       if (!(slope > 0)) continue;
       const double sigma_theta = std::sqrt(var) / slope;
       const double gain = 2 * std::log(k / sigma_theta) - res * res / var;
@@ -242,18 +65,6 @@ inline double evidence_cost(const std::vector<Observation>& obs, const Eigen::Ma
     cost -= best;
   }
   return cost;
-}
-
-/// Whether the vanishing point of d could belong to the segment: the image of
-/// a 3D segment approaches its vanishing point but never contains it, so a
-/// segment whose extent covers the point (d or −d strictly between the end
-/// rays, beyond a margin of 0.003 in the sines, ~0.2°) is not along d —
-/// such a line only passes through the point by chance.
-inline bool admissible(const Observation& o, const Eigen::Vector3d& d) {
-  // sines of the angles from a to d and from d to b, signed about the normal
-  const double s = d.dot(o.along_a), t = d.dot(o.along_b);
-  constexpr double margin = 0.003;
-  return !((s > margin && t > margin) || (s < -margin && t < -margin));
 }
 
 /// Label (1..3, or 0) of each observation for the directions = columns of R
@@ -271,20 +82,6 @@ inline double classify(const std::vector<Observation>& obs, const Eigen::Matrix3
         best = z2;
         labels[i] = k + 1;
       }
-    }
-    cost += best;
-  }
-  return cost;
-}
-
-/// The truncated-quadratic (MSAC) cost alone, Σ min(z², t²), without labels.
-inline double msac_cost(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model) {
-  double cost = 0;
-  for (const Observation& o : obs) {
-    double best = model.threshold2;
-    for (int k = 0; k < 3; ++k) {
-      const double z2 = model.z2(o, r.col(k));
-      if (z2 < best && admissible(o, r.col(k))) best = z2;
     }
     cost += best;
   }
@@ -343,6 +140,35 @@ struct Refined {
   bool ok;
 };
 
+/// The normal equations of the joint estimate at R for fixed labels: with
+/// j = d_k × n_i (∂r/∂δ for the left error δ), the normal matrix
+/// Σ j jᵀ / var r_i, the gradient Σ j r_i / var r_i, Σ r²/var and the group
+/// sizes.
+struct NormalEquations {
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  double weighted_ss = 0;
+  std::array<int, 3> support{{0, 0, 0}};
+};
+
+inline NormalEquations normal_equations(const std::vector<Observation>& obs, const std::vector<int>& labels,
+                                        const Eigen::Matrix3d& r, const NoiseModel& model) {
+  NormalEquations eq;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int k = labels[i] - 1;
+    if (k < 0) continue;
+    const Eigen::Vector3d d = r.col(k);
+    double res, var;
+    model.residual(obs[i], d, res, var);
+    const Eigen::Vector3d j = d.cross(obs[i].n);
+    eq.normal.noalias() += j * j.transpose() / var;
+    eq.gradient += j * (res / var);
+    eq.weighted_ss += res * res / var;
+    ++eq.support[std::size_t(k)];
+  }
+  return eq;
+}
+
 /// Gauss–Newton on SO(3) for min_R Σ_k Σ_{i ∈ C_k} w_ik (n_iᵀ R e_k)² with
 /// the labels fixed, w_ik = 1 / var r_ik re-evaluated each iteration; the left
 /// update R ← exp([δ]×) R with r_ik(δ) ≈ r_ik + δ·(d_k × n_i). Stops after
@@ -350,21 +176,11 @@ struct Refined {
 inline Eigen::Matrix3d gauss_newton(const std::vector<Observation>& obs, const std::vector<int>& labels,
                                     Eigen::Matrix3d r, const NoiseModel& model, int iterations) {
   for (int it = 0; it < iterations; ++it) {
-    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      const int k = labels[i] - 1;
-      if (k < 0) continue;
-      const Eigen::Vector3d d = r.col(k);
-      double res, var;
-      model.residual(obs[i], d, res, var);
-      const Eigen::Vector3d j = d.cross(obs[i].n);
-      normal.noalias() += j * j.transpose() / var;
-      gradient += j * (res / var);
-    }
+    const NormalEquations eq = normal_equations(obs, labels, r, model);
+    const Eigen::Matrix3d& normal = eq.normal;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * normal.trace())) break;
-    const Eigen::Vector3d delta = -ldlt.solve(gradient);
+    const Eigen::Vector3d delta = -ldlt.solve(eq.gradient);
     if (!delta.allFinite()) break;
     r = Rotationd::from_rotation_vector(delta).as_matrix() * r;
     if (delta.norm() < 1e-13) break;
@@ -490,22 +306,11 @@ inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d
     if (same) break;
   }
   // Support, covariance and variance factor on the final labels.
-  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-  double weighted_ss = 0;
-  int inliers = 0;
-  out.support = {{0, 0, 0}};
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int k = out.labels[i] - 1;
-    if (k < 0) continue;
-    const Eigen::Vector3d d = out.r.col(k);
-    double res, var;
-    model.residual(obs[i], d, res, var);
-    const Eigen::Vector3d j = d.cross(obs[i].n);
-    normal.noalias() += j * j.transpose() / var;
-    weighted_ss += res * res / var;
-    ++inliers;
-    ++out.support[std::size_t(k)];
-  }
+  const NormalEquations eq = normal_equations(obs, out.labels, out.r, model);
+  const Eigen::Matrix3d& normal = eq.normal;
+  const double weighted_ss = eq.weighted_ss;
+  out.support = eq.support;
+  const int inliers = out.support[0] + out.support[1] + out.support[2];
   int found = 0;
   for (int s : out.support) found += s >= 2 ? 1 : 0;
   const double third = normal.trace() / 3;
@@ -617,18 +422,57 @@ inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observ
   return e;
 }
 
+/// The false-alarm control (false_alarms.hpp) of a finished estimate on the
+/// observations `obs` (the longest segments of a search: a choice by length
+/// alone, which H0's random orientations do not see, so the NFA stays valid,
+/// and a flood of short clutter cannot hide a structure of long segments):
+/// its log10 NFA and each direction's; an ok estimate whose
+/// frame chance explains as well becomes no_structure (its rotation,
+/// covariance and labels withdrawn). An estimate that stands is given the
+/// other directions among its background segments.
+inline void check_against_chance(ManhattanEstimate& e, const std::vector<Observation>& obs, const NoiseModel& model,
+                                 const RefinementOptions& options, const InteriorOrientation& io) {
+  if (!e.ok()) return;
+  const Eigen::Matrix3d r = e.rotation.as_matrix();
+  e.log10_nfa = frame_log10_nfa(obs, r, model);
+  for (int k = 0; k < 3; ++k) e.direction_log10_nfa[std::size_t(k)] = direction_log10_nfa(obs, r.col(k), model);
+  if (!(e.log10_nfa <= options.max_log10_nfa)) {
+    std::ostringstream out;
+    out.precision(3);
+    out << "random segments explain the frame as well: " << e.directions_found << " directions with "
+        << e.support[0] + e.support[1] + e.support[2] << " of " << e.labels.size() << " segments have NFA 10^"
+        << e.log10_nfa << " > 10^" << options.max_log10_nfa;
+    e.status = Status::no_structure;
+    e.message = out.str();
+    e.rotation = Rotationd::identity();
+    e.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
+    e.vanishing_points = {};
+    std::fill(e.labels.begin(), e.labels.end(), 0);
+    return;
+  }
+  std::vector<Observation> background;
+  for (const Observation& o : obs) {
+    if (e.labels[std::size_t(o.index)] == 0) background.push_back(o);
+  }
+  e.other_directions =
+      find_other_directions(background, r, model, io, options.max_other_directions, options.max_log10_nfa);
+}
+
 /// The estimate of a search whose candidates were refined and ranked on
 /// `scoring`, the longest segments (a subset of `obs`, or all of them): the
 /// combined modes and, when there are more segments, the winner refined
-/// again on all of them. Ranking on the longest keeps a flood of short
-/// clutter from outvoting the structure.
+/// again on all of them, checked against chance on the longest. Ranking on the longest
+/// keeps a flood of short clutter from outvoting the structure.
 inline ManhattanEstimate finish_search(const std::vector<Mode>& modes, const std::vector<Observation>& scoring,
                                        const std::vector<Observation>& obs, const NoiseModel& model,
                                        const RefinementOptions& options, std::size_t segment_count,
                                        const InteriorOrientation& io) {
   const Refined best = combine_modes(modes, scoring, model);
-  if (scoring.size() < obs.size()) return finish(refine(obs, best.r, model, options), obs, segment_count, io);
-  return finish(best, scoring, segment_count, io);  // labels go by each observation's index
+  // labels go by each observation's index, so either list serves
+  ManhattanEstimate e = scoring.size() < obs.size() ? finish(refine(obs, best.r, model, options), obs, segment_count, io)
+                                                    : finish(best, scoring, segment_count, io);
+  check_against_chance(e, scoring, model, options, io);
+  return e;
 }
 
 /// An estimate without an answer.

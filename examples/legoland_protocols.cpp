@@ -1,0 +1,138 @@
+// rotkit-protocols: the legoland estimators on seeded synthetic protocols,
+// for the figures in the README and the issue notes (the tests run smaller
+// versions of the same protocols).
+//
+//   rotkit-protocols paper|competing|structureless [--scenes N] [--seed S]
+//                    [--method grouping|sphere|both] [--exact] [--count N]
+//
+// paper:         5 segments per direction, 30 background, 0.7 px (Förstner 4.3)
+// competing:     12 per direction, 30 background, 0.7 px, plus 16 segments along
+//                a scene axis turned by 10–45° about another scene axis
+// structureless: --count random segments (20–120 px, 640×480, c = 600)
+// --exact: the noise model of exactly Manhattan scenes (no direction-level
+// model error); default: the shipped defaults.
+
+#include <CLI/CLI.hpp>
+#include <rotkit/legoland.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "support/scene.hpp"
+
+namespace {
+
+using namespace rotkit::legoland;
+constexpr double kDeg = 3.14159265358979323846 / 180;
+
+struct Tally {
+  std::vector<double> errors, nees, log10_nfa;
+  int no_estimate = 0, n = 0;
+  double ms = 0;
+};
+
+double nees(const ManhattanEstimate& e, const rotkit::Rotationd& truth) {
+  const auto& o = rotkit::FiniteGroup<double>::octahedral();
+  const rotkit::Rotationd t = truth * o.elements()[o.reduce(e.rotation.inverse() * truth).element];  // ≈ e
+  const Eigen::Vector3d d = (e.rotation * t.inverse()).as_rotation_vector();
+  return d.dot(e.covariance.ldlt().solve(d));
+}
+
+void report(const char* method, Tally& t, bool structureless) {
+  std::sort(t.errors.begin(), t.errors.end());
+  std::sort(t.nees.begin(), t.nees.end());
+  std::sort(t.log10_nfa.begin(), t.log10_nfa.end());
+  auto pct = [&](double x) { return 100.0 * x / t.n; };
+  if (structureless) {
+    std::printf("%-9s %d sets: no estimate %.2f %%; log10 NFA: median %.1f, min %.1f\n", method, t.n,
+                pct(t.no_estimate), t.log10_nfa.empty() ? 0.0 : t.log10_nfa[t.log10_nfa.size() / 2],
+                t.log10_nfa.empty() ? 0.0 : t.log10_nfa.front());
+  } else {
+    const double within = double(std::count_if(t.errors.begin(), t.errors.end(), [](double e) { return e < 2; }));
+    double mean_nees = 0;
+    for (double x : t.nees) mean_nees += x / double(std::max<std::size_t>(1, t.nees.size()));
+    std::printf("%-9s %d scenes: within 2° %.2f %%, median %.3f°, no estimate %.2f %%, NEES median %.2f mean %.2f\n",
+                method, t.n, pct(within), t.errors[t.errors.size() / 2], pct(t.no_estimate),
+                t.nees.empty() ? 0.0 : t.nees[t.nees.size() / 2], mean_nees);
+  }
+  std::printf("          %.3f ms per estimate\n", t.ms / t.n);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rotkit-protocols: legoland on seeded synthetic protocols"};
+  std::string protocol, method = "both";
+  int scenes = 1000, count = 200;
+  std::uint64_t seed = 40000;
+  bool exact = false, verbose = false;
+  double direction_sigma = -1;
+  app.add_option("protocol", protocol, "paper, competing or structureless")->required();
+  app.add_option("--scenes", scenes, "number of scenes (default 1000)");
+  app.add_option("--seed", seed, "first seed; scene i uses seed + i (default 40000)");
+  app.add_option("--method", method, "grouping, sphere or both (default)");
+  app.add_option("--count", count, "segments per structureless set (default 200)");
+  app.add_flag("--exact", exact, "the noise model of exactly Manhattan scenes");
+  app.add_flag("--verbose", verbose, "print each failure");
+  app.add_option("--direction-sigma-deg", direction_sigma, "the direction-level sigma (or its floor), degrees");
+  CLI11_PARSE(app, argc, argv);
+
+  rotkit_test::SceneOptions so;
+  if (protocol == "competing") {
+    so.segments_per_direction = 12;
+    so.competing_segments = 16;
+  } else if (protocol != "paper" && protocol != "structureless") {
+    std::fprintf(stderr, "unknown protocol '%s'\n", protocol.c_str());
+    return 2;
+  }
+  GroupingOptions grouping;
+  SphereOptions sphere;
+  if (exact) {
+    for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
+      r->endpoint_sigma = so.endpoint_sigma;
+      r->model_sigma_deg = 0.05;
+      r->direction_sigma_deg = 0;
+    }
+  }
+  for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
+    if (direction_sigma >= 0) r->direction_sigma_deg = direction_sigma;
+  }
+  Tally g, s;
+  for (int i = 0; i < scenes; ++i) {
+    std::mt19937_64 rng(seed + std::uint64_t(i));
+    const rotkit_test::Scene scene = protocol == "structureless" ? rotkit_test::make_structureless(rng, count)
+                                                                 : rotkit_test::make_scene(rng, so);
+    for (Tally* t : {&g, &s}) {
+      const bool is_grouping = t == &g;
+      if (method != "both" && method != (is_grouping ? "grouping" : "sphere")) continue;
+      const auto t0 = std::chrono::steady_clock::now();
+      const ManhattanEstimate e = is_grouping ? estimate_by_grouping(scene.segments, scene.io, grouping)
+                                              : estimate_by_sphere_clustering(scene.segments, scene.io, sphere);
+      t->ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      ++t->n;
+      if (std::isfinite(e.log10_nfa)) t->log10_nfa.push_back(e.log10_nfa);
+      if (!e.ok()) {
+        ++t->no_estimate;
+        t->errors.push_back(180);
+      } else {
+        const double err = rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDeg;
+        t->errors.push_back(err);
+        t->nees.push_back(nees(e, scene.rotation));
+      }
+      if (verbose && (protocol == "structureless" ? e.ok() : t->errors.back() >= 2)) {
+        std::printf("seed %llu %s: %s, error %.2f°, log10 NFA %.2f, support %d %d %d\n",
+                    static_cast<unsigned long long>(seed + std::uint64_t(i)), is_grouping ? "grouping" : "sphere",
+                    to_string(e.status), t->errors.back(), e.log10_nfa, e.support[0], e.support[1], e.support[2]);
+      }
+    }
+  }
+  const bool structureless = protocol == "structureless";
+  if (g.n) report("grouping", g, structureless);
+  if (s.n) report("sphere", s, structureless);
+  return 0;
+}

@@ -1,0 +1,131 @@
+#pragma once
+// rotkit::legoland — what both Manhattan estimators return (ManhattanEstimate,
+// with its Status) and the options of the noise model, the refinement and
+// the false-alarm control that they share.
+
+#include <Eigen/Core>
+
+#include <array>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "rotkit/rotation.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Why an estimate exists or not.
+enum class Status {
+  ok,                  ///< an estimate with at least two supported directions
+  too_few_segments,    ///< fewer usable segments than two per direction
+  no_pronounced_peak,  ///< no histogram or accumulator peak stood out
+  one_direction_only,  ///< only one direction found: the rotation about it is free
+  no_structure,        ///< the segments are explained as well by random directions (false_alarms.hpp)
+};
+
+inline const char* to_string(Status s) {
+  switch (s) {
+    case Status::ok:
+      return "ok";
+    case Status::too_few_segments:
+      return "too_few_segments";
+    case Status::no_pronounced_peak:
+      return "no_pronounced_peak";
+    case Status::one_direction_only:
+      return "one_direction_only";
+    case Status::no_structure:
+      return "no_structure";
+  }
+  return "unknown";
+}
+
+/// A vanishing direction outside the Manhattan frame with support of its own
+/// (Atlanta world: a second building, a fence, a path), found among the
+/// segments the frame leaves to the background.
+struct OtherDirection {
+  Eigen::Vector3d direction;        ///< unit, camera frame
+  Eigen::Vector3d vanishing_point;  ///< K d, homogeneous with w ≥ 0 (w = 0: at infinity)
+  std::vector<int> segments;        ///< indices of its segments in the input
+  double log10_nfa;                 ///< its evidence against random directions (≤ 0 to be reported)
+  /// Angles (degrees) to the frame's three directions, in the order of the
+  /// rotation's columns.
+  std::array<double, 3> angle_to_frame_deg;
+};
+
+/// A Manhattan estimate (DESIGN.md): the rotation whose columns are the three
+/// scene directions in the camera frame, reported as the representative of
+/// its octahedral class closest to the identity.
+struct ManhattanEstimate {
+  Status status = Status::too_few_segments;
+  std::string message;
+  Rotationd rotation;
+  /// Covariance of the left error δ (R̂ = exp([δ]×) R, camera frame), scaled
+  /// by the estimated variance factor; invariant under the octahedral
+  /// ambiguity. NaN when there is no estimate.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// K r_k for the columns r_k, homogeneous with w ≥ 0 (w = 0: at infinity).
+  std::array<Eigen::Vector3d, 3> vanishing_points{};
+  /// Per input segment: 0 background (or unusable), k = 1..3 column k.
+  std::vector<int> labels;
+  /// Directions with at least two segments.
+  int directions_found = 0;
+  /// Diagnostics: segments per direction, and the estimated standard
+  /// deviation of unit weight (≈ 1 when the a-priori noise model fits).
+  std::array<int, 3> support{{0, 0, 0}};
+  double sigma0 = std::numeric_limits<double>::quiet_NaN();
+  /// The evidence (false_alarms.hpp): log10 of the number of false alarms of
+  /// the frame, the expected number of frames as well supported in as many
+  /// random segments; ok needs ≤ RefinementOptions::max_log10_nfa. Set for
+  /// ok and no_structure, NaN otherwise. And each direction's alone.
+  double log10_nfa = std::numeric_limits<double>::quiet_NaN();
+  std::array<double, 3> direction_log10_nfa{{std::numeric_limits<double>::quiet_NaN(),
+                                             std::numeric_limits<double>::quiet_NaN(),
+                                             std::numeric_limits<double>::quiet_NaN()}};
+  /// Well-supported vanishing directions outside the frame, best first.
+  std::vector<OtherDirection> other_directions;
+
+  bool ok() const { return status == Status::ok; }
+};
+
+/// Options of the classification and the refinement, shared by both estimators.
+struct RefinementOptions {
+  /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
+  /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
+  double endpoint_sigma = 0.5;
+  /// σ_model (degrees): the model-error floor of a residual's deviation
+  /// (lens distortion, edges that are not quite straight).
+  double model_sigma_deg = 0.2;
+  /// σ_direction (degrees): how far each scene direction may deviate from
+  /// the orthogonal triple (real buildings are not exactly Manhattan). When
+  /// > 0, the rotation is finally fused from the three vanishing directions,
+  /// each estimated alone with its covariance plus σ_direction² — so that a
+  /// direction with many segments no longer dictates the others through the
+  /// orthogonality constraint. 0: the joint estimate only. The defaults of
+  /// σ_model and σ_direction were chosen on the training half of the York
+  /// Urban Database (a flat optimum: 0.4–1.0° and 0.1–0.3° change the median
+  /// error by ≤ 0.05°); synthetic, exactly Manhattan data want both 0.
+  double direction_sigma_deg = 0.6;
+  /// A segment belongs to direction k when |z_k| ≤ this (and is the
+  /// smallest of the three); else it is background (C0).
+  double inlier_threshold = 3.0;
+  /// γ: the prior probability that a segment lies along one of the three
+  /// directions, in the evidence that ranks hypotheses (evidence_cost).
+  double inlier_prior = 0.5;
+  /// Refinement starts by grouping segments within this angle (degrees) of
+  /// the hypothesis' directions: about the precision of a hypothesis.
+  double start_tolerance_deg = 1.5;
+  /// Gauss–Newton iterations per classification, and reclassifications.
+  int max_iterations = 15;
+  int max_reclassifications = 10;
+  /// The false-alarm control: an estimate is ok only when its log10 NFA is
+  /// at most this (0: fewer than one frame as well supported expected in
+  /// random segments); else Status::no_structure.
+  double max_log10_nfa = 0;
+  /// Other directions (outside the frame) reported at most, each needing a
+  /// log10 NFA ≤ max_log10_nfa among the background segments.
+  int max_other_directions = 3;
+};
+
+}  // namespace legoland
+}  // namespace rotkit

@@ -1,0 +1,163 @@
+#pragma once
+// rotkit::legoland — the false-alarm control: does an image hold the
+// structure an estimate claims, or would random segments have given as much?
+//
+// The background model H0 (a contrario, as LSD uses it): each segment's image
+// orientation is uniform and independent of the others, so the angle θ
+// between a segment and the line from its midpoint to a vanishing point is
+// uniform, with density b = 2/π on [0, π/2]. Along a direction, θ is
+// half-normal with the segment's own angular precision σ_θ (noise_model.hpp),
+// f = 2 φ(θ/σ_θ)/σ_θ. A segment of a frame R is background with probability
+// 1 − γ and along column k with γ/3, so its likelihood ratio against H0 is
+//   Λ_i(R, γ) = (1 − γ) + (γ/3) Σ_k f_ik / b,   f/b = √(π/2)/σ_θ · exp(−z²/2),
+// z = θ/σ_θ (0 for a direction whose vanishing point lies within the
+// segment: such a segment is not along it). Under H0 every Λ_i has mean 1,
+// and so has their product, and so has the Bayes factor of "a Manhattan frame
+// at an unknown rotation, with an unknown γ" against H0,
+//   B = mean_γ ∫ Π_i Λ_i(R, γ) dR / V,   V = π²/3
+// (the volume of SO(3), 8π² in the rotation-angle metric, over the 24
+// rotations of the octahedral group; γ on a fixed grid of 16 values from
+// 0.9 down to 1e-4, so that 50 lines among 20 000 clutter segments count as
+// much as 50 among 100; any fixed grid keeps the mean 1). By Markov's
+// inequality P_H0(B ≥ 1/ε) ≤ ε: 1/B is a number of false alarms, below ε by
+// chance with probability at most ε, with no count of tests to choose. The
+// integral over R is taken by Laplace's method at the estimate,
+//   ∫ Π Λ dR ≈ Π Λ(R̂) (2π)^{3/2} det(H)^{-1/2},
+// H = Σ_inliers j jᵀ / var r the normal matrix of the refinement: a frame
+// fitted to few, vague segments pays for its freedom (Occam's factor).
+// The estimate is reported only when log10 NFA = −log10 B ≤ max_log10_nfa
+// (default 0: NFA ≤ 1). One vanishing direction alone is scored the same
+// way: one f/b term, the Laplace integral over the 2-dimensional sphere of
+// directions, V = 2π (a direction and its opposite are one).
+//
+// Measured on the synthetic protocols (seeded; rotkit-protocols), the
+// log10 NFA of the estimate: 50 random segments 1 % quantile 0.8, 200 random
+// 2.6; the paper's protocol at the true rotation 99 % quantile −0.6.
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "rotkit/legoland/noise_model.hpp"
+
+namespace rotkit {
+namespace legoland {
+namespace detail {
+
+/// The angle in the image, in [0, π/2], between a segment and the line from
+/// its midpoint to the vanishing point of d (a finite point or one at
+/// infinity); π/2 when that point is the midpoint itself.
+inline double image_angle(const Observation& o, const Eigen::Vector3d& d) {
+  // rays (x − x0, y − y0, c): the vanishing point is (c d_x, c d_y, d_z) in
+  // homogeneous coordinates about the principal point
+  const double c = o.a.z();
+  const Eigen::Vector2d mid = 0.5 * (o.a + o.b).head<2>();
+  const Eigen::Vector2d towards(c * d.x() - mid.x() * d.z(), c * d.y() - mid.y() * d.z());
+  const Eigen::Vector2d along = (o.b - o.a).head<2>();
+  const double cross = std::abs(along.x() * towards.y() - along.y() * towards.x());
+  const double dot = std::abs(along.dot(towards));
+  if (!(cross > 0) && !(dot > 0)) return kHalfPi;
+  return std::atan2(cross, dot);
+}
+
+/// f/b of the header: how much likelier the segment's angle to the
+/// vanishing point of d is along d than at random; 0 when inadmissible.
+inline double direction_likelihood_ratio(const Observation& o, const Eigen::Vector3d& d, const NoiseModel& model) {
+  if (!admissible(o, d)) return 0;
+  const double sigma = model.angular_sigma(o, d);
+  if (!(sigma > 0) || !std::isfinite(sigma)) return 0;
+  const double z = image_angle(o, d) / sigma;
+  return std::sqrt(kHalfPi) / sigma * std::exp(-0.5 * z * z);
+}
+
+/// The grid of γ, the prior fraction of segments along the structure.
+constexpr std::array<double, 16> kInlierFractions{{0.9, 0.75, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05, 0.025, 0.01, 0.005,
+                                                   0.0025, 0.001, 5e-4, 2.5e-4, 1e-4}};
+
+/// One segment's terms of the Bayes factor: per structure direction its
+/// likelihood ratio ρ (f/b) and information J Jᵀ / var r about the
+/// structure's parameters (D of them).
+template <int D>
+struct SegmentEvidence {
+  std::array<double, 3> ratio{{0, 0, 0}};
+  std::array<Eigen::Matrix<double, D, D>, 3> information;
+};
+
+/// log10 NFA = −log10 B from the segments' terms, `directions` of them per
+/// segment with the prior γ/directions each, V the volume of the parameter
+/// space. For each γ the Laplace factor uses the information weighted by
+/// each term's posterior responsibility, w = (γ/m) ρ / Λ: a segment that
+/// the mixture explains as background does not narrow the peak.
+template <int D>
+double log10_nfa_of(const std::vector<SegmentEvidence<D>>& terms, int directions, double log_volume) {
+  double top = -std::numeric_limits<double>::infinity();
+  std::array<double, kInlierFractions.size()> logs{};
+  for (std::size_t g = 0; g < kInlierFractions.size(); ++g) {
+    const double share = kInlierFractions[g] / directions;
+    double log_likelihood = 0;
+    Eigen::Matrix<double, D, D> information = Eigen::Matrix<double, D, D>::Zero();
+    for (const SegmentEvidence<D>& t : terms) {
+      double along = 0;
+      for (int k = 0; k < directions; ++k) along += share * t.ratio[std::size_t(k)];
+      const double lambda = (1 - kInlierFractions[g]) + along;
+      log_likelihood += std::log(lambda);
+      for (int k = 0; k < directions; ++k) {
+        const double w = share * t.ratio[std::size_t(k)] / lambda;
+        if (w > 1e-6) information.noalias() += w * t.information[std::size_t(k)];
+      }
+    }
+    const double det = information.determinant();
+    const double log_b = det > 0 && std::isfinite(det)
+                             ? log_likelihood + 0.5 * D * std::log(2 * kPi) - 0.5 * std::log(det) - log_volume
+                             : -std::numeric_limits<double>::infinity();
+    logs[g] = log_b;
+    top = std::max(top, log_b);
+  }
+  if (!std::isfinite(top)) return std::numeric_limits<double>::infinity();
+  double sum = 0;
+  for (double l : logs) sum += std::exp(l - top);
+  return -(top + std::log(sum / double(kInlierFractions.size()))) / std::log(10.0);
+}
+
+/// log10 NFA = −log10 B of a Manhattan frame (the columns of r) on the
+/// observations. +∞ when no γ gives a determined peak.
+inline double frame_log10_nfa(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model) {
+  std::vector<SegmentEvidence<3>> terms(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d d = r.col(k);
+      terms[i].ratio[std::size_t(k)] = direction_likelihood_ratio(obs[i], d, model);
+      double res, var;
+      model.residual(obs[i], d, res, var);
+      const Eigen::Vector3d j = d.cross(obs[i].n);  // ∂r/∂δ for the left error δ
+      terms[i].information[std::size_t(k)] = j * j.transpose() / var;
+    }
+  }
+  return log10_nfa_of<3>(terms, 3, std::log(kPi * kPi / 3));
+}
+
+/// log10 NFA of one vanishing direction d: the integral over the sphere of
+/// directions, V = 2π (a direction and its opposite are one).
+inline double direction_log10_nfa(const std::vector<Observation>& obs, const Eigen::Vector3d& d,
+                                  const NoiseModel& model) {
+  Eigen::Matrix<double, 3, 2> t;
+  t.col(0) = d.unitOrthogonal();
+  t.col(1) = d.cross(t.col(0));
+  std::vector<SegmentEvidence<2>> terms(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    terms[i].ratio[0] = direction_likelihood_ratio(obs[i], d, model);
+    double res, var;
+    model.residual(obs[i], d, res, var);
+    const Eigen::Vector2d j = t.transpose() * obs[i].n;  // ∂r/∂(tangent step of d)
+    terms[i].information[0] = j * j.transpose() / var;
+  }
+  return log10_nfa_of<2>(terms, 1, std::log(2 * kPi));
+}
+
+}  // namespace detail
+}  // namespace legoland
+}  // namespace rotkit

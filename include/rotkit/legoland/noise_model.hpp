@@ -1,0 +1,157 @@
+#pragma once
+// rotkit::legoland — a segment as both estimators see it (Observation), and
+// its noise model.
+//
+// A segment's interpretation plane has the normal n = N(a × b), a and b the
+// endpoint rays (x − x0, y − y0, c) (paper eq. 20). For a scene direction d
+// the residual is r = n·d (the sine of the angle between d and the plane).
+// With isotropic endpoint noise σ (pixels), first-order propagation through
+// m = a × b gives
+//   var r = σ² (|(b × d)_xy|² + |(d × a)_xy|²) / |m|²  +  σ_model²,
+// which grows for short segments and for segments far from d's vanishing
+// point; σ_model is a floor for what the pinhole-and-Manhattan model misses
+// (lens distortion, not quite orthogonal buildings). z = r / √(var r).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "rotkit/constants.hpp"
+#include "rotkit/detail/checks.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+
+namespace rotkit {
+namespace legoland {
+namespace detail {
+
+constexpr double kPi = rotkit::pi<double>();
+constexpr double kHalfPi = kPi / 2;
+constexpr double kDegree = kPi / 180;
+
+
+/// A usable segment, prepared once.
+struct Observation {
+  Eigen::Vector3d n;  // unit normal of the interpretation plane
+  Eigen::Vector3d a;  // ray of the start point (x − x0, y − y0, c)
+  Eigen::Vector3d b;  // ray of the end point
+  Eigen::Vector3d along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
+  Eigen::Vector3d along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
+  double inv_m2;      // 1 / |a × b|²
+  double length;      // pixels
+  int index;          // position in the input
+};
+
+/// The usable segments (finite, at least `min_length` long), in input order.
+/// Throws for non-finite coordinates and a bad interior orientation.
+inline std::vector<Observation> prepare(const std::vector<Segment>& segments, const InteriorOrientation& io,
+                                        double min_length, const char* where) {
+  check_interior_orientation(io, where);
+  std::vector<Observation> obs;
+  obs.reserve(segments.size());
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const Segment& s = segments[i];
+    if (!s.start.allFinite() || !s.end.allFinite()) {
+      std::ostringstream out;
+      out << "segment " << i << " has a non-finite coordinate";
+      rotkit::detail::fail(where, out.str());
+    }
+    const double length = s.length();
+    if (!(length >= min_length) || length == 0) continue;
+    Observation o;
+    o.a = ray(s.start, io);
+    o.b = ray(s.end, io);
+    const Eigen::Vector3d m = o.a.cross(o.b);
+    const double m2 = m.squaredNorm();
+    if (!(m2 > 0) || !std::isfinite(m2)) continue;
+    o.n = m / std::sqrt(m2);
+    o.along_a = o.n.cross(o.a) / o.a.norm();
+    o.along_b = o.b.cross(o.n) / o.b.norm();
+    o.inv_m2 = 1 / m2;
+    o.length = length;
+    o.index = int(i);
+    obs.push_back(o);
+  }
+  return obs;
+}
+
+/// The noise model in the units of r = n·d.
+struct NoiseModel {
+  double sigma2;  // endpoint σ² (pixels²)
+  double floor2;  // sin²(σ_model)
+  double threshold2;
+  /// E[z² | |z| ≤ t] for z ~ N(0, 1): the inliers are the residuals within
+  /// the threshold t, so Σ z² over them falls short of its untruncated
+  /// expectation by this factor, 1 − 2tφ(t)/(2Φ(t) − 1) (0.973 for t = 3).
+  /// The variance factor divides by it; without, the covariance was 7 %
+  /// optimistic on the synthetic protocol (mean NEES 3.37 for 3.11).
+  double truncation;
+
+  explicit NoiseModel(const RefinementOptions& o)
+      : sigma2(o.endpoint_sigma * o.endpoint_sigma),
+        floor2(std::pow(std::sin(o.model_sigma_deg * kDegree), 2)),
+        threshold2(o.inlier_threshold * o.inlier_threshold),
+        truncation(truncated_second_moment(o.inlier_threshold)) {}
+
+  static double truncated_second_moment(double t) {
+    if (!(t > 0)) return 1;
+    const double density = std::exp(-0.5 * t * t) / std::sqrt(2 * kPi);
+    const double mass = std::erf(t / std::sqrt(2.0));
+    return mass > 0 ? std::max(1 - 2 * t * density / mass, 1e-3) : 1;
+  }
+
+  /// r = n·d and its variance.
+  void residual(const Observation& o, const Eigen::Vector3d& d, double& r, double& var) const {
+    r = o.n.dot(d);
+    const double bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
+    const double ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
+    var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
+  }
+  double z2(const Observation& o, const Eigen::Vector3d& d) const {
+    double r, var;
+    residual(o, d, r, var);
+    return r * r / var;
+  }
+
+  /// |dr/dθ| for a turn of the segment about its midpoint by θ: its endpoints
+  /// move by ∓(L/2) dθ along the image normal ν, and dr = (dp_s·(b × d)_xy +
+  /// dp_e·(d × a)_xy) / |m| (the propagation of residual()).
+  static double turn_slope(const Observation& o, const Eigen::Vector3d& d) {
+    const Eigen::Vector2d t = (o.b - o.a).head<2>().normalized();
+    const Eigen::Vector2d nu(-t.y(), t.x());
+    const Eigen::Vector2d bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
+    const Eigen::Vector2d da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
+    return 0.5 * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
+  }
+
+  /// σ_θ = √(var r) / |dr/dθ|: the segment's angular precision in the image
+  /// (radians) towards the vanishing point of d; +∞ where r does not depend
+  /// on the turn.
+  double angular_sigma(const Observation& o, const Eigen::Vector3d& d) const {
+    double r, var;
+    residual(o, d, r, var);
+    const double slope = turn_slope(o, d);
+    return slope > 0 ? std::sqrt(var) / slope : std::numeric_limits<double>::infinity();
+  }
+};
+
+/// Whether the vanishing point of d could belong to the segment: the image of
+/// a 3D segment approaches its vanishing point but never contains it, so a
+/// segment whose extent covers the point (d or −d strictly between the end
+/// rays, beyond a margin of 0.003 in the sines, ~0.2°) is not along d —
+/// such a line only passes through the point by chance.
+inline bool admissible(const Observation& o, const Eigen::Vector3d& d) {
+  // sines of the angles from a to d and from d to b, signed about the normal
+  const double s = d.dot(o.along_a), t = d.dot(o.along_b);
+  constexpr double margin = 0.003;
+  return !((s > margin && t > margin) || (s < -margin && t < -margin));
+}
+
+}  // namespace detail
+}  // namespace legoland
+}  // namespace rotkit

@@ -1,0 +1,195 @@
+#pragma once
+// rotkit::legoland — vanishing directions outside the Manhattan frame
+// (Atlanta world: a second building turned about the vertical, a fence, a
+// path), found among the segments that the frame leaves to the background,
+// and reported only when they beat chance (false_alarms.hpp).
+//
+// For a try segment j, every other background segment i puts a vanishing
+// direction of the two at N(n_j × n_i), on the great circle ⊥ n_j (PAPER.md
+// erratum 6), consistent within an arc of half-width t σ / |n_j × n_i|; the
+// point of the circle covered by most arcs is the try's candidate. It is
+// refined as a group's vanishing point (the smallest eigenvector of
+// Σ n_i n_iᵀ / var r_i over its consistent segments). The candidate of all
+// tries with the most consistent segments, not a direction already known,
+// is kept when its NFA among the background segments is small enough; its
+// segments leave the background, and the search repeats.
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/false_alarms.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/vanishing_points.hpp"
+
+namespace rotkit {
+namespace legoland {
+namespace detail {
+
+/// The segments of `pool` consistent with direction d (|z| ≤ t, admissible).
+inline std::vector<std::size_t> consistent_with(const std::vector<Observation>& pool, const Eigen::Vector3d& d,
+                                                const NoiseModel& model) {
+  std::vector<std::size_t> members;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (model.z2(pool[i], d) <= model.threshold2 && admissible(pool[i], d)) members.push_back(i);
+  }
+  return members;
+}
+
+/// The vanishing direction of a group alone: the smallest eigenvector of
+/// Σ n_i n_iᵀ / var r_i (variances at d), signed like d; d itself for fewer
+/// than two members.
+inline Eigen::Vector3d group_direction(const std::vector<Observation>& pool, const std::vector<std::size_t>& members,
+                                       const Eigen::Vector3d& d, const NoiseModel& model) {
+  if (members.size() < 2) return d;
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  for (std::size_t i : members) {
+    double r, var;
+    model.residual(pool[i], d, r, var);
+    information.noalias() += pool[i].n * pool[i].n.transpose() / var;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(information);
+  const Eigen::Vector3d v = eig.eigenvectors().col(0);
+  return v.dot(d) < 0 ? Eigen::Vector3d(-v) : v;
+}
+
+/// The candidate of try segment j: the most covered point of the circle
+/// ⊥ n_j by the arcs of the other segments of the pool (mod π), by a sweep
+/// over the sorted arc ends. Returns false when no two arcs overlap.
+inline bool densest_on_circle(const std::vector<Observation>& pool, std::size_t j, const NoiseModel& model,
+                              Eigen::Vector3d& candidate) {
+  const Eigen::Vector3d& axis = pool[j].n;
+  const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
+  const double t = std::sqrt(model.threshold2);
+  const double min_sin = std::sin(kDegree);           // planes meeting at < 1° fix nothing
+  const double max_half = 10 * kDegree;               // vaguer arcs carry no information
+  std::vector<std::pair<double, int>> ends;           // (angle, +1 opens / −1 closes)
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (i == j) continue;
+    const Eigen::Vector3d c = axis.cross(pool[i].n);
+    const double s = c.norm();
+    if (!(s > min_sin)) continue;
+    const Eigen::Vector3d d = c / s;
+    if (!admissible(pool[i], d) || !admissible(pool[j], d)) continue;
+    double ri, vi, rj, vj;
+    model.residual(pool[i], d, ri, vi);
+    model.residual(pool[j], d, rj, vj);
+    const double half = t * std::sqrt(vi + vj) / s;
+    if (half > max_half) continue;
+    double angle = std::atan2(d.dot(e2), d.dot(e1));
+    angle -= kPi * std::floor(angle / kPi);  // mod π: d and −d are one direction
+    // an arc that crosses 0 is split in two
+    const double lo = angle - half, hi = angle + half;
+    if (lo < 0) {
+      ends.emplace_back(lo + kPi, +1);
+      ends.emplace_back(kPi, -1);
+      ends.emplace_back(0.0, +1);
+      ends.emplace_back(hi, -1);
+    } else if (hi > kPi) {
+      ends.emplace_back(lo, +1);
+      ends.emplace_back(kPi, -1);
+      ends.emplace_back(0.0, +1);
+      ends.emplace_back(hi - kPi, -1);
+    } else {
+      ends.emplace_back(lo, +1);
+      ends.emplace_back(hi, -1);
+    }
+  }
+  // closes sort before opens at the same angle: touching arcs do not overlap
+  std::sort(ends.begin(), ends.end());
+  int depth = 0, best = 0;
+  double at = 0;
+  for (std::size_t k = 0; k < ends.size(); ++k) {
+    depth += ends[k].second;
+    if (depth > best && k + 1 < ends.size()) {
+      best = depth;
+      at = 0.5 * (ends[k].first + ends[k + 1].first);
+    }
+  }
+  if (best < 2) return false;
+  candidate = std::cos(at) * e1 + std::sin(at) * e2;
+  return true;
+}
+
+/// Up to `max_count` directions among `background` (the observations the
+/// frame left unlabelled), each with log10 NFA ≤ max_log10_nfa among the
+/// background at the time it is found and more than `separation` from the
+/// directions in `known` and from each other. `tries`: the longest segments
+/// tried as the first of a pair.
+inline std::vector<OtherDirection> find_other_directions(std::vector<Observation> background,
+                                                         const Eigen::Matrix3d& frame, const NoiseModel& model,
+                                                         const InteriorOrientation& io, int max_count,
+                                                         double max_log10_nfa, int tries = 16,
+                                                         double separation = 2 * kDegree) {
+  std::vector<OtherDirection> found;
+  std::vector<Eigen::Vector3d> known = {frame.col(0), frame.col(1), frame.col(2)};
+  auto is_known = [&](const Eigen::Vector3d& d) {
+    for (const Eigen::Vector3d& k : known) {
+      if (std::abs(k.dot(d)) > std::cos(separation)) return true;
+    }
+    return false;
+  };
+  while (int(found.size()) < max_count && background.size() >= 3) {
+    std::vector<std::size_t> order(background.size());
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return background[a].length > background[b].length; });
+    // the tries' candidates, ranked by their consistent segments; only the
+    // best is scored against chance
+    std::size_t best_support = 0;
+    Eigen::Vector3d best_direction = Eigen::Vector3d::Zero();
+    const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
+    for (std::size_t t = 0; t < count; ++t) {
+      Eigen::Vector3d d;
+      if (!densest_on_circle(background, order[t], model, d)) continue;
+      std::vector<std::size_t> members = consistent_with(background, d, model);
+      for (int round = 0; round < 2; ++round) {
+        d = group_direction(background, members, d, model);
+        members = consistent_with(background, d, model);
+      }
+      if (is_known(d) || members.size() <= best_support) continue;
+      best_support = members.size();
+      best_direction = d;
+    }
+    if (best_support < 3) break;
+    const double best_nfa = direction_log10_nfa(background, best_direction, model);
+    if (!(best_nfa <= max_log10_nfa)) break;
+    const std::vector<std::size_t> members = consistent_with(background, best_direction, model);
+    OtherDirection other;
+    other.direction = best_direction;
+    other.vanishing_point = vanishing_point_from_direction(best_direction, io);
+    other.log10_nfa = best_nfa;
+    for (std::size_t i : members) other.segments.push_back(background[i].index);
+    std::sort(other.segments.begin(), other.segments.end());
+    for (int k = 0; k < 3; ++k) {
+      other.angle_to_frame_deg[std::size_t(k)] =
+          std::acos(std::min(1.0, std::abs(frame.col(k).dot(best_direction)))) / kDegree;
+    }
+    found.push_back(other);
+    known.push_back(best_direction);
+    std::vector<Observation> rest;
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < background.size(); ++i) {
+      if (next < members.size() && members[next] == i) {
+        ++next;
+        continue;
+      }
+      rest.push_back(background[i]);
+    }
+    background.swap(rest);
+  }
+  return found;
+}
+
+}  // namespace detail
+}  // namespace legoland
+}  // namespace rotkit
