@@ -103,6 +103,7 @@ TEST_CASE("directions that deviate from orthogonality: the fused estimate and it
   so.direction_jitter_deg = 0.6;
   RefinementOptions joint = options_for(so.endpoint_sigma), fused = joint;
   fused.direction_sigma_deg = 0.6;
+  fused.test_orthogonality = false;  // the fusion itself, in every trial
   const detail::NoiseModel model(joint);
   double nees_joint = 0, nees_fused = 0, error_joint = 0, error_fused = 0;
   const int trials = 1000;
@@ -181,4 +182,48 @@ TEST_CASE("one supported direction is not an estimate", "[legoland][refinement]"
   CHECK(e.directions_found == 1);
   CHECK(std::string(to_string(e.status)) == "one_direction_only");
   CHECK(e.covariance.hasNaN());
+}
+
+TEST_CASE("the orthogonality test: honest on exactly orthogonal scenes, overconfident on real-like ones",
+          "[legoland][refinement]") {
+  // σ_direction = 0.6° as shipped. On exactly orthogonal directions the
+  // misclosure test keeps the joint estimate in ~95 % of the trials, and the
+  // covariance is consistent, where fusing always makes it pessimistic (the
+  // median NEES 0.5 of the synthetic protocol). But 0.6° of deviation often
+  // passes the test, and the joint estimate is then overconfident: that is
+  // why the test is off by default (real buildings deviate).
+  SceneOptions so;
+  so.background_segments = 0;
+  so.segments_per_direction = 20;
+  RefinementOptions tested = options_for(so.endpoint_sigma), always = tested;
+  tested.direction_sigma_deg = always.direction_sigma_deg = 0.6;
+  tested.test_orthogonality = true;
+  always.test_orthogonality = false;
+  const detail::NoiseModel model(tested);
+  for (const double jitter : {0.0, 0.6}) {
+    so.direction_jitter_deg = jitter;
+    std::mt19937_64 rng(25);
+    double nees_tested = 0, nees_always = 0;
+    const int trials = 600;
+    for (int t = 0; t < trials; ++t) {
+      const Scene scene = make_scene(rng, so);
+      const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+      const auto a = detail::refine(obs, scene.rotation.as_matrix(), model, tested);
+      const auto b = detail::refine(obs, scene.rotation.as_matrix(), model, always);
+      REQUIRE(a.ok);
+      REQUIRE(b.ok);
+      const Eigen::Vector3d da = (rotkit::Rotationd::from_matrix(a.r) * scene.rotation.inverse()).as_rotation_vector();
+      const Eigen::Vector3d db = (rotkit::Rotationd::from_matrix(b.r) * scene.rotation.inverse()).as_rotation_vector();
+      nees_tested += da.dot(a.covariance.ldlt().solve(da)) / trials;
+      nees_always += db.dot(b.covariance.ldlt().solve(db)) / trials;
+    }
+    CAPTURE(jitter, nees_tested, nees_always);
+    if (jitter == 0) {
+      CHECK_THAT(nees_tested, Catch::Matchers::WithinAbs(3.0, 0.45));
+      CHECK(nees_always < 1.5);
+    } else {
+      CHECK_THAT(nees_always, Catch::Matchers::WithinAbs(3.0, 0.45));
+      CHECK(nees_tested > 6);  // measured: 24
+    }
+  }
 }

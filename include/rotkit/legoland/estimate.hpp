@@ -106,6 +106,14 @@ struct RefinementOptions {
   /// Urban Database (a flat optimum: 0.4–1.0° and 0.1–0.3° change the median
   /// error by ≤ 0.05°); synthetic, exactly Manhattan data want both 0.
   double direction_sigma_deg = 0.6;
+  /// Fuse with σ_direction only when the directions' misclosure with
+  /// orthogonality is significant (χ² test at 95 %; refinement.hpp,
+  /// fuse_directions). For scenes known to be exactly orthogonal: it makes
+  /// their covariance honest (synthetic protocol: median NEES 0.5 → 2.5),
+  /// but real buildings' deviations often pass the test and the joint
+  /// estimate is then overconfident (YUD LSD ≥ 20 px: median NEES 2.1 →
+  /// 8.2), so it is off by default: the fusion is always done.
+  bool test_orthogonality = false;
   /// A segment belongs to direction k when |z_k| ≤ this (and is the
   /// smallest of the three); else it is background (C0).
   double inlier_threshold = 3.0;

@@ -306,24 +306,13 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
   // Joint support: a second structure that shares a direction with the
   // building (a fence or a path sharing its vertical) can give the strongest
   // single directions, and the tries can agree on its frame before the
-  // building's is seen. So every direction of the best distinct hypotheses
-  // serves once more as the first vanishing point: the pair ⊥ it that
-  // explains most evidence (the building's two horizontals, 90° apart, fold
-  // onto one peak mod π/2) then competes on the evidence of all three.
-  {
-    std::sort(hypotheses.begin(), hypotheses.end(),
-              [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
-    std::vector<Rotationd> completed;
-    const std::size_t count = hypotheses.size();
-    for (std::size_t h = 0; h < count && int(completed.size()) < options.refined_hypotheses; ++h) {
-      const Rotationd rot = Rotationd::from_matrix(hypotheses[h].r);
-      bool seen = false;
-      for (const Rotationd& c : completed) seen = seen || octahedral.distance(c, rot) < detail::kDegree;
-      if (seen) continue;
-      completed.push_back(rot);
-      const Eigen::Matrix3d frame = hypotheses[h].r;
-      for (int k = 0; k < 3; ++k) second_stage(frame.col(k), tries + int(h));
-    }
+  // building's is seen. So every direction of the best hypothesis serves
+  // once more as the first vanishing point: the pair ⊥ it that explains most
+  // evidence (the building's two horizontals, 90° apart, fold onto one peak
+  // mod π/2) then competes on the evidence of all three.
+  if (!hypotheses.empty()) {
+    const Eigen::Matrix3d frame = hypotheses[best_hypothesis].r;
+    for (int k = 0; k < 3; ++k) second_stage(frame.col(k), tries);
   }
   if (hypotheses.empty()) {
     return first_only > 0

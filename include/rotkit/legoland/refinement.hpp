@@ -196,49 +196,82 @@ inline Eigen::Matrix3d gauss_newton(const std::vector<Observation>& obs, const s
 /// The covariance of the left error δ is (Σ_k J_kᵀ C_k⁻¹ J_k)⁻¹ with
 /// J_k = −T_kᵀ [R e_k]×. With σ_d = 0 it is the two-stage form of the joint
 /// estimate (the same to first order).
+///
+/// With `test_orthogonality`, the fusion is done only when the data reject
+/// an exactly orthogonal triple: the misclosure Σ_k ρ_kᵀ C_k⁻¹ ρ_k at σ_d = 0,
+/// χ² with 2m − 3 degrees of freedom for m directions, above its 95 %
+/// quantile. Otherwise (false is returned, r left alone) the joint estimate
+/// stands. Measured: on the exactly Manhattan protocol the median NEES goes
+/// from 0.5 to 2.5 (χ²₃: 2.37) and the median error from 0.39° to 0.30°; on
+/// the labelled YUD training segments the median NEES from 0.83 to 1.93; but
+/// with LSD segments from 2.1 to 8.2 (≥ 20 px) and 2.1 to 4.7 (≥ 30 px):
+/// real deviations of ~0.6° often pass the test (RefinementOptions).
 inline bool fuse_directions(const std::vector<Observation>& obs, const std::vector<int>& labels,
-                            const NoiseModel& model, double sigma0, double direction_sigma, Eigen::Matrix3d& r,
-                            Eigen::Matrix3d& covariance) {
+                            const NoiseModel& model, double sigma0, double direction_sigma, bool test_orthogonality,
+                            Eigen::Matrix3d& r, Eigen::Matrix3d& covariance) {
   const DirectionGroups groups = directions_alone(obs, labels, r, model);
   std::array<bool, 3> usable{{false, false, false}};
   std::array<Eigen::Matrix<double, 3, 2>, 3> tangent;
-  std::array<Eigen::Matrix2d, 3> weight;
+  std::array<Eigen::Matrix2d, 3> statistical;  // σ̂0² (T_kᵀ A_k T_k)⁻¹
   int used = 0;
-  const double sd2 = std::pow(std::sin(direction_sigma * kDegree), 2);
   for (std::size_t k = 0; k < 3; ++k) {
     if (groups.count[k] < 2) continue;
     const Eigen::Vector3d d = groups.directions.col(int(k));
     tangent[k].col(0) = d.unitOrthogonal();
     tangent[k].col(1) = d.cross(tangent[k].col(0));
     const Eigen::Matrix2d info = tangent[k].transpose() * groups.information[k] * tangent[k];
-    const Eigen::Matrix2d c = sigma0 * sigma0 * info.inverse() + sd2 * Eigen::Matrix2d::Identity();
-    if (!c.allFinite() || !(c.determinant() > 0)) continue;
-    weight[k] = c.inverse();
+    statistical[k] = sigma0 * sigma0 * info.inverse();
+    if (!statistical[k].allFinite() || !(statistical[k].determinant() > 0)) continue;
     usable[k] = true;
     ++used;
   }
   if (used < 2) return false;
-  Eigen::Matrix3d q = r, normal = Eigen::Matrix3d::Zero();
-  for (int it = 0; it < 8; ++it) {
-    normal.setZero();
-    Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  // the fused rotation q, its covariance and the misclosure Σ ρᵀ C⁻¹ ρ at σ_d²
+  auto fuse_at = [&](double sd2, Eigen::Matrix3d& q, Eigen::Matrix3d& cov, double& misclosure) {
+    std::array<Eigen::Matrix2d, 3> weight;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (usable[k]) weight[k] = (statistical[k] + sd2 * Eigen::Matrix2d::Identity()).inverse();
+    }
+    q = r;
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    for (int it = 0; it < 8; ++it) {
+      normal.setZero();
+      Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (!usable[k]) continue;
+        const Eigen::Vector3d x = q.col(int(k));
+        const Eigen::Vector2d rho = tangent[k].transpose() * x;
+        const Eigen::Matrix<double, 2, 3> j = -tangent[k].transpose() * skew(x);
+        normal.noalias() += j.transpose() * weight[k] * j;
+        gradient.noalias() += j.transpose() * weight[k] * rho;
+      }
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
+      if (ldlt.info() != Eigen::Success) return false;
+      const Eigen::Vector3d delta = -ldlt.solve(gradient);
+      if (!delta.allFinite()) return false;
+      q = Rotationd::from_rotation_vector(delta).as_matrix() * q;
+      if (delta.norm() < 1e-13) break;
+    }
+    misclosure = 0;
     for (std::size_t k = 0; k < 3; ++k) {
       if (!usable[k]) continue;
-      const Eigen::Vector3d x = q.col(int(k));
-      const Eigen::Vector2d rho = tangent[k].transpose() * x;
-      const Eigen::Matrix<double, 2, 3> j = -tangent[k].transpose() * skew(x);
-      normal.noalias() += j.transpose() * weight[k] * j;
-      gradient.noalias() += j.transpose() * weight[k] * rho;
+      const Eigen::Vector2d rho = tangent[k].transpose() * q.col(int(k));
+      misclosure += rho.dot(weight[k] * rho);
     }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
-    if (ldlt.info() != Eigen::Success) return false;
-    const Eigen::Vector3d delta = -ldlt.solve(gradient);
-    if (!delta.allFinite()) return false;
-    q = Rotationd::from_rotation_vector(delta).as_matrix() * q;
-    if (delta.norm() < 1e-13) break;
+    cov = normal.inverse();
+    return cov.allFinite();
+  };
+  Eigen::Matrix3d q, cov;
+  double misclosure = 0;
+  if (test_orthogonality) {
+    // χ² quantiles at 95 % for the 2m − 3 = 1 or 3 degrees of freedom of m
+    // = 2 or 3 directions: within them the directions are orthogonal within
+    // their own precision, and the joint estimate stands
+    const double quantile = used == 3 ? 7.815 : 3.841;
+    if (!fuse_at(0, q, cov, misclosure)) return false;
+    if (misclosure <= quantile) return false;
   }
-  const Eigen::Matrix3d cov = normal.inverse();
-  if (!cov.allFinite()) return false;
+  if (!fuse_at(std::pow(std::sin(direction_sigma * kDegree), 2), q, cov, misclosure)) return false;
   r = orthonormalize<double>(q).as_matrix();
   covariance = cov;
   return true;
@@ -319,7 +352,8 @@ inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d
   out.covariance = out.ok ? Eigen::Matrix3d(out.sigma0 * out.sigma0 * normal.inverse())
                           : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   if (out.ok && options.direction_sigma_deg > 0) {
-    fuse_directions(obs, out.labels, model, out.sigma0, options.direction_sigma_deg, out.r, out.covariance);
+    fuse_directions(obs, out.labels, model, out.sigma0, options.direction_sigma_deg,
+                    options.test_orthogonality, out.r, out.covariance);
   }
   return out;
 }
