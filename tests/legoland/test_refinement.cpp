@@ -35,6 +35,19 @@ std::array<int, 4> column_map(const rotkit::Rotationd& estimate, const rotkit::R
   return map;
 }
 
+/// NEES and error (rad) of a refinement of `scene` started at its truth.
+struct Trial {
+  double nees, error;
+};
+
+Trial refine_from_truth(const Scene& scene, const detail::NoiseModel& model, const RefinementOptions& options) {
+  const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+  const auto refined = detail::refine(obs, scene.rotation.as_matrix(), model, options);
+  REQUIRE(refined.ok);
+  const Eigen::Vector3d d = (rotkit::Rotationd::from_matrix(refined.r) * scene.rotation.inverse()).as_rotation_vector();
+  return {d.dot(refined.covariance.ldlt().solve(d)), d.norm()};
+}
+
 }  // namespace
 
 TEST_CASE("the noise model's variance matches the residuals of true segments", "[legoland][refinement]") {
@@ -109,17 +122,11 @@ TEST_CASE("directions that deviate from orthogonality: the fused estimate and it
   const int trials = 1000;
   for (int t = 0; t < trials; ++t) {
     const Scene scene = make_scene(rng, so);
-    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
-    const auto a = detail::refine(obs, scene.rotation.as_matrix(), model, joint);
-    const auto b = detail::refine(obs, scene.rotation.as_matrix(), model, fused);
-    REQUIRE(a.ok);
-    REQUIRE(b.ok);
-    const Eigen::Vector3d da = (rotkit::Rotationd::from_matrix(a.r) * scene.rotation.inverse()).as_rotation_vector();
-    const Eigen::Vector3d db = (rotkit::Rotationd::from_matrix(b.r) * scene.rotation.inverse()).as_rotation_vector();
-    nees_joint += da.dot(a.covariance.ldlt().solve(da)) / trials;
-    nees_fused += db.dot(b.covariance.ldlt().solve(db)) / trials;
-    error_joint += da.norm() / trials;
-    error_fused += db.norm() / trials;
+    const Trial a = refine_from_truth(scene, model, joint), b = refine_from_truth(scene, model, fused);
+    nees_joint += a.nees / trials;
+    nees_fused += b.nees / trials;
+    error_joint += a.error / trials;
+    error_fused += b.error / trials;
   }
   INFO("NEES joint " << nees_joint << ", fused " << nees_fused << "; mean error joint " << error_joint / detail::kDegree
                      << " deg, fused " << error_fused / detail::kDegree << " deg");
@@ -207,15 +214,8 @@ TEST_CASE("the orthogonality test: honest on exactly orthogonal scenes, overconf
     const int trials = 600;
     for (int t = 0; t < trials; ++t) {
       const Scene scene = make_scene(rng, so);
-      const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
-      const auto a = detail::refine(obs, scene.rotation.as_matrix(), model, tested);
-      const auto b = detail::refine(obs, scene.rotation.as_matrix(), model, always);
-      REQUIRE(a.ok);
-      REQUIRE(b.ok);
-      const Eigen::Vector3d da = (rotkit::Rotationd::from_matrix(a.r) * scene.rotation.inverse()).as_rotation_vector();
-      const Eigen::Vector3d db = (rotkit::Rotationd::from_matrix(b.r) * scene.rotation.inverse()).as_rotation_vector();
-      nees_tested += da.dot(a.covariance.ldlt().solve(da)) / trials;
-      nees_always += db.dot(b.covariance.ldlt().solve(db)) / trials;
+      nees_tested += refine_from_truth(scene, model, tested).nees / trials;
+      nees_always += refine_from_truth(scene, model, always).nees / trials;
     }
     CAPTURE(jitter, nees_tested, nees_always);
     if (jitter == 0) {
