@@ -120,6 +120,28 @@ inline bool densest_on_circle(const std::vector<Observation>& pool, std::size_t 
   return true;
 }
 
+/// Whether the segments fix a vanishing direction: pieces of one image line
+/// (LSD breaks long lines) share its interpretation plane and are consistent
+/// with every direction in it, so at least two of the planes must differ
+/// beyond their precision, |n_i × n_j| > t √(var r_i + var r_j).
+inline bool determined(const std::vector<Observation>& pool, const std::vector<std::size_t>& members,
+                       const Eigen::Vector3d& d, const NoiseModel& model) {
+  if (members.size() < 2) return false;
+  const Observation& first = pool[members.front()];
+  double r, var_first;
+  model.residual(first, d, r, var_first);
+  // the member whose plane is farthest from the first one's
+  double widest = 0, var_widest = 0;
+  for (std::size_t i : members) {
+    const double sine = first.n.cross(pool[i].n).norm();
+    if (sine > widest) {
+      widest = sine;
+      model.residual(pool[i], d, r, var_widest);
+    }
+  }
+  return widest * widest > model.threshold2 * (var_first + var_widest);
+}
+
 /// Up to `max_count` directions among `background` (the observations the
 /// frame left unlabelled), each with log10 NFA ≤ max_log10_nfa among the
 /// background at the time it is found and more than `separation` from the
@@ -144,7 +166,7 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return background[a].length > background[b].length; });
     // the tries' candidates, ranked by their consistent segments; only the
-    // best is scored against chance
+    // best determined one is scored against chance
     std::size_t best_support = 0;
     Eigen::Vector3d best_direction = Eigen::Vector3d::Zero();
     const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
@@ -156,7 +178,7 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
         d = group_direction(background, members, d, model);
         members = consistent_with(background, d, model);
       }
-      if (is_known(d) || members.size() <= best_support) continue;
+      if (members.size() <= best_support || is_known(d) || !determined(background, members, d, model)) continue;
       best_support = members.size();
       best_direction = d;
     }
