@@ -5,7 +5,11 @@
 
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/false_alarms.hpp"
 #include "rotkit/legoland/grouping.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/other_directions.hpp"
 #include "rotkit/legoland/refinement.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"

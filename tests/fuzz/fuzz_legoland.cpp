@@ -29,6 +29,17 @@ void check(const ManhattanEstimate& e, std::size_t n, const char* what) {
   rotkit_fuzz::require_valid(e.rotation, what);
   rotkit_fuzz::require_finite(e.covariance, "estimate covariance");
   for (const auto& v : e.vanishing_points) rotkit_fuzz::require_finite(v, "vanishing point");
+  // an estimate beats chance, and its other directions are real ones
+  if (!(e.log10_nfa <= 0)) rotkit_fuzz::finding("an ok estimate whose NFA is not at most 1");
+  for (const OtherDirection& d : e.other_directions) {
+    if (!(d.log10_nfa <= 0) || d.segments.size() < 3) rotkit_fuzz::finding("an other direction without support");
+    rotkit_fuzz::require_finite(d.direction, "other direction");
+    for (int i : d.segments) {
+      if (i < 0 || std::size_t(i) >= n || e.labels[std::size_t(i)] != 0) {
+        rotkit_fuzz::finding("an other direction's segment outside the background");
+      }
+    }
+  }
 }
 
 /// Segments in a 640×480-ish frame (scaled by a fuzzed factor), with the

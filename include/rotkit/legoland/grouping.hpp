@@ -265,7 +265,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
     }
     Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
     frame.col(0) = p1;
-    p1 = detail::group_directions(scoring, labels, frame, model).col(0);
+    p1 = detail::directions_alone(scoring, labels, frame, model).directions.col(0);
     for (std::size_t i = 0; i < scoring.size(); ++i) {
       in_first[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1);
     }

@@ -88,10 +88,12 @@ inline double classify(const std::vector<Observation>& obs, const Eigen::Matrix3
   return cost;
 }
 
-/// Each direction's segments on their own: A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i
-/// (variances at d_k = column k of R), the group sizes, and the directions
-/// alone, the eigenvectors of the A_k's smallest eigenvalues signed like d_k
-/// (d_k itself for a group of fewer than two).
+/// Each direction's segments on their own (erratum 8, 4.2.2 step 3):
+/// A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i (variances at d_k = column k of R), the
+/// group sizes, and the weighted vanishing directions of the groups alone,
+/// the unit p minimising Σ w_i (n_i·p)², i.e. the eigenvectors of the A_k's
+/// smallest eigenvalues, signed like d_k (d_k itself for a group of fewer
+/// than two).
 struct DirectionGroups {
   std::array<Eigen::Matrix3d, 3> information;
   std::array<int, 3> count;
@@ -119,25 +121,15 @@ inline DirectionGroups directions_alone(const std::vector<Observation>& obs, con
   return g;
 }
 
-/// Weighted vanishing directions of the groups (erratum 8, 4.2.2 step 3), in
-/// one pass: for group k the unit p minimising Σ w_i (n_i·p)², w_i = 1/var
-/// at the current direction d_k = column k of R, i.e. the eigenvector of the
-/// smallest eigenvalue of Σ w_i n_i n_iᵀ, signed like d_k. A group of fewer
-/// than two segments keeps d_k.
-inline Eigen::Matrix3d group_directions(const std::vector<Observation>& obs, const std::vector<int>& labels,
-                                        const Eigen::Matrix3d& r, const NoiseModel& model) {
-  return directions_alone(obs, labels, r, model).directions;
-}
-
 /// Result of a refinement, before the octahedral reduction.
 struct Refined {
-  Eigen::Matrix3d r;
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   std::vector<int> labels;
-  double cost;  // truncated quadratic Σ min(z², t²) at the result
-  Eigen::Matrix3d covariance;
-  double sigma0;
-  std::array<int, 3> support;
-  bool ok;
+  double cost = 0;  // truncated quadratic Σ min(z², t²) at the result
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  double sigma0 = 1;
+  std::array<int, 3> support{{0, 0, 0}};
+  bool ok = false;
 };
 
 /// The normal equations of the joint estimate at R for fixed labels: with
@@ -284,7 +276,7 @@ inline bool fuse_directions(const std::vector<Observation>& obs, const std::vect
 ///     shrinking from start_tolerance_deg by factors of 3, each time followed
 ///     by the joint estimate on those groups; the step of lowest statistical
 ///     cost is kept.
-///  2. Each group's vanishing point alone (group_directions), orthonormalised,
+///  2. Each group's vanishing point alone (directions_alone), orthonormalised,
 ///     is kept when it lowers the cost.
 ///  3. Alternate classification (z-scores) and Gauss–Newton until the labels
 ///     no longer change.
@@ -326,7 +318,7 @@ inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d
     }
   }
   {
-    const Eigen::Matrix3d p = group_directions(obs, out.labels, out.r, model);
+    const Eigen::Matrix3d p = directions_alone(obs, out.labels, out.r, model).directions;
     if (p.determinant() > 0.5) keep_if_better(orthonormalize<double>(p).as_matrix());
   }
   for (int round = 0; round <= options.max_reclassifications; ++round) {
@@ -378,8 +370,7 @@ inline Refined combine_modes(const std::vector<Mode>& modes, const std::vector<O
   for (const Mode& m : modes) {
     if (m.refined.ok && (!best || m.evidence < best->evidence)) best = &m;
   }
-  if (!best) return modes.empty() ? Refined{Eigen::Matrix3d::Identity(), {}, 0, Eigen::Matrix3d::Zero(), 1, {{0, 0, 0}}, false}
-                                  : modes.front().refined;
+  if (!best) return modes.empty() ? Refined{} : modes.front().refined;
   const auto& octahedral = FiniteGroup<double>::octahedral();
   const Rotationd b = Rotationd::from_matrix(best->refined.r);
   std::vector<Rotationd> rotations;
