@@ -164,5 +164,13 @@ TEST_CASE("duplicated segments do not break the estimate", "[legoland][grouping]
   const ManhattanEstimate e = estimate_by_grouping(doubled, scene.io, options_for(0.7));
   REQUIRE(e.ok());
   CHECK(e.labels.size() == doubled.size());
-  CHECK(e.rotation.as_matrix().allFinite());
+  // as accurate as on the scene itself: a duplicate adds no information, so
+  // the estimate stays where the single copy puts it
+  const ManhattanEstimate single = estimate_by_grouping(scene.segments, scene.io, options_for(0.7));
+  REQUIRE(single.ok());
+  CAPTURE(error_deg(e, scene), error_deg(single, scene));
+  CHECK(error_deg(e, scene) < 1.0);
+  CHECK(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, single.rotation) / kDeg < 0.2);
+  // each copy has the label of its original
+  for (std::size_t i = 0; i < scene.segments.size(); ++i) CHECK(e.labels[i] == e.labels[i + scene.segments.size()]);
 }

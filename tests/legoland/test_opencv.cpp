@@ -110,9 +110,21 @@ TEST_CASE("the overlay colours segments by label and keeps the picture's size", 
   cv::Mat empty;
   CHECK_THROWS_AS(draw_overlay(empty, scene.segments, e, scene.io), rotkit::invalid_input);
 
-  // No estimate: the segments are drawn grey and nothing else fails.
+  // No estimate: the segments are drawn grey (BGR 150, 150, 150) and nothing
+  // else fails. The legend alone draws ~40 800 non-zero pixels, so look at
+  // the segments' midpoints outside it.
   ManhattanEstimate none;
   cv::Mat grey(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
   draw_overlay(grey, scene.segments, none, scene.io);
-  CHECK(cv::countNonZero(grey.reshape(1)) > 0);
+  int looked = 0, grey_midpoints = 0;
+  for (const Segment& segment : scene.segments) {
+    const Eigen::Vector2d m = 0.5 * (segment.start + segment.end);
+    if (m.x() < 180 && m.y() < 90) continue;  // the legend
+    const cv::Vec3b px = grey.at<cv::Vec3b>(int(std::lround(m.y())), int(std::lround(m.x())));
+    ++looked;
+    grey_midpoints += px[0] == px[1] && px[1] == px[2] && px[0] > 60 ? 1 : 0;  // grey, antialiased
+  }
+  CAPTURE(looked, grey_midpoints);
+  REQUIRE(looked > 10);
+  CHECK(grey_midpoints >= looked * 9 / 10);
 }
