@@ -13,6 +13,7 @@
 // (lens distortion, not quite orthogonal buildings). z = r / √(var r).
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -150,6 +151,16 @@ inline bool admissible(const Observation& o, const Eigen::Vector3d& d) {
   const double s = d.dot(o.along_a), t = d.dot(o.along_b);
   constexpr double margin = 0.003;
   return !((s > margin && t > margin) || (s < -margin && t < -margin));
+}
+
+/// The vanishing direction of a group of segments alone (erratum 8): the
+/// unit p minimising Σ w_i (n_i·p)², i.e. the eigenvector of the smallest
+/// eigenvalue of its information Σ w_i n_i n_iᵀ, signed like `like`.
+inline Eigen::Vector3d group_vanishing_direction(const Eigen::Matrix3d& information, const Eigen::Vector3d& like) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(information);
+  const Eigen::Vector3d v = eig.eigenvectors().col(0);
+  return v.dot(like) < 0 ? Eigen::Vector3d(-v) : v;
 }
 
 }  // namespace detail

@@ -15,7 +15,6 @@
 // segments leave the background, and the search repeats.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <array>
@@ -56,10 +55,7 @@ inline Eigen::Vector3d group_direction(const std::vector<Observation>& pool, con
     model.residual(pool[i], d, r, var);
     information.noalias() += pool[i].n * pool[i].n.transpose() / var;
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(information);
-  const Eigen::Vector3d v = eig.eigenvectors().col(0);
-  return v.dot(d) < 0 ? Eigen::Vector3d(-v) : v;
+  return group_vanishing_direction(information, d);
 }
 
 /// The candidate of try segment j: the most covered point of the circle
@@ -167,25 +163,24 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
                      [&](std::size_t a, std::size_t b) { return background[a].length > background[b].length; });
     // the tries' candidates, ranked by their consistent segments; only the
     // best determined one is scored against chance
-    std::size_t best_support = 0;
+    std::vector<std::size_t> members;
     Eigen::Vector3d best_direction = Eigen::Vector3d::Zero();
     const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
     for (std::size_t t = 0; t < count; ++t) {
       Eigen::Vector3d d;
       if (!densest_on_circle(background, order[t], model, d)) continue;
-      std::vector<std::size_t> members = consistent_with(background, d, model);
+      std::vector<std::size_t> consistent = consistent_with(background, d, model);
       for (int round = 0; round < 2; ++round) {
-        d = group_direction(background, members, d, model);
-        members = consistent_with(background, d, model);
+        d = group_direction(background, consistent, d, model);
+        consistent = consistent_with(background, d, model);
       }
-      if (members.size() <= best_support || is_known(d) || !determined(background, members, d, model)) continue;
-      best_support = members.size();
+      if (consistent.size() <= members.size() || is_known(d) || !determined(background, consistent, d, model)) continue;
+      members = std::move(consistent);
       best_direction = d;
     }
-    if (best_support < 3) break;
+    if (members.size() < 3) break;
     const double best_nfa = direction_log10_nfa(background, best_direction, model);
     if (!(best_nfa <= max_log10_nfa)) break;
-    const std::vector<std::size_t> members = consistent_with(background, best_direction, model);
     OtherDirection other;
     other.direction = best_direction;
     other.vanishing_point = vanishing_point_from_direction(best_direction, io);

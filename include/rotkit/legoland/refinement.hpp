@@ -112,11 +112,7 @@ inline DirectionGroups directions_alone(const std::vector<Observation>& obs, con
     ++g.count[std::size_t(k)];
   }
   for (int k = 0; k < 3; ++k) {
-    if (g.count[std::size_t(k)] < 2) continue;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-    eig.computeDirect(g.information[std::size_t(k)]);
-    const Eigen::Vector3d v = eig.eigenvectors().col(0);
-    g.directions.col(k) = v.dot(r.col(k)) < 0 ? Eigen::Vector3d(-v) : v;
+    if (g.count[std::size_t(k)] >= 2) g.directions.col(k) = group_vanishing_direction(g.information[std::size_t(k)], r.col(k));
   }
   return g;
 }
