@@ -19,7 +19,7 @@
 namespace {
 
 using namespace rotkit::legoland;
-constexpr double kDeg = 3.14159265358979323846 / 180;
+constexpr double kDeg = rotkit::pi<double>() / 180;
 constexpr int kScenes = 8;
 
 const std::vector<rotkit_test::Scene>& scenes(int segments) {
@@ -81,28 +81,35 @@ void fill(GnomonicAccumulator& acc, const std::vector<Eigen::Vector3d>& n) {
   }
 }
 
-void BM_accumulator_fill(benchmark::State& state) {
+/// Filling with either rasterizer: the same voters' surfaces, the same
+/// lines; the counter `cells` is the cells voted per fill.
+void fill_benchmark(benchmark::State& state, Rasterizer rasterizer) {
   const auto n = normals(scenes(int(state.range(1)))[0]);
-  GnomonicAccumulator acc(int(state.range(0)), 2);
+  GnomonicAccumulator acc(int(state.range(0)), 2, rasterizer);
   for (auto _ : state) {
     acc.clear();
     fill(acc, n);
-    benchmark::DoNotOptimize(acc.values().data());
+    benchmark::DoNotOptimize(acc.raw_vote(Eigen::Vector3i::Zero()));
   }
+  double voted = 0;
+  for (int z = 0; z < acc.side(); ++z)
+    for (int y = 0; y < acc.side(); ++y)
+      for (int x = 0; x < acc.side(); ++x) voted += acc.raw_vote(Eigen::Vector3i(x, y, z));
+  state.counters["cells"] = voted;
   state.SetItemsProcessed(state.iterations() * state.range(1));
 }
+void BM_accumulator_fill_bresenham(benchmark::State& state) { fill_benchmark(state, Rasterizer::bresenham); }
+void BM_accumulator_fill_conservative(benchmark::State& state) { fill_benchmark(state, Rasterizer::conservative); }
 
 void BM_accumulator_smooth(benchmark::State& state) {
-  GnomonicAccumulator filled(int(state.range(0)), 2);
-  fill(filled, normals(scenes(200)[0]));
+  // smoothing reads the raw votes and leaves them as they are: no copy needed
+  GnomonicAccumulator acc(int(state.range(0)), 2);
+  fill(acc, normals(scenes(200)[0]));
   for (auto _ : state) {
-    state.PauseTiming();
-    GnomonicAccumulator acc = filled;
-    state.ResumeTiming();
     acc.smooth(0.7);
-    benchmark::DoNotOptimize(acc.values().data());
+    benchmark::DoNotOptimize(acc.smoothed_values().data());
   }
-  state.counters["cells"] = double(filled.side()) * filled.side() * filled.side();
+  state.counters["cells"] = double(acc.side()) * acc.side() * acc.side();
 }
 
 void BM_accumulator_peaks(benchmark::State& state) {
@@ -129,7 +136,10 @@ void BM_sphere_estimate(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_grouping)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_accumulator_fill)
+BENCHMARK(BM_accumulator_fill_bresenham)
+    ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 200, 1000}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_accumulator_fill_conservative)
     ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 200, 1000}})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_accumulator_smooth)->DenseRange(32, 128, 16)->Unit(benchmark::kMillisecond);

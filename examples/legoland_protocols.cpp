@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "rasterizer_option.hpp"
+
 #include "support/scene.hpp"
 
 namespace {
@@ -66,6 +68,7 @@ void report(const char* method, Tally& t, bool structureless) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  Rasterizer sphere_rasterizer = Rasterizer::bresenham;
   CLI::App app{"rotkit-protocols: legoland on seeded synthetic protocols"};
   std::string protocol, method = "both";
   int scenes = 1000, count = 200;
@@ -80,6 +83,18 @@ int main(int argc, char** argv) {
   app.add_flag("--exact", exact, "the noise model of exactly Manhattan scenes");
   app.add_flag("--verbose", verbose, "print each failure");
   app.add_option("--direction-sigma-deg", direction_sigma, "the direction-level sigma (or its floor), degrees");
+  app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
+      ->transform(CLI::CheckedTransformer(rasterizers()));
+  SphereOptions sphere_defaults;
+  double sampling_step = sphere_defaults.sampling_step, smoothing_sigma = sphere_defaults.smoothing_sigma;
+  app.add_option("--sampling-step", sampling_step, "the sphere method's sampling step, cells");
+  app.add_option("--smoothing-sigma", smoothing_sigma, "the sphere method's smoothing, cells");
+  int placement_radius = sphere_defaults.placement_radius, grid = sphere_defaults.grid;
+  app.add_option("--grid", grid, "the sphere method's accumulator cells per axis");
+  int peaks = sphere_defaults.peaks, multistart_peaks = sphere_defaults.multistart_peaks;
+  app.add_option("--multistart-peaks", multistart_peaks, "the sphere method's peaks refined from 13 starts");
+  app.add_option("--peaks", peaks, "the sphere method's peaks refined");
+  app.add_option("--placement-radius", placement_radius, "the sphere method's placement by the raw votes, cells");
   CLI11_PARSE(app, argc, argv);
 
   rotkit_test::SceneOptions so;
@@ -92,6 +107,13 @@ int main(int argc, char** argv) {
   }
   GroupingOptions grouping;
   SphereOptions sphere;
+  sphere.rasterizer = sphere_rasterizer;
+  sphere.sampling_step = sampling_step;
+  sphere.smoothing_sigma = smoothing_sigma;
+  sphere.placement_radius = placement_radius;
+  sphere.grid = grid;
+  sphere.peaks = peaks;
+  sphere.multistart_peaks = multistart_peaks;
   if (exact) {
     for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
       r->endpoint_sigma = so.endpoint_sigma;

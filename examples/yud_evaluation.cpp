@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include "rasterizer_option.hpp"
+
 namespace {
 
 using namespace rotkit::legoland;
@@ -180,6 +182,7 @@ void print_row(const Row& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  Rasterizer sphere_rasterizer = Rasterizer::bresenham;
   CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
   std::string root;
   double min_length = 30;
@@ -198,6 +201,8 @@ int main(int argc, char** argv) {
   app.add_option("--lsd-scale", lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
   app.add_option("--lsd-sigma-scale", lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
   app.add_option("--only", only, "labelled or lsd (default both)");
+  app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
+      ->transform(CLI::CheckedTransformer(rasterizers()));
   app.add_option("--self-calibrate", c_ratio,
                  "estimate the principal distance, starting from this multiple of the image width");
   CLI11_PARSE(app, argc, argv);
@@ -206,6 +211,7 @@ int main(int argc, char** argv) {
   const std::vector<Image> images = read_images(root);
   GroupingOptions grouping;
   SphereOptions sphere;
+  sphere.rasterizer = sphere_rasterizer;
   if (sigma > 0) grouping.refinement.endpoint_sigma = sphere.refinement.endpoint_sigma = sigma;
   if (model_sigma >= 0) grouping.refinement.model_sigma_deg = sphere.refinement.model_sigma_deg = model_sigma;
   if (direction_sigma >= 0) {

@@ -52,7 +52,7 @@ int votes_at_truth(const Scene& scene, bool full_circle) {
     float near = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) near = std::max(near, one.value(c + Eigen::Vector3i(dx, dy, dz)));
+        for (int dx = -1; dx <= 1; ++dx) near = std::max(near, one.raw_vote(c + Eigen::Vector3i(dx, dy, dz)));
     votes += near > 0 ? 1 : 0;
   }
   return votes;
@@ -76,7 +76,7 @@ TEST_CASE("every surface line is a set of rotations mapping an axis into the seg
         for (int y = 0; y < side && tested < 50; ++y)
           for (int x = 0; x < side && tested < 50; ++x) {
             const Eigen::Vector3i c(x, y, z);
-            if (acc.value(c) == 0) continue;
+            if (acc.raw_vote(c) == 0) continue;
             // the cell's centre is within a cell of the surface: the residual
             // is at most the angle of a cell diagonal
             const Eigen::Matrix3d r = rotkit::Rotationd::from_cayley(acc.centre_of(c)).as_matrix();
@@ -134,9 +134,10 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
 TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 background, 0.7 px, 1000 scenes", "[legoland][sphere][protocol]") {
   // Issue #5: at least 99 % within 2° modulo the octahedral group (the paper:
   // > 98 %) and a median ≤ 0.5° after refinement. Measured over 4000 scenes
-  // (seeds 40000-43999): 99.55 %, median 0.264°; blocks of 500 vary from
-  // 99.0 to 100 %, so this runs 1000. Under a sanitizer (8x slower) 100
-  // scenes exercise the same code; the statistics are the release build's.
+  // (seeds 40000-43999), Bresenham filling: 99.42 %, median 0.264° (these
+  // 1000: 99.2 %); blocks of 500 vary from 99.0 to 100 %, so this runs 1000.
+  // Under a sanitizer (8x slower) 100 scenes exercise the same code; the
+  // statistics are the release build's.
   const std::uint64_t seed = 40000;
   CAPTURE(seed);
   SceneOptions so;
@@ -152,8 +153,9 @@ TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 
   const double within = double(std::count_if(errors.begin(), errors.end(), [](double e) { return e < 2; })) / scenes;
   INFO("within 2 deg " << 100 * within << " %, median " << sorted[std::size_t(scenes / 2)] << " deg");
   // Under a sanitizer the 100 scenes must still be nearly all right: at most
-  // 5 misses (measured: 3 in seeds 40000-40099; a miss is 180° when there is
-  // no estimate, so the finiteness check this replaces could not fail).
+  // 5 misses (measured: 2 in seeds 40000-40099, 40031 and 40070; a miss is
+  // 180° when there is no estimate, so the finiteness check this replaces
+  // could not fail).
   const long misses = std::count_if(errors.begin(), errors.end(), [](double e) { return !(e < 2); });
   CAPTURE(misses);
   if (rotkit_test::kUnderSanitizer) CHECK(misses <= 5);

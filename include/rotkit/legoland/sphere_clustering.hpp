@@ -29,6 +29,7 @@
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/refinement.hpp"
 
 namespace rotkit {
@@ -43,6 +44,8 @@ struct SphereOptions {
   /// than 60³) and the guard band in cells.
   int grid = 64;
   int margin = 2;
+  /// How the lines are drawn into the accumulator (see Rasterizer).
+  Rasterizer rasterizer = Rasterizer::bresenham;
   /// Gaussian smoothing of the accumulator, σ in cells (the paper's way of
   /// accounting for the segments' uncertainty).
   double smoothing_sigma = 0.7;
@@ -57,10 +60,20 @@ struct SphereOptions {
   /// peak alone; up to 13: also nudged ±¾ and ±1½ cells along each axis);
   /// the best evidence wins. A peak needs at least min_peak_votes (smoothed votes,
   /// roughly segments).
-  int peaks = 6;
+  ///
+  /// Ten peaks, six of them from 13 starts, where the conservative filling
+  /// needed six and three: a Bresenham surface is one cell thick, so a noisy
+  /// segment's surface misses the true rotation's cell more often (on the
+  /// paper protocol's failures the true cell held 6–12 raw votes against
+  /// 9–14), its peak ranks lower among the clutter's and sits less exactly.
+  /// Measured on the paper protocol (4000 scenes, seeds from 40000 / 50000):
+  /// six and three peaks 98.22 % / 98.47 %; ten and three 98.65 % / 98.92 %;
+  /// ten and six 98.78 % / 99.00 %, as the conservative filling with six and
+  /// three, in 0.7× its time.
+  int peaks = 10;
   int starts_per_peak = 13;
   /// ... for the highest multistart_peaks peaks; the others from one start.
-  int multistart_peaks = 3;
+  int multistart_peaks = 6;
   int peak_separation = 3;
   double min_peak_votes = 3;
   /// A peak found on the smoothed grid is placed at the raw votes' maximum
@@ -111,7 +124,7 @@ inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d
   ek(1 + k) = 1;
   const Eigen::Vector4d a0 = multiply(qf, qp), a1 = multiply(multiply(qf, ez), qp);
   const Eigen::Vector4d b0 = multiply(a0, ek), b1 = multiply(a1, ek);
-  const double span = full_circle ? 2 * 3.14159265358979323846 : 3.14159265358979323846;
+  const double span = full_circle ? 2 * kPi : kPi;
   const int samples = std::max(8, int(std::ceil(span / step)));
   const double half_step = 0.5 * span / samples;
   // (cos, sin) of φ/2 by the angle-addition recurrence, renormalised now and
@@ -198,7 +211,7 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
                                    " px, got " + std::to_string(obs.size()),
                                segments.size());
   }
-  GnomonicAccumulator acc(options.grid, options.margin);
+  GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
   std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
   const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
   if (peaks.empty()) {
