@@ -66,31 +66,49 @@ if(ROTKIT_HAVE_OPENCV)
   endif()
 endif()
 
-# --- every public header compiles on its own ----------------------------------
+# --- every public header stands alone -----------------------------------------
+# One executable per public header: headers/alone/<name>.cpp includes only
+# that header and calls into it. Separate executables, because a template a
+# header uses but does not define (Eigen's cross without <Eigen/Geometry>)
+# links as long as any object file of the executable instantiates it. Built
+# at -O0: they test the build, not speed.
 if(ROTKIT_BUILD_HEADER_TESTS)
   file(GLOB_RECURSE ROTKIT_PUBLIC_HEADERS RELATIVE "${PROJECT_SOURCE_DIR}/include"
     CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/rotkit/*.hpp")
-  set(header_tus)
-  set(header_count 0)
+  file(GLOB alone_sources RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/headers/alone"
+    CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/headers/alone/*.cpp")
+  add_library(rotkit_header_alone_test OBJECT headers/alone_test.cpp)
+  target_include_directories(rotkit_header_alone_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(rotkit_header_alone_test PUBLIC Catch2::Catch2)
+  rotkit_project_target(rotkit_header_alone_test)
+  set(expected_sources)
   foreach(header IN LISTS ROTKIT_PUBLIC_HEADERS)
     if(header MATCHES "/detail/")
       continue()  # internals need not stand alone for users
     endif()
-    if(header STREQUAL "rotkit/legoland/opencv.hpp" AND NOT ROTKIT_HAVE_OPENCV)
-      continue()
+    string(REGEX REPLACE "^rotkit/(.*)\\.hpp$" "\\1" stem "${header}")
+    string(REPLACE "/" "_" stem "${stem}")
+    list(APPEND expected_sources "${stem}.cpp")
+    if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/headers/alone/${stem}.cpp")
+      message(FATAL_ERROR "public header ${header} has no test of its own: add tests/headers/alone/${stem}.cpp")
     endif()
-    string(MAKE_C_IDENTIFIER "${header}" stem)
-    set(ROTKIT_HEADER "${header}")
-    configure_file(headers/header_tu.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp" @ONLY)
-    list(APPEND header_tus "${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cpp")
-    math(EXPR header_count "${header_count} + 1")
+    set(libraries rotkit::legoland)
+    if(header STREQUAL "rotkit/legoland/opencv.hpp")
+      if(NOT ROTKIT_HAVE_OPENCV)
+        continue()
+      endif()
+      set(libraries rotkit::opencv)
+    endif()
+    rotkit_add_tests(rotkit_header_${stem}
+      SOURCES headers/alone/${stem}.cpp $<TARGET_OBJECTS:rotkit_header_alone_test>
+      LIBRARIES ${libraries})
+    target_compile_options(rotkit_header_${stem} PRIVATE -O0)
   endforeach()
-  set(header_libs rotkit::legoland)
-  if(ROTKIT_HAVE_OPENCV)
-    list(APPEND header_libs rotkit::opencv)
-  endif()
-  rotkit_add_tests(rotkit_header_tests SOURCES headers/test_headers.cpp ${header_tus} LIBRARIES ${header_libs})
-  target_compile_definitions(rotkit_header_tests PRIVATE ROTKIT_PUBLIC_HEADER_COUNT=${header_count})
+  foreach(source IN LISTS alone_sources)
+    if(NOT source IN_LIST expected_sources)
+      message(FATAL_ERROR "tests/headers/alone/${source} stands for no public header")
+    endif()
+  endforeach()
 endif()
 
 # --- packaging: a consumer against the installed tree and via add_subdirectory
