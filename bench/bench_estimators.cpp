@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
+#include <rotkit/constants.hpp>
 #include <rotkit/rotkit.hpp>
 
 #include <map>
@@ -17,7 +18,7 @@
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 constexpr int kSets = 8;
 
 struct DirectionSet {
@@ -54,7 +55,7 @@ void BM_align(benchmark::State& state, rotkit::AlignMethod method) {
     benchmark::DoNotOptimize(rotkit::align_directions<double>(d.x, d.y, {}, method));
   }
   const auto& d = sets[0];
-  state.counters["err_deg"] = rotkit::align_directions<double>(d.x, d.y, {}, method).rotation.angle_to(d.truth) / kDeg;
+  state.counters["err_deg"] = rotkit::align_directions<double>(d.x, d.y, {}, method).rotation.angle_to(d.truth) / kDegree;
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 void BM_align_svd(benchmark::State& state) { BM_align(state, rotkit::AlignMethod::svd); }
@@ -81,7 +82,7 @@ void BM_eigen_umeyama(benchmark::State& state) {
   const auto& d = sets[0];
   const Eigen::Matrix4d t = Eigen::umeyama(d.x, d.y, false);
   state.counters["err_deg"] =
-      rotkit::orthonormalize<double>(t.topLeftCorner<3, 3>()).angle_to(d.truth) / kDeg;
+      rotkit::orthonormalize<double>(t.topLeftCorner<3, 3>()).angle_to(d.truth) / kDegree;
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 
@@ -95,7 +96,7 @@ const std::vector<RotationSet>& rotation_sets(int n) {
   auto& sets = cache[n];
   if (sets.empty()) {
     std::mt19937_64 rng{static_cast<std::uint64_t>(n) + 1};
-    std::normal_distribution<double> g, noise(0, 2 * kDeg);
+    std::normal_distribution<double> g, noise(0, 2 * kDegree);
     for (int s = 0; s < 2; ++s) {
       RotationSet r{rotkit_test::random_rotation(rng), {}};
       for (int i = 0; i < n; ++i) {
@@ -113,7 +114,7 @@ void BM_mean(benchmark::State& state, Mean mean) {
   const auto& sets = rotation_sets(int(state.range(0)));
   std::size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(mean(sets[i++ % sets.size()].rotations));
-  state.counters["err_deg"] = mean(sets[0].rotations).mean.angle_to(sets[0].truth) / kDeg;
+  state.counters["err_deg"] = mean(sets[0].rotations).mean.angle_to(sets[0].truth) / kDegree;
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 void BM_mean_chordal(benchmark::State& state) {

@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 
 #include <algorithm>
@@ -19,7 +20,7 @@
 namespace {
 
 using namespace rotkit::legoland;
-constexpr double kDeg = rotkit::pi<double>() / 180;
+using rotkit::kDegree;
 constexpr int kScenes = 8;
 
 const std::vector<rotkit_test::Scene>& scenes(int segments) {
@@ -42,7 +43,7 @@ void accuracy(benchmark::State& state, const std::vector<rotkit_test::Scene>& se
   std::vector<double> errors;
   for (const auto& scene : set) {
     const ManhattanEstimate e = estimate(scene);
-    errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDeg
+    errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDegree
                             : 180.0);
   }
   std::sort(errors.begin(), errors.end());

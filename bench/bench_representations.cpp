@@ -5,6 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <rotkit/constants.hpp>
 #include <rotkit/rotkit.hpp>
 
 #include <cmath>
@@ -38,9 +39,9 @@ const Inputs& inputs() {
     for (std::size_t n = 0; n < kInputs; ++n) {
       Eigen::Matrix<LD, 3, 1> axis = rotkit_test::draw<3, LD>(g, rng);
       axis.normalize();
-      LD angle = 3.141592653589793238462643383279L * LD(u(rng));
+      LD angle = rotkit::pi<long double>() * LD(u(rng));
       if (n % 8 == 0) angle = std::pow(10.0L, -LD(1 + n % 15));
-      if (n % 8 == 4) angle = 3.141592653589793238462643383279L - std::pow(10.0L, -LD(1 + n % 15));
+      if (n % 8 == 4) angle = rotkit::pi<long double>() - std::pow(10.0L, -LD(1 + n % 15));
       Eigen::Matrix<LD, 4, 1> q;
       q << std::cos(angle / 2), std::sin(angle / 2) * axis;
       d.reference.push_back(q);

@@ -3,6 +3,7 @@
 // buildings with windows on a ground plane, some clutter, seen by a camera of
 // known rotation and interior orientation, rendered with OpenCV.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/camera.hpp>
 #include <rotkit/rotation.hpp>
 
@@ -29,7 +30,7 @@ inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint6
   using Eigen::Vector3d;
   DemoScene scene;
   scene.io = {Eigen::Vector2d((width - 1) / 2.0, (height - 1) / 2.0), 0.95 * width};
-  const double deg = 3.14159265358979323846 / 180;
+  const double deg = rotkit::kDegree;
   // camera axes in world coordinates: x right, y down, z forward
   const rotkit::Rotationd look = rotkit::Rotationd::from_euler("ZXY", Vector3d(-18 * deg, 10 * deg, -3 * deg));
   const Eigen::Matrix3d world_from_camera_base = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();

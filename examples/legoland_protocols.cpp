@@ -13,6 +13,7 @@
 // model error); default: the shipped defaults.
 
 #include <CLI/CLI.hpp>
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 
 #include <algorithm>
@@ -30,7 +31,7 @@
 namespace {
 
 using namespace rotkit::legoland;
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 struct Tally {
   std::vector<double> errors, nees, log10_nfa;
@@ -142,7 +143,7 @@ int main(int argc, char** argv) {
         ++t->no_estimate;
         t->errors.push_back(180);
       } else {
-        const double err = rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDeg;
+        const double err = rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDegree;
         t->errors.push_back(err);
         t->nees.push_back(nees(e, scene.rotation));
       }

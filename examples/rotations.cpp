@@ -1,12 +1,13 @@
 // rotkit in a few lines: build rotations from several representations,
 // compose them, convert back, and estimate one from noisy directions.
+#include <rotkit/constants.hpp>
 #include <rotkit/rotkit.hpp>
 
 #include <cstdio>
 
 int main() {
   using rotkit::Rotationd;
-  const double deg = 3.14159265358979323846 / 180;
+  const double deg = rotkit::kDegree;
 
   // Photogrammetry's omega-phi-kappa is the intrinsic sequence "XYZ".
   const Rotationd camera = Rotationd::from_euler("XYZ", Eigen::Vector3d(2, -1, 30) * deg);

@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
 
@@ -40,7 +41,7 @@ namespace {
 
 using namespace rotkit::legoland;
 using json = nlohmann::json;
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 constexpr int kMaxSide = 16384;                 // pixels, for --size and images
 constexpr std::size_t kMaxSegments = 20000;     // the longest are kept
 constexpr double kInitialDistanceRatio = 1.0;   // c0 = ratio × the larger image side
@@ -338,7 +339,7 @@ void print_summary(const Job& job, const Result& r, const Settings& settings) {
     std::printf("  rotation            [% .6f % .6f % .6f]   columns: the scene directions\n", m(0, 0), m(0, 1), m(0, 2));
     std::printf("                      [% .6f % .6f % .6f]   in the camera frame (x right,\n", m(1, 0), m(1, 1), m(1, 2));
     std::printf("                      [% .6f % .6f % .6f]   y down, z forward)\n", m(2, 0), m(2, 1), m(2, 2));
-    const Eigen::Vector3d s = e.covariance.diagonal().cwiseMax(0).cwiseSqrt() / kDeg;
+    const Eigen::Vector3d s = e.covariance.diagonal().cwiseMax(0).cwiseSqrt() / kDegree;
     std::printf("  precision (1σ)      %.3f° %.3f° %.3f° about the camera axes\n", s.x(), s.y(), s.z());
     for (int k = 0; k < 3; ++k) {
       std::printf("  vanishing point %d   %s\n", k + 1, point_text(e.vanishing_points[std::size_t(k)]).c_str());
@@ -401,7 +402,7 @@ int run_demo(const Settings& settings) {
   detect(job, settings.min_length);
   const Result r = estimate(job, settings);
   const bool ok = r.estimate.ok();
-  const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.estimate.rotation, scene.rotation) / kDeg
+  const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.estimate.rotation, scene.rotation) / kDegree
                           : 180.0;
   const double c_error = 100 * (r.io.principal_distance / scene.io.principal_distance - 1);
   if (settings.json) {

@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
 #include <rotkit/legoland/self_calibration.hpp>
@@ -31,12 +32,13 @@
 namespace {
 
 using namespace rotkit::legoland;
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 struct Image {
   std::string name;
   Eigen::Matrix3d truth;
   std::vector<Segment> labelled;
+  int width = 0;  // pixels, of images/NAME.jpg
 };
 
 [[noreturn]] void die(const std::string& why) {
@@ -70,12 +72,13 @@ std::vector<Image> read_images(const std::string& root) {
   std::ifstream index = open(root + "/index.csv");
   std::string line;
   std::getline(index, line);  // header
-  while (std::getline(index, line)) {
+  for (int number = 2; std::getline(index, line); ++number) {
+    if (line.empty()) continue;
     std::istringstream s(line);
     std::string idx, name;
     std::getline(s, idx, ',');
     std::getline(s, name, ',');
-    if (name.empty()) continue;
+    if (name.empty()) die("index.csv line " + std::to_string(number) + ": no image name in '" + line + "'");
     Image im;
     im.name = name;
     std::ifstream r = open(root + "/gt/" + name + "_R.txt");
@@ -88,13 +91,21 @@ std::vector<Image> read_images(const std::string& root) {
       ++k;
     }
     if (k != 3) die("bad rotation in gt/" + name + "_R.txt");
+    const cv::Mat image = cv::imread(root + "/images/" + name + ".jpg", cv::IMREAD_GRAYSCALE);
+    if (image.empty()) die("cannot read images/" + name + ".jpg");
+    im.width = image.cols;
     std::ifstream segs = open(root + "/gt/" + name + "_segments.csv");
     std::getline(segs, row);  // header
-    while (std::getline(segs, row)) {
+    for (int number = 2; std::getline(segs, row); ++number) {
+      if (row.empty()) continue;
       double x1, y1, x2, y2;
-      char c;
+      char c1, c2, c3;
       std::istringstream ss(row);
-      if (ss >> x1 >> c >> y1 >> c >> x2 >> c >> y2) im.labelled.push_back({{x1, y1}, {x2, y2}});
+      if (!(ss >> x1 >> c1 >> y1 >> c2 >> x2 >> c3 >> y2) || c1 != ',' || c2 != ',' || c3 != ',') {
+        die("gt/" + name + "_segments.csv line " + std::to_string(number) + ": expected x1,y1,x2,y2, got '" + row +
+            "'");
+      }
+      im.labelled.push_back({{x1, y1}, {x2, y2}});
     }
     images.push_back(im);
   }
@@ -113,7 +124,7 @@ std::array<double, 3> axis_errors(const ManhattanEstimate& e, const Eigen::Matri
   std::array<double, 3> err{};
   for (int k = 0; k < 3; ++k) {
     const double c = std::min(1.0, std::abs(aligned.col(k).dot(truth.col(k).normalized())));
-    err[std::size_t(k)] = std::acos(c) / kDeg;
+    err[std::size_t(k)] = std::acos(c) / kDegree;
   }
   return err;
 }
@@ -149,8 +160,8 @@ struct Row {
   double worst_error = -1;
   int no_estimate = 0;
   double ms = 0;
-  std::vector<double> c_errors;
-  int c_iterations = 0;
+  std::vector<double> c_errors;  // percent, of the images where c was estimated
+  int c_not_estimated = 0, c_iterations = 0;
 };
 
 void print_row(const Row& r) {
@@ -169,13 +180,13 @@ void print_row(const Row& r) {
               area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), nees_median,
               r.worst_image.c_str(), r.worst_error, r.ms);
   if (r.no_estimate > 0) std::printf("|   | no estimate on %d images (counted as 90°) |\n", r.no_estimate);
-  if (!r.c_errors.empty()) {
-    std::vector<double> a;
+  if (!r.c_errors.empty() || r.c_not_estimated > 0) {
+    // an image without an estimate of c counts as an unbounded error
+    std::vector<double> a(std::size_t(r.c_not_estimated), std::numeric_limits<double>::infinity());
     for (double x : r.c_errors) a.push_back(std::abs(x));
     std::sort(a.begin(), a.end());
-    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %%, not estimated %zu, %.1f estimates/image |\n",
-                a[a.size() / 2], a[a.size() * 9 / 10], std::size_t(std::count(a.begin(), a.end(), 1000.0)),
-                double(r.c_iterations) / double(a.size()));
+    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %%, not estimated %d, %.1f estimates/image |\n",
+                a[a.size() / 2], a[a.size() * 9 / 10], r.c_not_estimated, double(r.c_iterations) / double(a.size()));
   }
 }
 
@@ -245,10 +256,14 @@ int main(int argc, char** argv) {
         };
         ManhattanEstimate e;
         if (c_ratio > 0) {
-          InteriorOrientation guess{io.principal_point, c_ratio * 640};
+          InteriorOrientation guess{io.principal_point, c_ratio * im.width};
           PrincipalDistanceEstimate info;
           e = estimate_with_principal_distance(segments, guess, run, info);
-          row->c_errors.push_back(info.estimated ? 100 * (info.value / io.principal_distance - 1) : 1000.0);
+          if (info.estimated) {
+            row->c_errors.push_back(100 * (info.value / io.principal_distance - 1));
+          } else {
+            ++row->c_not_estimated;
+          }
           row->c_iterations += info.iterations;
         } else {
           e = run(segments, io);
@@ -256,7 +271,7 @@ int main(int argc, char** argv) {
         row->ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
                    double(images.size());
         const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
-        row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDeg : 90.0);
+        row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDegree : 90.0);
         if (e.ok()) {
           row->nees.push_back(normalized_error(e, t));
         } else {

@@ -52,8 +52,13 @@ TEST_CASE("compositions that give a half turn throw", "[compose][errors]") {
   CHECK_THROWS_WITH(rotkit::compose_cayley(u, u), Catch::Contains("180°"));
   CHECK_THROWS_WITH(rotkit::compose_rodrigues(Eigen::Vector3d(2 * u), Eigen::Vector3d(2 * u)), Catch::Contains("180°"));
   CHECK_THROWS_AS(rotkit::compose_cayley(Eigen::Vector3d(std::nan(""), 0, 0), u), rotkit::invalid_input);
-  // near a half turn: finite, large, right
+  // near a half turn: finite, large, right: two turns about z of Cayley
+  // length z compose to 2z / (1 − z²), about 1e9 here, against long double
   const Eigen::Vector3d v(0, 0, 1 - 1e-9);
   const Eigen::Vector3d c = rotkit::compose_cayley(v, v);
-  CHECK(c.z() > 1e8);
+  const long double z = v.z(), want = 2 * z / (1 - z * z);
+  CHECK(c.x() == 0);
+  CHECK(c.y() == 0);
+  CHECK_THAT(double(c.z()), Catch::Matchers::WithinRel(double(want), 1e-6));
+  CHECK(want > 9.9e8L);
 }

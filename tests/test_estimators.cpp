@@ -3,6 +3,7 @@
 // shortest arc and absolute orientation; minimal, over-determined, noisy,
 // degenerate and outlier-laden input.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/estimators.hpp>
 
 #include <Eigen/Geometry>
@@ -23,7 +24,7 @@ using rotkit::Rotation;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 template <typename S>
 Rotation<S> random_rotation(std::mt19937_64& rng) {
@@ -146,10 +147,18 @@ TEMPLATE_TEST_CASE("the means of identical rotations are that rotation, with zer
   for (int n = 0; n < 50; ++n) {
     const Rotation<S> r = random_rotation<S>(rng);
     const std::vector<Rotation<S>> rs(7, r);
-    for (const auto& m : {rotkit::mean_chordal(rs), rotkit::mean_quaternion(rs), rotkit::mean_geodesic(rs),
-                          rotkit::median_l1(rs)}) {
+    // The chordal and quaternion means take σ from 1 − (a sum of squares
+    // near 1), a difference of order ε whose square root is of order √ε
+    // (measured: at most 5.7 √ε over 2000 rotations, float and double); the
+    // geodesic mean and the L1 median from angles, of order ε (measured:
+    // at most 6 ε).
+    for (const auto& m : {rotkit::mean_chordal(rs), rotkit::mean_quaternion(rs)}) {
       CHECK_THAT(m.mean, IsRotationNear(r, 64 * eps));
-      CHECK(double(m.sigma_angle) <= 1e3 * std::sqrt(eps));
+      CHECK(double(m.sigma_angle) <= 8 * std::sqrt(eps));
+    }
+    for (const auto& m : {rotkit::mean_geodesic(rs), rotkit::median_l1(rs)}) {
+      CHECK_THAT(m.mean, IsRotationNear(r, 64 * eps));
+      CHECK(double(m.sigma_angle) <= 16 * eps);
     }
   }
 }
@@ -216,7 +225,7 @@ TEST_CASE("mean_quaternion's sigma is unbiased for small noise (erratum 3)", "[e
   // 3000 trials of I = 5, 10, 20 rotations with 1° per axis: E σ̂² equals the
   // true mean squared total angle 3 σ_axis² within 5 %; the paper's I − 3
   // would be (I−1)/(I−3) too large (2.0 at I = 5).
-  const double sigma_axis = 1 * kDeg;
+  const double sigma_axis = 1 * kDegree;
   std::mt19937_64 rng(7);
   for (int count : {5, 10, 20}) {
     CAPTURE(count);
@@ -268,13 +277,13 @@ TEST_CASE("median_l1 resists 30 % outliers where the means do not", "[estimators
   for (int trial = 0; trial < trials; ++trial) {
     const auto center = random_rotation<double>(rng);
     std::vector<rotkit::Rotationd> rs;
-    for (int i = 0; i < 14; ++i) rs.push_back(center * random_small<double>(rng, 1 * kDeg));
-    for (int i = 0; i < 6; ++i) rs.push_back(center * random_small<double>(rng, 40 * kDeg));  // outliers
+    for (int i = 0; i < 14; ++i) rs.push_back(center * random_small<double>(rng, 1 * kDegree));
+    for (int i = 0; i < 6; ++i) rs.push_back(center * random_small<double>(rng, 40 * kDegree));  // outliers
     worst_median = std::max(worst_median, rotkit::median_l1(rs).mean.angle_to(center));
     mean_chordal_error += rotkit::mean_chordal(rs).mean.angle_to(center) / trials;
   }
-  INFO("worst median error " << worst_median / kDeg << " deg, mean chordal error " << mean_chordal_error / kDeg);
-  CHECK(worst_median < 2 * kDeg);
+  INFO("worst median error " << worst_median / kDegree << " deg, mean chordal error " << mean_chordal_error / kDegree);
+  CHECK(worst_median < 2 * kDegree);
   CHECK(mean_chordal_error > 3 * worst_median / 2);
 }
 
@@ -432,20 +441,48 @@ TEST_CASE("the error grows with the noise", "[estimators][align][statistics]") {
 
 TEST_CASE("the paper's one-step Cayley solution is biased; re-linearised it is the optimum (erratum 4)",
           "[estimators][align][erratum]") {
+  // Errors in A: the linear solution's error from the truth has a mean that
+  // is not zero (its angle is attenuated), while the least-squares optimum's
+  // mean error is zero within its standard error. Over 2000 noisy trials at
+  // one rotation, the sum of the squared t statistics of the three mean
+  // error components (χ²₃ when unbiased; its 99.9 % quantile is 16.3) is
+  // measured 63 for the one-step solution and 3.4 for the optimum.
   std::mt19937_64 rng(15);
-  double linear_off = 0, iterated_off = 0;
   rotkit::AlignOptions one_step;
   one_step.cayley_iterations = 0;
-  for (int t = 0; t < 200; ++t) {
-    const auto r = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d(1, 2, -1), 80 * kDeg);
+  const int trials = 2000;
+  const auto r = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d(1, 2, -1), 80 * kDegree);
+  Eigen::Vector3d sum_linear = Eigen::Vector3d::Zero(), sum_best = sum_linear;
+  Eigen::Vector3d squares_linear = sum_linear, squares_best = sum_linear;
+  double linear_off = 0, iterated_off = 0, attenuation = 0;
+  for (int t = 0; t < trials; ++t) {
     const auto x = random_directions<double>(rng, 20);
     const auto y = rotate_noisy<double>(rng, r, x, 0.05);
     const auto best = rotkit::align_directions<double>(x, y, {}, AlignMethod::svd).rotation;
-    linear_off += rotkit::align_directions<double>(x, y, {}, AlignMethod::cayley, one_step).rotation.angle_to(best);
+    const auto linear = rotkit::align_directions<double>(x, y, {}, AlignMethod::cayley, one_step).rotation;
+    linear_off += linear.angle_to(best);
     iterated_off = std::max(iterated_off, rotkit::align_directions<double>(x, y, {}, AlignMethod::cayley).rotation.angle_to(best));
+    attenuation += (linear.angle() - r.angle()) / trials;
+    const Eigen::Vector3d e_linear = (r.inverse() * linear).as_rotation_vector();
+    const Eigen::Vector3d e_best = (r.inverse() * best).as_rotation_vector();
+    sum_linear += e_linear;
+    sum_best += e_best;
+    squares_linear += e_linear.cwiseAbs2();
+    squares_best += e_best.cwiseAbs2();
   }
-  INFO("mean distance of the linear solution from the optimum " << linear_off / 200);
-  CHECK(linear_off / 200 > 1e-4);
+  auto chi2_of_mean = [&](const Eigen::Vector3d& sum, const Eigen::Vector3d& squares) {
+    const Eigen::Vector3d mean = sum / trials;
+    const Eigen::Vector3d variance_of_mean = (squares / trials - mean.cwiseAbs2()) / (trials - 1);
+    return mean.cwiseAbs2().cwiseQuotient(variance_of_mean).sum();
+  };
+  const double chi2_linear = chi2_of_mean(sum_linear, squares_linear), chi2_best = chi2_of_mean(sum_best, squares_best);
+  INFO("mean distance of the linear solution from the optimum " << linear_off / trials << ", mean angle error "
+                                                                 << attenuation << ", chi2 of the mean error: linear "
+                                                                 << chi2_linear << ", optimum " << chi2_best);
+  CHECK(chi2_linear > 30);
+  CHECK(chi2_best < 16.3);
+  CHECK(attenuation < 0);  // shrunk towards the identity
+  CHECK(linear_off / trials > 1e-4);
   CHECK(iterated_off < 1e-12);
 }
 
@@ -518,7 +555,7 @@ TEST_CASE("rotation_between stays exact near antiparallel, where Eigen's FromTwo
       const Eigen::Vector3d a = random_directions<double>(rng, 1).col(0);
       const Eigen::Vector3d axis = a.unitOrthogonal();
       const Eigen::Vector3d b =
-          rotkit::Rotationd::from_axis_angle(axis, 3.14159265358979323846 - std::pow(10.0, -k)) * a;
+          rotkit::Rotationd::from_axis_angle(axis, rotkit::kPi - std::pow(10.0, -k)) * a;
       worst_rotkit = std::max(worst_rotkit, exact_miss<double>(rotkit::rotation_between<double>(a, b), a, b));
       const Eigen::Quaterniond qe = Eigen::Quaterniond::FromTwoVectors(a, b);
       worst_eigen = std::max(worst_eigen, exact_miss<double>(rotkit::Rotationd::from_quaternion(qe), a, b));
@@ -621,9 +658,9 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
   const auto m = rotkit::align_points<double>(xm, ym, {}, false);
   const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, false);
   CHECK(m.rotation.angle_to(nm.rotation) < 1e-13);
-  CHECK(nm.rms == Approx(1e9 * m.rms).epsilon(1e-9));
-  CHECK(nm.covariance(0, 0) == Approx(m.covariance(0, 0)).epsilon(1e-9));
-  CHECK(nm.covariance(3, 3) == Approx(1e18 * m.covariance(3, 3)).epsilon(1e-9));
+  CHECK_THAT(nm.rms, Catch::Matchers::WithinRel(1e9 * m.rms, 1e-9));
+  CHECK_THAT(nm.covariance(0, 0), Catch::Matchers::WithinRel(m.covariance(0, 0), 1e-9));
+  CHECK_THAT(nm.covariance(3, 3), Catch::Matchers::WithinRel(1e18 * m.covariance(3, 3), 1e-9));
   // A scale beyond the range of double is an error, not an inf.
   CHECK_THROWS_WITH(rotkit::align_points<double>(1e-300 * xm, 1e300 * ym), Catch::Contains("floating-point range"));
   // Weights whose sum overflows.

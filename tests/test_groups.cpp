@@ -1,6 +1,7 @@
 // FiniteGroup: orders, closure, smallest angles, binary groups, reduction to
 // the central Voronoi cell (erratum 9) and the group distance.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/groups.hpp>
 
 #include <cmath>
@@ -15,7 +16,7 @@ using namespace rotkit_test;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 struct GroupCase {
   std::string name;
@@ -71,7 +72,7 @@ TEMPLATE_TEST_CASE("the groups have their orders, identity first, and are closed
       for (const auto& b : g.elements()) CHECK(index_of(a * b) >= 0);
       if (a.angle() > S(0)) smallest = std::min(smallest, double(a.angle()));
     }
-    CHECK(std::abs(smallest - c.smallest_angle_deg * kDeg) < 1e3 * tol<S>());
+    CHECK(std::abs(smallest - c.smallest_angle_deg * kDegree) < 1e3 * tol<S>());
   }
 }
 
@@ -113,11 +114,11 @@ TEMPLATE_TEST_CASE("reduce lands in the central cell, never increases the angle,
       for (const auto& e : g.elements()) CHECK(red.rotation.angle() <= (r * e).angle() + S(tol<S>()));
       const auto again = g.reduce(red.rotation);
       CHECK(again.rotation.angle_to(red.rotation) <= S(tol<S>()));
-      CHECK(double(red.rotation.angle()) <= c.cell_radius_deg * kDeg + 1e-4);
+      CHECK(double(red.rotation.angle()) <= c.cell_radius_deg * kDegree + 1e-4);
       largest = std::max(largest, double(red.rotation.angle()));
     }
     // 20000 samples come within a few degrees of the cell's farthest corner.
-    CHECK(largest >= (c.cell_radius_deg - 6) * kDeg);
+    CHECK(largest >= (c.cell_radius_deg - 6) * kDegree);
   }
 }
 
@@ -138,15 +139,15 @@ TEST_CASE("the octahedral cell in Cayley coordinates is the truncated cube (erra
   // The cell's corner (√2−1, √2−1, 3−2√2) is at 62.7994°, the cell radius.
   const Eigen::Vector3d corner(edge, edge, 3 - 2 * std::sqrt(2.0));
   const auto r = rotkit::Rotationd::from_cayley(corner);
-  CHECK(std::abs(r.angle() / kDeg - 62.7994) < 1e-4);
+  CHECK(std::abs(r.angle() / kDegree - 62.7994) < 1e-4);
   CHECK_THAT(o.reduce(r).rotation.angle(), Catch::Matchers::WithinAbs(r.angle(), 1e-12));
 }
 
 TEST_CASE("a quarter turn about an axis is a corner of the tetrahedral cell (90 degrees)", "[groups]") {
   // q = (cos 45°, sin 45°, 0, 0) is equally far from 1, i and (1+i+j+k)/2.
-  const auto r = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitX(), 90 * kDeg);
+  const auto r = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitX(), 90 * kDegree);
   CHECK_THAT(rotkit::FiniteGroup<double>::tetrahedral().reduce(r).rotation.angle(),
-             Catch::Matchers::WithinAbs(90 * kDeg, 1e-12));
+             Catch::Matchers::WithinAbs(90 * kDegree, 1e-12));
 }
 
 TEMPLATE_TEST_CASE("distance ignores the group and is a metric on the classes", "[groups]", double, float) {

@@ -1,6 +1,7 @@
 // The test matchers are tested themselves: sign-aware and π-aware, and they
 // do fail when they should.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/rotation.hpp>
 
 #include "support/catch.hpp"
@@ -18,7 +19,7 @@ TEST_CASE("QuaternionNear treats q and -q as equal and nothing else", "[matchers
 }
 
 TEST_CASE("RotationVectorNear knows that v and v - 2 pi v/|v| are one rotation", "[matchers]") {
-  const double pi = 3.14159265358979323846;
+  const double pi = rotkit::kPi;
   const Eigen::Vector3d v = Eigen::Vector3d(0, 0, 1) * (pi - 1e-12);
   const Eigen::Vector3d twin = Eigen::Vector3d(0, 0, -1) * (pi + 1e-12);
   CHECK(IsRotationVectorNear(v, 1e-14).match(twin));

@@ -2,6 +2,7 @@
 // references from the paper's closed forms (eqs. 1–5, Table 1), plus the
 // Euler conventions pinned to scipy's.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/rotation.hpp>
 
 #include <iomanip>
@@ -228,7 +229,7 @@ const std::vector<std::string>& all_sequences() {
 
 template <typename S>
 Eigen::Matrix<S, 3, 1> random_euler_angles(std::mt19937_64& rng, bool proper, double margin) {
-  const double pi = 3.14159265358979323846;
+  const double pi = rotkit::kPi;
   std::uniform_real_distribution<double> outer(-pi, pi);
   std::uniform_real_distribution<double> middle(proper ? margin : -pi / 2 + margin,
                                                 proper ? pi - margin : pi / 2 - margin);
@@ -261,7 +262,7 @@ TEMPLATE_TEST_CASE("from_euler matches the definition for all 24 conventions", "
 
 TEMPLATE_TEST_CASE("as_euler inverts from_euler with scipy's ranges", "[representations][euler]", double, float) {
   using S = TestType;
-  const double pi = 3.14159265358979323846;
+  const double pi = rotkit::kPi;
   std::mt19937_64 rng(5);
   for (const std::string& name : all_sequences()) {
     CAPTURE(name);
@@ -292,7 +293,7 @@ TEMPLATE_TEST_CASE("as_euler inverts from_euler with scipy's ranges", "[represen
 
 TEMPLATE_TEST_CASE("at gimbal lock the third Euler angle is 0", "[representations][euler]", double, float) {
   using S = TestType;
-  const S pi = S(3.14159265358979323846);
+  const S pi = rotkit::pi<S>();
   for (const std::string& name : all_sequences()) {
     CAPTURE(name);
     const auto seq = rotkit::EulerSequence::parse(name);
@@ -327,7 +328,7 @@ TEST_CASE("Euler angles agree with scipy's Rotation.from_euler / as_euler", "[re
       {"yxy", {170, -100, 5}, {0.02803800174055554, -0.09998886423165007, 0.6421758183121905, -0.759490826714273}, {-10, 100, -175}},
       {"XZY", {-179, 89, 33}, {-0.19309351543261788, -0.6855897491264429, 0.6737878153560275, -0.19670172868677696}, {-179, 89, 33}},
   };
-  const double deg = 3.14159265358979323846 / 180;
+  const double deg = rotkit::kDegree;
   for (const Pin& p : pins) {
     CAPTURE(p.seq);
     const auto r = rotkit::Rotationd::from_euler(p.seq, p.angles_in * deg);

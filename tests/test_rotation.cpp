@@ -1,6 +1,7 @@
 // Rotation<S>: the property battery over every representation, both scalar
 // types, random and nasty inputs; and the errors.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/rotation.hpp>
 
 #include <limits>
@@ -28,7 +29,7 @@ constexpr double eps() {
 template <typename S>
 std::vector<Rotation<S>> fixtures(std::uint64_t seed, int random_count) {
   using V = Eigen::Matrix<S, 3, 1>;
-  const S pi = S(3.14159265358979323846);
+  const S pi = rotkit::pi<S>();
   std::vector<Rotation<S>> r = {
       Rotation<S>::identity(),
       Rotation<S>::from_axis_angle(V(1, 2, 3), S(1e-8)),
@@ -56,7 +57,7 @@ bool is_unit(const Eigen::Matrix<S, 3, 1>& v, double tol) {
 
 TEMPLATE_TEST_CASE("round trips land in their output ranges", "[rotation][properties]", double, float) {
   using S = TestType;
-  const double pi = 3.14159265358979323846;
+  const double pi = rotkit::kPi;
   const std::uint64_t seed = 1;
   CAPTURE(seed);
   for (const Rotation<S>& r : fixtures<S>(seed, 2000)) {
@@ -143,7 +144,7 @@ TEMPLATE_TEST_CASE("1000 compositions keep the quaternion unit and the matrix or
 TEMPLATE_TEST_CASE("angle, angle_to and is_approx", "[rotation]", double, float) {
   using S = TestType;
   using V = Eigen::Matrix<S, 3, 1>;
-  const S pi = S(3.14159265358979323846);
+  const S pi = rotkit::pi<S>();
   const auto a = Rotation<S>::from_axis_angle(V(0, 1, 0), S(0.25));
   const auto b = Rotation<S>::from_axis_angle(V(0, 1, 0), S(0.75));
   CHECK(std::abs(double(a.angle_to(b)) - 0.5) <= 8 * eps<S>());
@@ -172,17 +173,17 @@ TEST_CASE("tiny and huge inputs", "[rotation][edge]") {
   CHECK_THAT(r.as_axis_angle().axis, IsMatrixNear(Eigen::Vector3d(Eigen::Vector3d(1, -2, 0).normalized()), 1e-15));
   // quaternion norms far from 1
   CHECK_THAT(rotkit::Rotationd::from_quaternion(1e-300, 1e-300, 0, 0),
-             IsRotationNear(rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitX(), 3.14159265358979323846 / 2), 1e-15));
+             IsRotationNear(rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitX(), rotkit::kPi / 2), 1e-15));
   CHECK_THAT(rotkit::Rotationd::from_quaternion(0, 3e300, 4e300, 0).as_axis_angle().axis,
              IsMatrixNear(Eigen::Vector3d(0.6, 0.8, 0), 1e-15));
   // Rodrigues vectors of norm 1e12 (within 4e-12 of 180°) and 1e200
   const auto near_pi = rotkit::Rotationd::from_rodrigues(Eigen::Vector3d(0, 0, 1e12));
-  CHECK(std::abs(near_pi.angle() - (3.14159265358979323846 - 4e-12)) <= 1e-15);
+  CHECK(std::abs(near_pi.angle() - (rotkit::kPi - 4e-12)) <= 1e-15);
   CHECK_THAT(near_pi.as_rodrigues(), IsMatrixNear(Eigen::Vector3d(0, 0, 1e12), 1e-3));
-  CHECK(std::abs(rotkit::Rotationd::from_rodrigues(Eigen::Vector3d(1e200, 0, 0)).angle() - 3.14159265358979323846) <= 1e-15);
+  CHECK(std::abs(rotkit::Rotationd::from_rodrigues(Eigen::Vector3d(1e200, 0, 0)).angle() - rotkit::kPi) <= 1e-15);
   // a huge rotation vector: the angle is taken modulo 2π exactly as given
   const auto big = rotkit::Rotationd::from_rotation_vector(Eigen::Vector3d(0, 1e6, 0));
-  CHECK_THAT(big, IsRotationNear(rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitY(), std::remainder(1e6, 2 * 3.14159265358979323846)), 1e-9));
+  CHECK_THAT(big, IsRotationNear(rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitY(), std::remainder(1e6, 2 * rotkit::kPi)), 1e-9));
 }
 
 TEST_CASE("from_matrix accepts rotations within sqrt(eps) and rejects everything else", "[rotation][errors]") {
@@ -230,7 +231,7 @@ TEST_CASE("Rodrigues and Cayley vectors of a 180 degree rotation throw", "[rotat
   CHECK_THROWS_WITH(half_turn.as_cayley(), Catch::Contains("180°"));
   // The double nearest π is not π: the rotation is 1.2e-16 short of a half
   // turn, and its vectors are huge but finite.
-  const auto almost = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitZ(), 3.14159265358979323846);
+  const auto almost = rotkit::Rotationd::from_axis_angle(Eigen::Vector3d::UnitZ(), rotkit::kPi);
   CHECK(almost.as_cayley().allFinite());
   const auto subnormal_w = rotkit::Rotationd::from_quaternion(1e-320, 0, 1, 0);
   CHECK_THROWS_WITH(subnormal_w.as_cayley(), Catch::Contains("too close to 180°"));
@@ -238,7 +239,7 @@ TEST_CASE("Rodrigues and Cayley vectors of a 180 degree rotation throw", "[rotat
 
 TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes", "[rotation][edge]") {
   using R = rotkit::Rotationd;
-  const double pi = 3.14159265358979323846;
+  const double pi = rotkit::kPi;
   const auto off_orthonormal = [](const R& r) {
     const Eigen::Matrix3d m = r.as_matrix();
     return (m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
@@ -276,5 +277,5 @@ TEST_CASE("hostile magnitudes: Euler angles of 1e6 rad, subnormal and huge axes"
     const Eigen::Vector3d direction = (0.5 * v).normalized();
     CHECK(r.as_axis_angle().axis.cross(direction).norm() <= 1e-15);
   }
-  CHECK(R::from_rotation_vector(Eigen::Vector3d(4e-320, 0, 0)).angle() == Approx(4e-320).epsilon(1e-3));
+  CHECK_THAT(R::from_rotation_vector(Eigen::Vector3d(4e-320, 0, 0)).angle(), Catch::Matchers::WithinRel(4e-320, 1e-3));
 }

@@ -3,6 +3,7 @@
 // groups and estimators. Eigen only. See DESIGN.md for the conventions.
 
 #include "rotkit/compose.hpp"
+#include "rotkit/constants.hpp"
 #include "rotkit/errors.hpp"
 #include "rotkit/estimators.hpp"
 #include "rotkit/groups.hpp"

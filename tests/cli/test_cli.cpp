@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <rotkit/constants.hpp>
 #include <rotkit/groups.hpp>
 #include <rotkit/legoland/camera.hpp>
 #include <rotkit/rotation.hpp>
@@ -35,7 +36,7 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+using rotkit::kDegree;
 // AddressSanitizer's shadow memory and quarantine multiply the footprint.
 constexpr long kPeakRssBoundMb = rotkit_test::kUnderSanitizer ? 768 : 200;
 
@@ -111,7 +112,7 @@ rotkit::Rotationd rotation_of(const json& j) {
 }
 
 double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) {
-  return rotkit::FiniteGroup<double>::octahedral().distance(a, b) / kDeg;
+  return rotkit::FiniteGroup<double>::octahedral().distance(a, b) / kDegree;
 }
 
 std::string segments_text(const std::vector<rotkit::legoland::Segment>& segments, const std::string& eol = "\n") {
@@ -187,7 +188,8 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   REQUIRE(j.at("rotation").size() == 3);
   for (const auto& row : j.at("rotation")) CHECK(row.size() == 3);
   const rotkit::Rotationd r = rotation_of(j.at("rotation"));
-  CHECK(error_deg(r, rotation_of(j.at("truth").at("rotation"))) == Approx(j.at("error_deg").get<double>()).margin(1e-9));
+  CHECK_THAT(error_deg(r, rotation_of(j.at("truth").at("rotation"))),
+             Catch::Matchers::WithinAbs(j.at("error_deg").get<double>(), 1e-9));
   REQUIRE(j.at("vanishing_points").size() == 3);
   for (const auto& p : j.at("vanishing_points")) CHECK(p.size() == 3);
   CHECK(j.at("principal_point").size() == 2);
@@ -216,7 +218,7 @@ TEST_CASE("a segments file with a header, comments and CRLF gives the scene's ro
       const json j = json::parse(o.out);
       CHECK(j.at("method") == method);
       CHECK(j.at("principal_distance_source") == "given");
-      CHECK(j.at("principal_distance").get<double>() == Approx(scene.io.principal_distance).epsilon(1e-9));
+      CHECK_THAT(j.at("principal_distance").get<double>(), Catch::Matchers::WithinRel(scene.io.principal_distance, 1e-9));
       CHECK(j.at("segment_counts").at("read").get<std::size_t>() == scene.segments.size());
       CHECK(j.at("labels").size() == scene.segments.size());
       CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.5);

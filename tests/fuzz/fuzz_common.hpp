@@ -5,6 +5,7 @@
 // reported failure (rotkit::invalid_input or a status). A violation aborts
 // with a message, which libFuzzer records as a finding.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/rotation.hpp>
 
 #include <Eigen/Core>
@@ -44,7 +45,7 @@ class Bytes {
     const std::uint16_t low = byte();
     const std::uint16_t high = byte();
     const double unit = double(std::int16_t(std::uint16_t(low | (high << 8)))) / 32768.0;
-    static const double scales[] = {1.0, 1e-8, 1e-300, 1e6, 1e12, 1e300, 3.14159265358979323846, 1e-3};
+    static const double scales[] = {1.0, 1e-8, 1e-300, 1e6, 1e12, 1e300, rotkit::kPi, 1e-3};
     return unit * scales[kind % 8];
   }
 

@@ -3,6 +3,7 @@
 // shares a direction with the building neither hijacks the frame nor goes
 // unreported (other_directions.hpp).
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/false_alarms.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
@@ -18,14 +19,14 @@ using namespace rotkit_test;
 
 namespace {
 
-constexpr double kDeg = rotkit::pi<double>() / 180;
+using rotkit::kDegree;
 
 double error_deg(const ManhattanEstimate& e, const Scene& s) {
-  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg : 180.0;
+  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree : 180.0;
 }
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) / kDeg;
+  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) / kDegree;
 }
 
 /// The competing-structure protocol: a building of 12 segments per

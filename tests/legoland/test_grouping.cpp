@@ -1,6 +1,7 @@
 // estimate_by_grouping (4.2): exact recovery, error against noise, the paper's
 // protocol over 500 seeded scenes, labels, two directions, bad input.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/grouping.hpp>
 
 #include <algorithm>
@@ -15,10 +16,10 @@ using namespace rotkit_test;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 double error_deg(const ManhattanEstimate& e, const Scene& s) {
-  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg : 180.0;
+  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree : 180.0;
 }
 
 /// The noise model of the synthetic scenes, exactly pinhole and Manhattan:
@@ -47,7 +48,7 @@ TEST_CASE("grouping recovers a noise-free scene to 1e-9", "[legoland][grouping]"
     const Scene scene = make_scene(rng, so);
     const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io, o);
     REQUIRE(e.ok());
-    CHECK(error_deg(e, scene) * kDeg < 1e-9);
+    CHECK(error_deg(e, scene) * kDegree < 1e-9);
     CHECK(e.directions_found == 3);
   }
 }
@@ -132,6 +133,8 @@ TEST_CASE("two directions only", "[legoland][grouping]") {
 TEST_CASE("grouping reports why there is no answer, and rejects malformed input", "[legoland][grouping][errors]") {
   const InteriorOrientation io{Eigen::Vector2d(320, 240), 600};
   CHECK(estimate_by_grouping({}, io).status == Status::too_few_segments);
+  // the message gives the minimum length as a user wrote it, not "10.000000"
+  CHECK(estimate_by_grouping({}, io).message == "need at least 4 segments of at least 10 px, got 0");
   const std::vector<Segment> three = {{Eigen::Vector2d(0, 0), Eigen::Vector2d(100, 0)},
                                       {Eigen::Vector2d(0, 10), Eigen::Vector2d(100, 12)},
                                       {Eigen::Vector2d(0, 50), Eigen::Vector2d(0, 150)}};
@@ -170,7 +173,7 @@ TEST_CASE("duplicated segments do not break the estimate", "[legoland][grouping]
   REQUIRE(single.ok());
   CAPTURE(error_deg(e, scene), error_deg(single, scene));
   CHECK(error_deg(e, scene) < 1.0);
-  CHECK(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, single.rotation) / kDeg < 0.2);
+  CHECK(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, single.rotation) / kDegree < 0.2);
   // each copy has the label of its original
   for (std::size_t i = 0; i < scene.segments.size(); ++i) CHECK(e.labels[i] == e.labels[i + scene.segments.size()]);
 }

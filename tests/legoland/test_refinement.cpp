@@ -12,6 +12,7 @@
 
 using namespace rotkit::legoland;
 using namespace rotkit_test;
+using rotkit::kDegree;
 
 namespace {
 
@@ -88,7 +89,7 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   for (int t = 0; t < trials; ++t) {
     const Scene scene = make_scene(rng, so);
     const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
-    std::normal_distribution<double> off(0, 0.5 * detail::kDegree);  // a hypothesis' precision
+    std::normal_distribution<double> off(0, 0.5 * kDegree);  // a hypothesis' precision
     const Eigen::Matrix3d start =
         rotkit::Rotationd::from_rotation_vector(rotkit_test::draw<3>(off, rng)).as_matrix() *
         scene.rotation.as_matrix();
@@ -128,8 +129,8 @@ TEST_CASE("directions that deviate from orthogonality: the fused estimate and it
     error_joint += a.error / trials;
     error_fused += b.error / trials;
   }
-  INFO("NEES joint " << nees_joint << ", fused " << nees_fused << "; mean error joint " << error_joint / detail::kDegree
-                     << " deg, fused " << error_fused / detail::kDegree << " deg");
+  INFO("NEES joint " << nees_joint << ", fused " << nees_fused << "; mean error joint " << error_joint / kDegree
+                     << " deg, fused " << error_fused / kDegree << " deg");
   CHECK(nees_joint > 6);
   CHECK_THAT(nees_fused, Catch::Matchers::WithinAbs(3.0, 0.45));
   CHECK(error_fused < 0.85 * error_joint);
@@ -148,7 +149,7 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
     const auto refined = detail::refine(obs, scene.rotation.as_matrix(), model, options);
     const ManhattanEstimate e = detail::finish(refined, obs, scene.segments.size(), scene.io);
     REQUIRE(e.ok());
-    CHECK(e.rotation.angle() <= 62.7994 * detail::kDegree + 1e-9);
+    CHECK(e.rotation.angle() <= 62.7994 * kDegree + 1e-9);
     CHECK(e.directions_found == 3);
     // every label k refers to column k of the reported rotation
     const auto map = column_map(e.rotation, scene.rotation);

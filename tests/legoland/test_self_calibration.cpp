@@ -1,6 +1,7 @@
 // estimate_with_principal_distance: the principal distance from the free
 // vanishing points of the groups, on synthetic scenes of known c.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/self_calibration.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
@@ -16,7 +17,7 @@ using namespace rotkit_test;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 auto grouping = [](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io); };
 
@@ -49,7 +50,7 @@ TEST_CASE("self-calibration recovers c from a wrong start", "[legoland][self_cal
       CHECK(info.vanishing_points >= 2);
       CHECK(info.sigma > 0);
       c_errors.push_back(std::abs(io.principal_distance / s.io.principal_distance - 1));
-      r_errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg
+      r_errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree
                                 : 180.0);
     }
     INFO("start " << start << " × c: estimated " << estimated << ", median |Δc|/c " << median(c_errors)
@@ -105,13 +106,6 @@ TEST_CASE("self-calibration says when c cannot be estimated", "[legoland][self_c
   SECTION("one vanishing point at infinity: the others do not pair") {
     // a frontal view: directions 1 and 2 parallel to the image plane, so only
     // the third vanishing point is finite
-    std::mt19937_64 rng(5);
-    SceneOptions so;
-    so.segments_per_direction = 10;
-    so.background_segments = 0;
-    so.endpoint_sigma = 0;
-    so.principal_point_jitter = 0;
-    Scene s = make_scene(rng, so);
     const InteriorOrientation truth{{319.5, 239.5}, 700};
     std::vector<Segment> segments;
     auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
@@ -126,7 +120,6 @@ TEST_CASE("self-calibration says when c cannot be estimated", "[legoland][self_c
       add({o, -1, 6}, {o, 1, 6});                // along y: at infinity
       add({o, 0.5 - 0.2 * i, 4}, {o, 0.5 - 0.2 * i, 9});  // along z: finite, at the principal point
     }
-    (void)s;
     InteriorOrientation io{truth.principal_point, 500};
     PrincipalDistanceEstimate info;
     const ManhattanEstimate e = estimate_with_principal_distance(segments, io, grouping, info);

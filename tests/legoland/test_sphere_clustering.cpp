@@ -2,6 +2,7 @@
 // erratum, noise-free recovery before and after refinement, the paper's
 // protocol over 1000 scenes, two directions, agreement with grouping, errors.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
 
@@ -19,10 +20,10 @@ using namespace rotkit_test;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+using rotkit::kDegree;
 
 double error_deg(const ManhattanEstimate& e, const Scene& s) {
-  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDeg : 180.0;
+  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree : 180.0;
 }
 
 /// The noise model of the synthetic scenes, exactly pinhole and Manhattan:
@@ -127,7 +128,7 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
           bound);
     const ManhattanEstimate e = estimate_by_sphere_clustering(scene.segments, scene.io, o);
     REQUIRE(e.ok());
-    CHECK(error_deg(e, scene) * kDeg < 1e-6);
+    CHECK(error_deg(e, scene) * kDegree < 1e-6);
   }
 }
 
@@ -180,7 +181,7 @@ TEST_CASE("two directions only, and agreement with grouping", "[legoland][sphere
     const ManhattanEstimate eg = estimate_by_grouping(scene.segments, scene.io, g);
     good += error_deg(e, scene) < 2 ? 1 : 0;
     if (e.ok() && eg.ok()) {
-      agree += rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, eg.rotation) < 0.5 * kDeg ? 1 : 0;
+      agree += rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, eg.rotation) < 0.5 * kDegree ? 1 : 0;
     }
   }
   INFO(good << " of 60 within 2 deg, " << agree << " agree with grouping within 0.5 deg");

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "rotkit/constants.hpp"
 #include "rotkit/rotation.hpp"
 #include "support/catch.hpp"
 
@@ -78,7 +79,7 @@ class RotationVectorNear : public Catch::MatcherBase<Eigen::Matrix<S, 3, 1>> {
     double best = (got - e).norm();
     const double n = e.norm();
     if (n > 0) {
-      const V twin = e - (2 * 3.14159265358979323846 / n) * e;
+      const V twin = e - (2 * rotkit::kPi / n) * e;
       best = std::min(best, (got - twin).norm());
     }
     return best <= tol_;

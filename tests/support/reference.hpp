@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "rotkit/constants.hpp"
 #include "support/draws.hpp"
 
 namespace rotkit_test {
@@ -18,7 +19,7 @@ using Vec3L = Eigen::Matrix<LD, 3, 1>;
 using Vec4L = Eigen::Matrix<LD, 4, 1>;  // (w, x, y, z)
 using Mat3L = Eigen::Matrix<LD, 3, 3>;
 
-inline const LD kPiL = 3.141592653589793238462643383279502884L;
+inline const LD kPiL = rotkit::pi<long double>();
 
 inline Mat3L skew_ld(const Vec3L& v) {
   Mat3L m;

@@ -3,6 +3,7 @@
 // distance and point; 3D segments along the three scene directions, projected
 // and clipped to the image; endpoint noise; background segments. Seeded.
 
+#include <rotkit/constants.hpp>
 #include <rotkit/legoland/camera.hpp>
 #include <rotkit/rotation.hpp>
 
@@ -124,7 +125,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   for (int k = 0; k < directions; ++k) {
     Eigen::Vector3d d = r.col(k);
     if (o.direction_jitter_deg > 0) {
-      std::normal_distribution<double> jitter(0, o.direction_jitter_deg * 3.14159265358979323846 / 180);
+      std::normal_distribution<double> jitter(0, o.direction_jitter_deg * rotkit::kDegree);
       const Eigen::Vector3d e1 = d.unitOrthogonal(), e2 = d.cross(e1);
       const Eigen::Vector2d t = draw<2>(jitter, rng);
       d = rotkit::Rotationd::from_rotation_vector(t.x() * e1 + t.y() * e2) * d;
@@ -133,7 +134,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   }
   for (int n = 0, attempt = 0; n < o.background_segments && attempt < 10000; ++attempt) {
     const Eigen::Vector2d m = draw<2>(u, rng).cwiseProduct(Eigen::Vector2d(o.width - 1, o.height - 1));
-    const double angle = 3.14159265358979323846 * u(rng);
+    const double angle = rotkit::kPi * u(rng);
     const double length = o.background_length_min + (o.background_length_max - o.background_length_min) * u(rng);
     const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
     n += add(m - h, m + h, 0) ? 1 : 0;
@@ -145,7 +146,7 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     const int turned = (about + other(rng)) % 3;
     const double magnitude =
         o.competing_angle_min_deg + (o.competing_angle_max_deg - o.competing_angle_min_deg) * u(rng);
-    const double angle = (u(rng) < 0.5 ? -1 : 1) * magnitude * 3.14159265358979323846 / 180;
+    const double angle = (u(rng) < 0.5 ? -1 : 1) * magnitude * rotkit::kDegree;
     s.competing_direction = rotkit::Rotationd::from_axis_angle(r.col(about), angle) * Eigen::Vector3d(r.col(turned));
     add_along(s.competing_direction, 4, o.competing_segments);
   }
@@ -182,7 +183,7 @@ inline Scene make_structureless(std::mt19937_64& rng, int count,
   const Eigen::Vector2d size(o.width - 1, o.height - 1);
   while (int(s.segments.size()) < count) {
     const Eigen::Vector2d m = draw<2>(u, rng).cwiseProduct(size);
-    const double angle = 3.14159265358979323846 * u(rng);
+    const double angle = rotkit::kPi * u(rng);
     const double length = o.length_min + (o.length_max - o.length_min) * u(rng);
     const Eigen::Vector2d h = 0.5 * length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
     const Eigen::Vector2d p = m - h, q = m + h;

@@ -9,9 +9,17 @@
 //     ⊥ r, mod π, shows a pronounced peak when r belongs to a group;
 //     candidates from nearly coplanar interpretation planes (|r × n_i| small)
 //     fix nothing and are skipped (the paper's t1).
+//     This replaces eqs. 22–27. The paper projects n_i onto π_r (P_r, eq.
+//     23), turns π_r into the xy plane (R_r, eq. 24; together eqs. 22, 25),
+//     normalises (eq. 26) and turns the histogram's peak back (eq. 27).
+//     r × n_i = r × (P_r n_i) is that projection turned by 90° within π_r,
+//     so its angle in a basis of π_r (plane_basis, the first two rows of a
+//     matrix like R_r) is the paper's angle plus 90°: the same histogram,
+//     whose peak is the vanishing point itself rather than a normal ⊥ it.
 //  2. Second and third (4.2.4): with p1, the others lie on the circle ⊥ p1,
 //     at N(p1 × n_i) for their segments, 90° apart: one histogram mod π/2
-//     holds both (erratum 7). p3 = p1 × p2.
+//     holds both (erratum 7). This replaces eqs. 28–32 in the same way;
+//     p3 = p1 × p2 is eq. 33, and R = (p1 p2 p3) eq. 21.
 //  3. Each hypothesis (p1, p2, p3) is scored by its evidence (the likelihood
 //     ratio of the segments against background, refinement.hpp); tries stop
 //     when the best has been confirmed by enough of them (modulo the
@@ -167,11 +175,12 @@ inline double fast_atan2(double y, double x) {
   double a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 +
                                                                         t2 * (0.05265332 - t2 * 0.01172120)))));
   if (ay > ax) a = 1.57079632679489662 - a;
-  if (x < 0) a = 3.14159265358979324 - a;
+  if (x < 0) a = kPi - a;
   return y < 0 ? -a : a;
 }
 
-/// Orthonormal basis (e1, e2) of the plane ⊥ unit axis.
+/// Orthonormal basis (e1, e2) of the plane ⊥ unit axis: the role of the first
+/// two rows of the paper's R_r and R_1 (eqs. 24, 30).
 inline void plane_basis(const Eigen::Vector3d& axis, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
   e1 = axis.unitOrthogonal();
   e2 = axis.cross(e1);
@@ -179,7 +188,8 @@ inline void plane_basis(const Eigen::Vector3d& axis, Eigen::Vector3d& e1, Eigen:
 
 /// Candidate directions on the great circle ⊥ `axis` (mod `period`): the
 /// peaks of the vote density of the segments (all but `skip` and the
-/// excluded ones). Segment i is consistent with d where |z_i(d)| ≤ t: around
+/// excluded ones); eqs. 22–27 for the first vanishing point (axis r, period
+/// π), eqs. 28–32 for the second (axis p1, period π/2), see the top. Segment i is consistent with d where |z_i(d)| ≤ t: around
 /// its candidate N(axis × n_i) (erratum 6) an interval of half-width
 /// t σ / |axis × n_i|, σ² the variance of segment i plus, when the axis is
 /// the normal of segment `skip`, that of `skip`, at the candidate.
@@ -229,12 +239,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
                                               const GroupingOptions& options = GroupingOptions()) {
   const char* where = "legoland::estimate_by_grouping";
   const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
-  if (obs.size() < 4) {
-    return detail::no_estimate(Status::too_few_segments,
-                               "need at least 4 segments of at least " + std::to_string(options.min_length) +
-                                   " px, got " + std::to_string(obs.size()),
-                               segments.size());
-  }
+  if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
   const detail::NoiseModel model(options.refinement);
   std::vector<std::size_t> order(obs.size());
   std::iota(order.begin(), order.end(), std::size_t(0));
@@ -273,7 +278,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
                                               options.min_second_votes, options.peaks_per_histogram);
     for (const Eigen::Vector3d& p2 : seconds) {
       Eigen::Matrix3d r;
-      r << p1, p2, p1.cross(p2);
+      r << p1, p2, p1.cross(p2);  // eqs. 33 and 21
       r = orthonormalize<double>(r).as_matrix();
       const double cost = detail::evidence_cost(scoring, r, model, options.refinement.inlier_prior);
       hypotheses.push_back({r, cost, from_try});
@@ -285,7 +290,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
   for (int t = 0; t < tries; ++t) {
     const int j = t;  // scoring holds the segments longest first
     // 4.2.3: candidates for the first vanishing point, on the circle ⊥ n_j.
-    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, detail::kPi, none, j, model,
+    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, kPi, none, j, model,
                                              options, options.min_first_votes, options.peaks_per_histogram);
     for (const Eigen::Vector3d& p1 : firsts) {
       if (!second_stage(p1, t)) ++first_only;
@@ -297,7 +302,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
     std::vector<int> confirming;
     for (const Hypothesis& h : hypotheses) {
       if (std::find(confirming.begin(), confirming.end(), h.from_try) == confirming.end() &&
-          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < detail::kDegree) {
+          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < kDegree) {
         confirming.push_back(h.from_try);
       }
     }
@@ -333,7 +338,7 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
     if (int(refined_from.size()) >= options.refined_hypotheses) break;
     const Rotationd rot = Rotationd::from_matrix(h.r);
     bool seen = false;
-    for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < detail::kDegree;
+    for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
     if (seen) continue;
     refined_from.push_back(rot);
     detail::Refined refined = detail::refine(scoring, h.r, model, options.refinement);

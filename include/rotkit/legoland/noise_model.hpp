@@ -31,9 +31,8 @@ namespace rotkit {
 namespace legoland {
 namespace detail {
 
-constexpr double kPi = rotkit::pi<double>();
+// kPi and kDegree: rotkit/constants.hpp
 constexpr double kHalfPi = kPi / 2;
-constexpr double kDegree = kPi / 180;
 
 
 /// A usable segment, prepared once.

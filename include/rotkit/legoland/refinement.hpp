@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -503,6 +504,25 @@ inline ManhattanEstimate no_estimate(Status status, const std::string& message, 
   e.message = message;
   e.labels.assign(segment_count, 0);
   return e;
+}
+
+/// A number for a message, in its shortest form to 6 significant digits
+/// ("10", "0.5", not "10.000000").
+inline std::string number_text(double x) {
+  std::ostringstream out;
+  out << x;
+  return out.str();
+}
+
+/// The early answer of both searches: too_few_segments when fewer than 4 of
+/// the segments are usable (at least min_length px), else nothing.
+inline std::optional<ManhattanEstimate> too_few_segments(const std::vector<Observation>& obs, double min_length,
+                                                         std::size_t segment_count) {
+  if (obs.size() >= 4) return std::nullopt;
+  return no_estimate(Status::too_few_segments,
+                     "need at least 4 segments of at least " + number_text(min_length) + " px, got " +
+                         std::to_string(obs.size()),
+                     segment_count);
 }
 
 }  // namespace detail

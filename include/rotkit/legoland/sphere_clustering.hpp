@@ -205,18 +205,13 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
     rotkit::detail::fail(where, "sampling_step must be positive, smoothing_sigma non-negative, peaks ≥ 1");
   }
   const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
-  if (obs.size() < 4) {
-    return detail::no_estimate(Status::too_few_segments,
-                               "need at least 4 segments of at least " + std::to_string(options.min_length) +
-                                   " px, got " + std::to_string(obs.size()),
-                               segments.size());
-  }
+  if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
   GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
   std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
   const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
   if (peaks.empty()) {
     return detail::no_estimate(Status::no_pronounced_peak,
-                               "the accumulator has no peak of at least " + std::to_string(options.min_peak_votes) +
+                               "the accumulator has no peak of at least " + detail::number_text(options.min_peak_votes) +
                                    " votes",
                                segments.size());
   }
