@@ -6,12 +6,13 @@ rotkit_project_target(rotkit-example-rotations)
 if(ROTKIT_HAVE_OPENCV)
   find_package(CLI11 QUIET)
   find_package(nlohmann_json 3 QUIET)
+  find_package(Threads REQUIRED)  # rotkit-legoland --jobs
 endif()
 if(ROTKIT_HAVE_OPENCV AND CLI11_FOUND AND nlohmann_json_FOUND)
 
   add_executable(rotkit-legoland rotkit_legoland.cpp)
   target_link_libraries(rotkit-legoland PRIVATE rotkit::legoland rotkit::opencv opencv_imgcodecs CLI11::CLI11
-                                                nlohmann_json::nlohmann_json)
+                                                nlohmann_json::nlohmann_json Threads::Threads)
   rotkit_project_target(rotkit-legoland)
   if(ROTKIT_INSTALL)
     install(TARGETS rotkit-legoland RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,12 +4,13 @@
 //   rotkit-legoland [IMAGE...] [--segments FILE] [--size WxH]
 //                   [--principal-distance C] [--principal-point X,Y]
 //                   [--method grouping|sphere] [--min-length PX] [--json]
-//                   [--overlay OUT.png] [--demo]
+//                   [--overlay OUT.png] [--jobs N] [--demo]
 //
 // Segments come from OpenCV's LSD on the image, or from --segments. Without
 // --principal-distance it is estimated from the vanishing points
 // (self_calibration.hpp). Several images: one JSON object per line (JSON
-// Lines) with --json, a progress line per image on stderr.
+// Lines) with --json, in the order given, estimated --jobs at a time, with a
+// progress line per image on stderr as each one ends.
 // Exit codes: 0 every estimate found, 1 some image has no estimate (its
 // status on stderr), 2 bad usage or unreadable input (a one-line reason).
 
@@ -23,15 +24,21 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdarg>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "demo_scene.hpp"
@@ -52,11 +59,40 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+enum class Method { grouping, sphere };
+const char* name_of(Method m) { return m == Method::sphere ? "sphere" : "grouping"; }
+
+/// Where the principal distance of a result came from.
+enum class DistanceSource { given, estimated, assumed };
+const char* name_of(DistanceSource s) {
+  return s == DistanceSource::given ? "given" : (s == DistanceSource::estimated ? "estimated" : "assumed");
+}
+
+struct ImageSize {
+  int width = 0, height = 0;
+};
+
+/// The command line, parsed and checked once.
 struct Settings {
+  std::vector<std::string> images;
+  std::string segments_path, overlay;
+  std::optional<ImageSize> size;
+  std::optional<Eigen::Vector2d> principal_point;
+  std::optional<double> principal_distance;
+  Method method = Method::grouping;
+  double min_length = 20;  // LSD's minimum segment length, pixels
+  unsigned jobs = 1;       // images estimated at once
+  bool json = false, demo = false;
+};
+
+/// The command line as CLI11 reads it: text, checked into Settings by
+/// settings_from().
+struct RawOptions {
   std::vector<std::string> images;
   std::string segments_path, size, principal_point, overlay, method = "grouping";
   std::optional<double> principal_distance;
-  double min_length = 20;  // LSD's minimum segment length, pixels
+  double min_length = 20;
+  unsigned jobs = 0;  // 0: every core
   bool json = false, demo = false;
 };
 
@@ -75,7 +111,8 @@ struct Job {
 struct Result {
   ManhattanEstimate estimate;
   InteriorOrientation io;
-  std::string principal_point_source, principal_distance_source, principal_distance_note;
+  std::string principal_point_source, principal_distance_note;
+  DistanceSource principal_distance_source = DistanceSource::given;
   double principal_distance_sigma = std::numeric_limits<double>::quiet_NaN();
   double estimation_ms = 0;
 };
@@ -84,15 +121,38 @@ double milliseconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// Text for stdout, built with printf formats (a job's summary is built
+/// while other jobs run, and printed in input order).
+struct Text {
+  std::string s;
+  __attribute__((format(printf, 2, 3))) void printf(const char* format, ...) {
+    char buffer[1024];
+    va_list args;
+    va_start(args, format);
+    const int n = std::vsnprintf(buffer, sizeof buffer, format, args);
+    va_end(args);
+    if (n < 0) return;
+    if (std::size_t(n) < sizeof buffer) {
+      s.append(buffer, std::size_t(n));
+      return;
+    }
+    std::string long_text(std::size_t(n) + 1, '\0');
+    va_start(args, format);
+    std::vsnprintf(long_text.data(), long_text.size(), format, args);
+    va_end(args);
+    s.append(long_text.data(), std::size_t(n));
+  }
+};
+
 double parse_number(const std::string& text, const std::string& what) {
   double v = 0;
-  if (!segments_file::detail::number(segments_file::detail::trim(text), v) || !std::isfinite(v)) {
+  if (!segments_file::number(segments_file::trim(text), v) || !std::isfinite(v)) {
     throw UsageError(what + " '" + text + "' is not a finite number");
   }
   return v;
 }
 
-void parse_size(const std::string& text, int& width, int& height) {
+ImageSize parse_size(const std::string& text) {
   const std::size_t x = text.find_first_of("xX");
   if (x == std::string::npos) throw UsageError("--size '" + text + "' is not WxH (e.g. 640x480)");
   const double w = parse_number(text.substr(0, x), "--size width"), h = parse_number(text.substr(x + 1), "--size height");
@@ -102,8 +162,7 @@ void parse_size(const std::string& text, int& width, int& height) {
   if (w > kMaxSide || h > kMaxSide) {
     throw UsageError("--size '" + text + "' is larger than " + std::to_string(kMaxSide) + " pixels on a side");
   }
-  width = int(w);
-  height = int(h);
+  return {int(w), int(h)};
 }
 
 Eigen::Vector2d parse_point(const std::string& text) {
@@ -150,10 +209,15 @@ class QuietStderr {
   int saved_ = -1;
 };
 
+/// Held while stderr is silenced or written, so that a job decoding an image
+/// does not swallow another's progress line.
+std::mutex stderr_mutex;
+
 cv::Mat read_image(const std::string& path) {
   check_readable_file(path, "image");
   cv::Mat image;
   try {
+    const std::lock_guard<std::mutex> lock(stderr_mutex);
     const QuietStderr quiet;
     image = cv::imread(path, cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
@@ -204,15 +268,27 @@ void detect(Job& job, double min_length) {
   }
 }
 
-ManhattanEstimate run_method(const std::string& method, const std::vector<Segment>& segments,
-                             const InteriorOrientation& io) {
-  return method == "sphere" ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
+ManhattanEstimate run_method(Method method, const std::vector<Segment>& segments, const InteriorOrientation& io) {
+  return method == Method::sphere ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
+}
+
+/// The scale of the first guess of the principal distance: the larger side
+/// of the image, or without one (segments and a given principal point) the
+/// larger side of the box the segments span.
+double image_scale(const Job& job) {
+  if (job.width > 0) return std::max(job.width, job.height);
+  Eigen::AlignedBox2d box;
+  for (const Segment& s : job.segments) {
+    box.extend(s.start);
+    box.extend(s.end);
+  }
+  return box.isEmpty() ? 1.0 : std::max(1.0, box.sizes().maxCoeff());
 }
 
 Result estimate(const Job& job, const Settings& settings) {
   Result result;
-  if (!settings.principal_point.empty()) {
-    result.io.principal_point = parse_point(settings.principal_point);
+  if (settings.principal_point) {
+    result.io.principal_point = *settings.principal_point;
     result.principal_point_source = "given";
   } else {
     result.io.principal_point = Eigen::Vector2d((job.width - 1) / 2.0, (job.height - 1) / 2.0);
@@ -224,17 +300,17 @@ Result estimate(const Job& job, const Settings& settings) {
   };
   if (settings.principal_distance) {
     result.io.principal_distance = *settings.principal_distance;
-    result.principal_distance_source = "given";
+    result.principal_distance_source = DistanceSource::given;
     result.estimate = method(job.segments, result.io);
   } else {
-    result.io.principal_distance = kInitialDistanceRatio * std::max(job.width, job.height);
+    result.io.principal_distance = kInitialDistanceRatio * image_scale(job);
     PrincipalDistanceEstimate info;
     result.estimate = estimate_with_principal_distance(job.segments, result.io, method, info);
     if (info.estimated) {
-      result.principal_distance_source = "estimated";
+      result.principal_distance_source = DistanceSource::estimated;
       result.principal_distance_sigma = info.sigma;
     } else {
-      result.principal_distance_source = "assumed";
+      result.principal_distance_source = DistanceSource::assumed;
     }
     result.principal_distance_note = info.message;
   }
@@ -260,7 +336,7 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
   out["input"] = job.name;
   out["status"] = to_string(e.status);
   out["message"] = e.message;
-  out["method"] = settings.method;
+  out["method"] = name_of(settings.method);
   if (e.ok()) {
     out["rotation"] = matrix_json(e.rotation.as_matrix());
     out["rotation_covariance"] = matrix_json(e.covariance);
@@ -288,12 +364,12 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
                       {"angle_to_frame_deg", d.angle_to_frame_deg}});
   }
   out["other_directions"] = others;
-  out["image_size"] = {job.width, job.height};
+  out["image_size"] = job.width > 0 ? json{job.width, job.height} : json(nullptr);
   out["principal_point"] = {r.io.principal_point.x(), r.io.principal_point.y()};
   out["principal_point_source"] = r.principal_point_source;
   out["principal_distance"] = r.io.principal_distance;
-  out["principal_distance_source"] = r.principal_distance_source;
-  out["principal_distance_estimated"] = r.principal_distance_source == "estimated";
+  out["principal_distance_source"] = name_of(r.principal_distance_source);
+  out["principal_distance_estimated"] = r.principal_distance_source == DistanceSource::estimated;
   if (!r.principal_distance_note.empty()) out["principal_distance_note"] = r.principal_distance_note;
   if (std::isfinite(r.principal_distance_sigma)) out["principal_distance_sigma"] = r.principal_distance_sigma;
   out["labels"] = e.labels.empty() ? std::vector<int>(job.segments.size(), 0) : e.labels;
@@ -326,49 +402,53 @@ std::string point_text(const Eigen::Vector3d& v) {
   return out.str();
 }
 
-void print_summary(const Job& job, const Result& r, const Settings& settings) {
+/// The human-readable summary of one job.
+std::string summary(const Job& job, const Result& r, const Settings& settings) {
   const ManhattanEstimate& e = r.estimate;
-  std::printf("%s: %s", kProgram, job.name.c_str());
-  std::printf(" (%d×%d), %zu segments from %s\n", job.width, job.height, job.segments.size(),
-              job.segments_source.c_str());
-  for (const std::string& note : job.notes) std::printf("  note: %s\n", note.c_str());
-  std::printf("  method              %s\n", settings.method.c_str());
-  std::printf("  status              %s: %s\n", to_string(e.status), e.message.c_str());
+  Text out;
+  out.printf("%s: %s", kProgram, job.name.c_str());
+  if (job.width > 0) out.printf(" (%d×%d)", job.width, job.height);
+  out.printf(", %zu segments from %s\n", job.segments.size(), job.segments_source.c_str());
+  for (const std::string& note : job.notes) out.printf("  note: %s\n", note.c_str());
+  out.printf("  method              %s\n", name_of(settings.method));
+  out.printf("  status              %s: %s\n", to_string(e.status), e.message.c_str());
   if (e.ok()) {
     const Eigen::Matrix3d m = e.rotation.as_matrix();
-    std::printf("  rotation            [% .6f % .6f % .6f]   columns: the scene directions\n", m(0, 0), m(0, 1), m(0, 2));
-    std::printf("                      [% .6f % .6f % .6f]   in the camera frame (x right,\n", m(1, 0), m(1, 1), m(1, 2));
-    std::printf("                      [% .6f % .6f % .6f]   y down, z forward)\n", m(2, 0), m(2, 1), m(2, 2));
+    out.printf("  rotation            [% .6f % .6f % .6f]   columns: the scene directions\n", m(0, 0), m(0, 1), m(0, 2));
+    out.printf("                      [% .6f % .6f % .6f]   in the camera frame (x right,\n", m(1, 0), m(1, 1), m(1, 2));
+    out.printf("                      [% .6f % .6f % .6f]   y down, z forward)\n", m(2, 0), m(2, 1), m(2, 2));
     const Eigen::Vector3d s = e.covariance.diagonal().cwiseMax(0).cwiseSqrt() / kDegree;
-    std::printf("  precision (1σ)      %.3f° %.3f° %.3f° about the camera axes\n", s.x(), s.y(), s.z());
+    out.printf("  precision (1σ)      %.3f° %.3f° %.3f° about the camera axes\n", s.x(), s.y(), s.z());
     for (int k = 0; k < 3; ++k) {
-      std::printf("  vanishing point %d   %s\n", k + 1, point_text(e.vanishing_points[std::size_t(k)]).c_str());
+      out.printf("  vanishing point %d   %s\n", k + 1, point_text(e.vanishing_points[std::size_t(k)]).c_str());
     }
     for (std::size_t k = 0; k < e.other_directions.size(); ++k) {
       const OtherDirection& d = e.other_directions[k];
-      std::printf("  other direction %zu   %s, %zu segments, %.1f° / %.1f° / %.1f° from directions 1 / 2 / 3\n", k + 1,
+      out.printf("  other direction %zu   %s, %zu segments, %.1f° / %.1f° / %.1f° from directions 1 / 2 / 3\n", k + 1,
                   point_text(d.vanishing_point).c_str(), d.segments.size(), d.angle_to_frame_deg[0],
                   d.angle_to_frame_deg[1], d.angle_to_frame_deg[2]);
     }
   }
   if (std::isfinite(e.log10_nfa)) {
-    std::printf("  evidence            NFA 10^%.1f (random segments would give a frame this well supported %s)\n",
+    out.printf("  evidence            NFA 10^%.1f (random segments would give a frame this well supported %s)\n",
                 e.log10_nfa, e.log10_nfa <= 0 ? "less than once" : "about as often");
   }
-  std::printf("  principal point     (%.1f, %.1f), %s\n", r.io.principal_point.x(), r.io.principal_point.y(),
+  out.printf("  principal point     (%.1f, %.1f), %s\n", r.io.principal_point.x(), r.io.principal_point.y(),
               r.principal_point_source.c_str());
-  std::printf("  principal distance  %.1f px, %s", r.io.principal_distance,
-              r.principal_distance_note.empty() ? r.principal_distance_source.c_str()
-                                                : (r.principal_distance_source == "estimated"
-                                                       ? r.principal_distance_note
-                                                       : r.principal_distance_source + ": " + r.principal_distance_note)
-                                                      .c_str());
-  if (std::isfinite(r.principal_distance_sigma)) std::printf(", σ %.1f px", r.principal_distance_sigma);
-  std::printf("\n");
+  const std::string source = name_of(r.principal_distance_source);
+  const std::string distance_text =
+      r.principal_distance_note.empty()
+          ? source
+          : (r.principal_distance_source == DistanceSource::estimated ? r.principal_distance_note
+                                                                        : source + ": " + r.principal_distance_note);
+  out.printf("  principal distance  %.1f px, %s", r.io.principal_distance, distance_text.c_str());
+  if (std::isfinite(r.principal_distance_sigma)) out.printf(", σ %.1f px", r.principal_distance_sigma);
+  out.printf("\n");
   const auto counts = label_counts(e, job.segments.size());
-  std::printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
+  out.printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
               counts[2], counts[3], counts[0]);
-  std::printf("  timings             detection %.1f ms, estimation %.1f ms\n", job.detection_ms, r.estimation_ms);
+  out.printf("  timings             detection %.1f ms, estimation %.1f ms\n", job.detection_ms, r.estimation_ms);
+  return out.s;
 }
 
 std::string overlay_path(const std::string& overlay, const std::string& name, bool several) {
@@ -414,7 +494,7 @@ int run_demo(const Settings& settings) {
   } else {
     std::printf("Demo: a rendered legoland scene with a known camera (rotation and principal distance %.1f px).\n",
                 scene.io.principal_distance);
-    print_summary(job, r, settings);
+    std::fputs(summary(job, r, settings).c_str(), stdout);
     const auto reduced = rotkit::FiniteGroup<double>::octahedral().reduce(scene.rotation);
     const Eigen::Matrix3d t = reduced.rotation.as_matrix();
     std::printf("  truth               [% .6f % .6f % .6f]\n", t(0, 0), t(0, 1), t(0, 2));
@@ -440,23 +520,18 @@ int run_demo(const Settings& settings) {
 /// The inputs of a non-demo run, read and checked before anything runs.
 std::vector<Job> read_jobs(const Settings& settings) {
   std::vector<Job> jobs;
-  if (!settings.segments_path.empty() && settings.images.size() > 1) {
-    throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
-  }
-  int size_w = 0, size_h = 0;
-  if (!settings.size.empty()) parse_size(settings.size, size_w, size_h);
-  if (settings.principal_distance && !(*settings.principal_distance > 0)) {
-    throw UsageError("--principal-distance must be a positive number of pixels");
-  }
-  if (!settings.principal_point.empty()) parse_point(settings.principal_point);
   if (settings.images.empty()) {
     Job job;
     job.name = settings.segments_path;
-    if (size_w == 0) {
+    // The image size serves the default principal point (its centre) and
+    // the overlay's canvas; the first guess of c can do without it.
+    if (!settings.size && (!settings.principal_point || !settings.overlay.empty())) {
       throw UsageError("--segments without an image needs --size WxH (for the principal point and the overlay)");
     }
-    job.width = size_w;
-    job.height = size_h;
+    if (settings.size) {
+      job.width = settings.size->width;
+      job.height = settings.size->height;
+    }
     read_segments(settings.segments_path, job);
     jobs.push_back(std::move(job));
     return jobs;
@@ -474,13 +549,9 @@ void load(Job& job, const Settings& settings) {
   job.image = read_image(job.name);
   job.width = job.image.cols;
   job.height = job.image.rows;
-  if (!settings.size.empty()) {
-    int w = 0, h = 0;
-    parse_size(settings.size, w, h);
-    if (w != job.width || h != job.height) {
-      throw UsageError("--size " + settings.size + " differs from the image's " + std::to_string(job.width) + "x" +
-                       std::to_string(job.height));
-    }
+  if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
+    throw UsageError("--size " + std::to_string(settings.size->width) + "x" + std::to_string(settings.size->height) +
+                     " differs from the image's " + std::to_string(job.width) + "x" + std::to_string(job.height));
   }
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
@@ -489,42 +560,138 @@ void load(Job& job, const Settings& settings) {
   }
 }
 
-int run(const Settings& settings) {
-  if (settings.demo || (settings.images.empty() && settings.segments_path.empty())) return run_demo(settings);
-  std::vector<Job> jobs = read_jobs(settings);
-  const bool several = jobs.size() > 1;
-  int exit_code = 0;
-  for (std::size_t n = 0; n < jobs.size(); ++n) {
-    Job& job = jobs[n];
+/// What one job of a run leaves: its stdout text, its stderr line (for
+/// several jobs), its exit code (0, 1 no estimate, 2 unreadable), or an
+/// error that ends the run.
+struct Outcome {
+  std::string out, progress, reason;
+  int code = 0;
+  std::exception_ptr error;
+};
+
+/// Loads, estimates, prints into text and draws job n of `count`.
+Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& settings) {
+  Outcome o;
+  const bool several = count > 1;
+  try {
     try {
       if (job.image.empty() && !settings.images.empty()) load(job, settings);
     } catch (const UsageError& e) {
       if (!several) throw;
-      std::fprintf(stderr, "%s: [%zu/%zu] %s\n", kProgram, n + 1, jobs.size(), e.what());
-      if (settings.json) std::cout << json{{"input", job.name}, {"status", "unreadable"}, {"message", e.what()}}.dump() << "\n";
-      exit_code = 2;
-      continue;
+      o.progress = std::string(kProgram) + ": [" + std::to_string(n + 1) + "/" + std::to_string(count) + "] " + e.what();
+      if (settings.json) o.out = json{{"input", job.name}, {"status", "unreadable"}, {"message", e.what()}}.dump() + "\n";
+      o.code = 2;
+      return o;
     }
     const Result r = estimate(job, settings);
     if (several) {
-      std::fprintf(stderr, "%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms\n", kProgram, n + 1, jobs.size(),
-                   job.name.c_str(), to_string(r.estimate.status), job.segments.size(),
-                   job.detection_ms + r.estimation_ms);
+      Text line;
+      line.printf("%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms", kProgram, n + 1, count, job.name.c_str(),
+                  to_string(r.estimate.status), job.segments.size(), job.detection_ms + r.estimation_ms);
+      o.progress = line.s;
     }
-    if (settings.json) {
-      std::cout << to_json(job, r, settings).dump() << "\n";
-    } else {
-      print_summary(job, r, settings);
-    }
-    std::cout.flush();
+    o.out = settings.json ? to_json(job, r, settings).dump() + "\n" : summary(job, r, settings);
     if (!settings.overlay.empty()) write_overlay(overlay_path(settings.overlay, job.name, several), job, r);
     if (!r.estimate.ok()) {
-      std::fprintf(stderr, "%s: %s: no estimate: %s\n", kProgram, job.name.c_str(), r.estimate.message.c_str());
-      if (exit_code == 0) exit_code = 1;
+      o.reason = std::string(kProgram) + ": " + job.name + ": no estimate: " + r.estimate.message;
+      o.code = 1;
     }
-    job.image.release();
+  } catch (...) {
+    o.error = std::current_exception();
   }
+  job.image.release();
+  job.segments = {};
+  return o;
+}
+
+int run(const Settings& settings) {
+  if (settings.demo || (settings.images.empty() && settings.segments_path.empty())) return run_demo(settings);
+  std::vector<Job> jobs = read_jobs(settings);
+  const std::size_t count = jobs.size();
+  // Workers take the jobs in input order; the results are printed in that
+  // order as soon as each one and all before it are done, the progress
+  // lines as the jobs end.
+  std::vector<std::optional<Outcome>> outcomes(count);
+  std::mutex mutex;
+  std::condition_variable done;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  auto work = [&] {
+    for (std::size_t n; !stop && (n = next++) < count;) {
+      Outcome o = process(jobs[n], n, count, settings);
+      if (!o.progress.empty()) {
+        const std::lock_guard<std::mutex> lock(stderr_mutex);
+        std::fprintf(stderr, "%s\n", o.progress.c_str());
+      }
+      const std::lock_guard<std::mutex> lock(mutex);
+      outcomes[n] = std::move(o);
+      done.notify_all();
+    }
+  };
+  std::vector<std::thread> threads;
+  if (count == 1) {
+    work();  // one input: on this thread
+  } else {
+    for (std::size_t w = 0; w < std::min<std::size_t>(settings.jobs, count); ++w) threads.emplace_back(work);
+  }
+  int exit_code = 0;
+  std::exception_ptr error;
+  for (std::size_t n = 0; n < count && !error; ++n) {
+    std::unique_lock<std::mutex> lock(mutex);
+    done.wait(lock, [&] { return outcomes[n].has_value(); });
+    Outcome o = std::move(*outcomes[n]);
+    lock.unlock();
+    if (o.error) {
+      error = o.error;
+      stop = true;
+      break;
+    }
+    std::fputs(o.out.c_str(), stdout);
+    std::fflush(stdout);
+    if (!o.reason.empty()) {
+      const std::lock_guard<std::mutex> stderr_lock(stderr_mutex);
+      std::fprintf(stderr, "%s\n", o.reason.c_str());
+    }
+    if (o.code == 2) exit_code = 2;
+    if (o.code == 1 && exit_code == 0) exit_code = 1;
+  }
+  for (std::thread& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
   return exit_code;
+}
+
+/// Checks the options and turns their text into Settings.
+Settings settings_from(const RawOptions& raw, bool principal_distance_given) {
+  Settings s;
+  s.images = raw.images;
+  s.segments_path = raw.segments_path;
+  s.overlay = raw.overlay;
+  s.json = raw.json;
+  s.demo = raw.demo;
+  if (!std::isfinite(raw.min_length) || raw.min_length < 0) {
+    throw UsageError("--min-length must be a non-negative number of pixels");
+  }
+  s.min_length = raw.min_length;
+  if (raw.method == "grouping") {
+    s.method = Method::grouping;
+  } else if (raw.method == "sphere") {
+    s.method = Method::sphere;
+  } else {
+    throw UsageError("unknown method '" + raw.method + "': use grouping or sphere");
+  }
+  if (principal_distance_given) {
+    if (!raw.principal_distance || !std::isfinite(*raw.principal_distance) || !(*raw.principal_distance > 0)) {
+      throw UsageError("--principal-distance must be a positive finite number of pixels");
+    }
+    s.principal_distance = raw.principal_distance;
+  }
+  if (!raw.size.empty()) s.size = parse_size(raw.size);
+  if (!raw.principal_point.empty()) s.principal_point = parse_point(raw.principal_point);
+  if (!s.segments_path.empty() && s.images.size() > 1) {
+    throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
+  }
+  s.jobs = raw.jobs > 0 ? raw.jobs : std::max(1u, std::thread::hardware_concurrency());
+  return s;
 }
 
 }  // namespace
@@ -533,19 +700,21 @@ int main(int argc, char** argv) {
   CLI::App app{"rotkit-legoland: a camera's rotation from the straight lines of one image of a Manhattan scene.\n"
                "Without IMAGE and --segments it runs --demo. Exit codes: 0 estimate found, 1 no estimate,\n"
                "2 bad usage or unreadable input."};
-  Settings settings;
+  RawOptions raw;
   double principal_distance = 0;
-  app.add_option("IMAGE", settings.images, "image file(s); several give JSON Lines with --json");
-  app.add_option("--segments", settings.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
-  app.add_option("--size", settings.size, "image size WxH, needed with --segments and no image");
+  app.add_option("IMAGE", raw.images, "image file(s); several give JSON Lines with --json");
+  app.add_option("--segments", raw.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
+  app.add_option("--size", raw.size,
+                 "image size WxH; with --segments and no image, needed for the default principal point or --overlay");
   auto* c_option = app.add_option("--principal-distance", principal_distance,
                                   "principal distance in pixels (default: estimated from the vanishing points)");
-  app.add_option("--principal-point", settings.principal_point, "principal point X,Y in pixels (default: image centre)");
-  app.add_option("--method", settings.method, "grouping (default) or sphere");
-  app.add_option("--min-length", settings.min_length, "LSD's minimum segment length in pixels (default 20)");
-  app.add_flag("--json", settings.json, "print one JSON object per input");
-  app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
-  app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
+  app.add_option("--principal-point", raw.principal_point, "principal point X,Y in pixels (default: image centre)");
+  app.add_option("--method", raw.method, "grouping (default) or sphere");
+  app.add_option("--min-length", raw.min_length, "LSD's minimum segment length in pixels (default 20)");
+  app.add_flag("--json", raw.json, "print one JSON object per input");
+  app.add_option("--overlay", raw.overlay, "write a picture of the estimate (PNG)");
+  app.add_option("--jobs", raw.jobs, "images estimated at once (default: every core); results stay in input order");
+  app.add_flag("--demo", raw.demo, "run the built-in synthetic scene and check the error");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -557,19 +726,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    if (!std::isfinite(settings.min_length) || settings.min_length < 0) {
-      throw UsageError("--min-length must be a non-negative number of pixels");
-    }
-    if (settings.method != "grouping" && settings.method != "sphere") {
-      throw UsageError("unknown method '" + settings.method + "': use grouping or sphere");
-    }
-    if (c_option->count() > 0) {
-      if (!std::isfinite(principal_distance) || !(principal_distance > 0)) {
-        throw UsageError("--principal-distance must be a positive finite number of pixels");
-      }
-      settings.principal_distance = principal_distance;
-    }
-    return run(settings);
+    if (c_option->count() > 0) raw.principal_distance = principal_distance;
+    return run(settings_from(raw, c_option->count() > 0));
   } catch (const UsageError& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return 2;

@@ -34,14 +34,26 @@ struct Contents {
 
 constexpr double kMaxCoordinate = 1e9;
 
-namespace detail {
-
+/// `s` without the white space at its ends.
 inline std::string trim(const std::string& s) {
   std::size_t a = 0, b = s.size();
   while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
   while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
   return s.substr(a, b - a);
 }
+
+/// The number a whole field (no white space) spells, or false when it spells
+/// none: the numbers of the file and of the command line's options.
+/// Decimal only (strtod would also take hexadecimal); an underflow to a
+/// subnormal or zero is a number, an overflow comes back as ±inf.
+inline bool number(const std::string& field, double& value) {
+  if (field.empty() || field.find_first_of("xX") != std::string::npos) return false;
+  char* end = nullptr;
+  value = std::strtod(field.c_str(), &end);
+  return end == field.c_str() + field.size();
+}
+
+namespace detail {
 
 inline std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> fields;
@@ -55,15 +67,6 @@ inline std::vector<std::string> split(const std::string& s) {
   return fields;
 }
 
-/// The number of a whole field, or false when the field is not one.
-/// Decimal only (strtod would also take hexadecimal); an underflow to a
-/// subnormal or zero is a number, an overflow comes back as ±inf.
-inline bool number(const std::string& field, double& value) {
-  if (field.empty() || field.find_first_of("xX") != std::string::npos) return false;
-  char* end = nullptr;
-  value = std::strtod(field.c_str(), &end);
-  return end == field.c_str() + field.size();
-}
 
 inline bool is_name(const std::string& field) {
   if (field.empty() || !std::isalpha(static_cast<unsigned char>(field[0]))) return false;
@@ -107,7 +110,7 @@ inline Contents parse(std::istream& in, std::size_t cap) {
   while (std::getline(in, raw)) {
     ++line;
     const std::size_t hash = raw.find('#');
-    const std::string text = detail::trim(hash == std::string::npos ? raw : raw.substr(0, hash));
+    const std::string text = trim(hash == std::string::npos ? raw : raw.substr(0, hash));
     if (text.empty()) continue;
     const std::vector<std::string> fields = detail::split(text);
     const bool header = first_data_line && std::all_of(fields.begin(), fields.end(), detail::is_name);
@@ -120,7 +123,7 @@ inline Contents parse(std::istream& in, std::size_t cap) {
     double v[4];
     for (std::size_t k = 0; k < 4; ++k) {
       std::string shown = fields[k].substr(0, 40);
-      if (!detail::number(fields[k], v[k])) {
+      if (!number(fields[k], v[k])) {
         throw ParseError(line, "line " + std::to_string(line) + ": field " + std::to_string(k + 1) + " '" + shown +
                                    "' is not a number");
       }

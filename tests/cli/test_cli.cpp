@@ -247,6 +247,55 @@ TEST_CASE("without --principal-distance the principal distance is estimated and 
   CHECK(estimated >= 3);
 }
 
+TEST_CASE("segments without an image: --size only where the principal point or the overlay needs it", "[cli][segments]") {
+  const rotkit_test::Scene scene = scene_with_seed(31);
+  const std::string file = write_scene(scene, "no_size.csv");
+  // a given principal point: no size needed, with or without c
+  for (bool with_c : {true, false}) {
+    const Outcome o = run_cli("--segments " + quoted(file) + camera_args(scene, with_c) + " --json");
+    INFO(o.err);
+    REQUIRE(o.code == 0);
+    const json j = json::parse(o.out);
+    CHECK(j.at("image_size").is_null());
+    CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 1.0);
+  }
+  // the default principal point (the image centre) and the overlay need it
+  require_usage_error(run_cli("--segments " + quoted(file) + " --principal-distance 600"), "needs --size");
+  require_usage_error(run_cli("--segments " + quoted(file) + camera_args(scene, true) + " --overlay " +
+                              quoted(scratch("no_size.png"))),
+                      "needs --size");
+}
+
+TEST_CASE("several images at once (--jobs), the results in input order", "[cli][image]") {
+  const std::string image = demo_image();
+  const std::string absent = quoted(scratch("absent_for_jobs.png"));
+  const std::string inputs = quoted(image) + " " + absent + " " + quoted(image) + " " + quoted(image);
+  const Outcome serial = run_cli(inputs + " --json --jobs 1");
+  const Outcome parallel = run_cli(inputs + " --json --jobs 3");
+  const Outcome every_core = run_cli(inputs + " --json");
+  for (const Outcome* o : {&serial, &parallel, &every_core}) {
+    INFO(o->err);
+    CHECK(o->code == 2);  // the absent image
+    const std::vector<std::string> lines = lines_of(o->out);
+    REQUIRE(lines.size() == 4);
+    CHECK(json::parse(lines[0]).at("status") == "ok");
+    CHECK(json::parse(lines[1]).at("status") == "unreadable");
+    CHECK(json::parse(lines[2]).at("status") == "ok");
+    CHECK(json::parse(lines[3]).at("status") == "ok");
+    for (const char* progress : {"[1/4]", "[2/4]", "[3/4]", "[4/4]"}) CHECK(o->err.find(progress) != std::string::npos);
+  }
+  // the same estimates whatever the number of jobs (timings aside)
+  const std::vector<std::string> a = lines_of(serial.out), b = lines_of(parallel.out);
+  for (std::size_t n = 0; n < a.size() && n < b.size(); ++n) {
+    json ja = json::parse(a[n]), jb = json::parse(b[n]);
+    ja.erase("timings_ms");
+    jb.erase("timings_ms");
+    CHECK(ja == jb);
+  }
+  require_usage_error(run_cli(quoted(image) + " --jobs -1"), "--jobs");
+  require_usage_error(run_cli(quoted(image) + " --jobs many"), "--jobs");
+}
+
 TEST_CASE("on an image: the summary, the overlay of the image's size, and JSON Lines for several", "[cli][image]") {
   const std::string image = demo_image();
   const Outcome summary = run_cli(quoted(image));
