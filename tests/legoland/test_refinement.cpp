@@ -2,6 +2,7 @@
 // the noise model, convergence, the covariance by Monte Carlo, and the
 // reduction with relabelling.
 
+#include <rotkit/legoland/finish.hpp>
 #include <rotkit/legoland/refinement.hpp>
 
 #include <random>

@@ -37,7 +37,7 @@
 
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/finish.hpp"
 
 namespace rotkit {
 namespace legoland {

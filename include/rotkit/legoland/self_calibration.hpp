@@ -28,7 +28,9 @@
 #include <vector>
 
 #include "rotkit/legoland/camera.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/vanishing_points.hpp"
 
 namespace rotkit {
 namespace legoland {

@@ -30,7 +30,7 @@
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/finish.hpp"
 
 namespace rotkit {
 namespace legoland {
