@@ -37,6 +37,15 @@ struct Mode {
   double evidence;
 };
 
+/// A candidate rotation of a search, refined on the scoring segments, with
+/// its evidence (0 when the refinement failed).
+inline Mode refined_mode(const std::vector<Observation>& scoring, const Eigen::Matrix3d& r0, const NoiseModel& model,
+                         const RefinementOptions& options) {
+  Refined refined = refine(scoring, r0, model, options);
+  const double evidence = refined.ok ? evidence_cost(scoring, refined.r, model, options.inlier_prior) : 0.0;
+  return {std::move(refined), evidence};
+}
+
 /// The estimate from the refined candidates of a search. The best evidence
 /// wins, unless other distinct optima within `window` of its evidence lie
 /// nearby (within 6°, in its octahedral class): then the data do not decide

@@ -228,6 +228,121 @@ inline std::vector<Eigen::Vector3d> circle_peaks(const std::vector<Observation>&
   return directions;
 }
 
+/// A frame proposed by the histograms, its evidence (lower is better) and
+/// the try of the first vanishing point it came from.
+struct Hypothesis {
+  Eigen::Matrix3d r;
+  double cost;
+  int from_try;
+};
+
+/// The hypotheses of the grouping search (4.2.3–4.2.4) on the scoring
+/// segments (the longest, longest first).
+class GroupingSearch {
+ public:
+  GroupingSearch(const std::vector<Observation>& scoring, const NoiseModel& model, const GroupingOptions& options)
+      : scoring_(scoring), model_(model), options_(options), none_(scoring.size(), 0), in_first_(scoring.size(), 0) {}
+
+  /// 4.2.3 for segment j (try t): the candidates for the first vanishing
+  /// point on the circle ⊥ n_j (mod π), each completed by second_stage.
+  void try_first(int j, int t) {
+    const auto firsts = circle_peaks(scoring_, scoring_[std::size_t(j)].n, kPi, none_, j, model_, options_,
+                                     options_.min_first_votes, options_.peaks_per_histogram);
+    for (const Eigen::Vector3d& p1 : firsts) {
+      if (!second_stage(p1, t)) ++first_only_;
+    }
+  }
+
+  /// 4.2.4 from a first vanishing point p1 (refined on its supporters, which
+  /// are then left out): the second and third on the circle ⊥ p1, mod π/2.
+  /// Adds a hypothesis per peak; false when there is none.
+  bool second_stage(Eigen::Vector3d p1, int from_try) {
+    std::vector<int> labels(scoring_.size(), 0);
+    for (std::size_t i = 0; i < scoring_.size(); ++i) {
+      labels[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1) ? 1 : 0;
+    }
+    Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
+    frame.col(0) = p1;
+    p1 = directions_alone(scoring_, labels, frame, model_).directions.col(0);
+    for (std::size_t i = 0; i < scoring_.size(); ++i) {
+      in_first_[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1);
+    }
+    const auto seconds = circle_peaks(scoring_, p1, kHalfPi, in_first_, -1, model_, options_,
+                                      options_.min_second_votes, options_.peaks_per_histogram);
+    for (const Eigen::Vector3d& p2 : seconds) {
+      Eigen::Matrix3d r;
+      r << p1, p2, p1.cross(p2);  // eqs. 33 and 21
+      r = orthonormalize<double>(r).as_matrix();
+      const double cost = evidence_cost(scoring_, r, model_, options_.refinement.inlier_prior);
+      hypotheses_.push_back({r, cost, from_try});
+      if (cost < hypotheses_[best_].cost) best_ = hypotheses_.size() - 1;
+    }
+    return !seconds.empty();
+  }
+
+  /// Whether the best hypothesis has been found from enough different tries
+  /// (agreement within 1° modulo the octahedral group).
+  bool confirmed() const {
+    if (hypotheses_.empty()) return false;
+    const auto& octahedral = FiniteGroup<double>::octahedral();
+    const Rotationd best_rotation = Rotationd::from_matrix(hypotheses_[best_].r);
+    std::vector<int> confirming;
+    for (const Hypothesis& h : hypotheses_) {
+      if (std::find(confirming.begin(), confirming.end(), h.from_try) == confirming.end() &&
+          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < kDegree) {
+        confirming.push_back(h.from_try);
+      }
+    }
+    return int(confirming.size()) >= options_.agreeing_tries;
+  }
+
+  /// Joint support: a second structure that shares a direction with the
+  /// building (a fence or a path sharing its vertical) can give the strongest
+  /// single directions, and the tries can agree on its frame before the
+  /// building's is seen. So every direction of the best hypothesis serves
+  /// once more as the first vanishing point: the pair ⊥ it that explains most
+  /// evidence (the building's two horizontals, 90° apart, fold onto one peak
+  /// mod π/2) then competes on the evidence of all three.
+  void complete_best(int from_try) {
+    if (hypotheses_.empty()) return;
+    const Eigen::Matrix3d frame = hypotheses_[best_].r;
+    for (int k = 0; k < 3; ++k) second_stage(frame.col(k), from_try);
+  }
+
+  /// The best `count` distinct hypotheses (1° apart modulo the octahedral
+  /// group), each refined on the scoring segments.
+  std::vector<Mode> refined_modes(int count) const {
+    std::vector<Hypothesis> sorted = hypotheses_;
+    std::sort(sorted.begin(), sorted.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
+    const auto& octahedral = FiniteGroup<double>::octahedral();
+    std::vector<Mode> modes;
+    std::vector<Rotationd> refined_from;
+    for (const Hypothesis& h : sorted) {
+      if (int(refined_from.size()) >= count) break;
+      const Rotationd rot = Rotationd::from_matrix(h.r);
+      bool seen = false;
+      for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
+      if (seen) continue;
+      refined_from.push_back(rot);
+      modes.push_back(refined_mode(scoring_, h.r, model_, options_.refinement));
+    }
+    return modes;
+  }
+
+  bool empty() const { return hypotheses_.empty(); }
+  /// First vanishing points for which no second was found.
+  int first_only() const { return first_only_; }
+
+ private:
+  const std::vector<Observation>& scoring_;
+  const NoiseModel& model_;
+  const GroupingOptions& options_;
+  std::vector<char> none_, in_first_;
+  std::vector<Hypothesis> hypotheses_;
+  std::size_t best_ = 0;
+  int first_only_ = 0;
+};
+
 }  // namespace detail
 
 /// The camera rotation from straight segments by grouping (4.2). `io` must be
@@ -241,86 +356,18 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
   const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
   if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
   const detail::NoiseModel model(options.refinement);
-  std::vector<std::size_t> order(obs.size());
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
-
-  struct Hypothesis {
-    Eigen::Matrix3d r;
-    double cost;
-    int from_try;
-  };
-  std::vector<Hypothesis> hypotheses;
   // Hypotheses come from and are ranked on the longest segments only; the
   // final refinement uses all.
-  std::vector<detail::Observation> scoring;
-  for (std::size_t k = 0; k < order.size() && int(k) < options.max_scoring_segments; ++k) scoring.push_back(obs[order[k]]);
-  const auto& octahedral = FiniteGroup<double>::octahedral();
-  std::vector<char> none(scoring.size(), 0), in_first(scoring.size(), 0);
-  int first_only = 0;
-  std::size_t best_hypothesis = 0;
-  // 4.2.4 from a first vanishing point p1 (refined on its supporters, which
-  // are then left out): the second and third on the circle ⊥ p1, mod π/2.
-  // Adds a hypothesis per peak; false when there is none.
-  auto second_stage = [&](Eigen::Vector3d p1, int from_try) {
-    std::vector<int> labels(scoring.size(), 0);
-    for (std::size_t i = 0; i < scoring.size(); ++i) {
-      labels[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1) ? 1 : 0;
-    }
-    Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
-    frame.col(0) = p1;
-    p1 = detail::directions_alone(scoring, labels, frame, model).directions.col(0);
-    for (std::size_t i = 0; i < scoring.size(); ++i) {
-      in_first[i] = model.z2(scoring[i], p1) <= model.threshold2 && detail::admissible(scoring[i], p1);
-    }
-    const auto seconds = detail::circle_peaks(scoring, p1, detail::kHalfPi, in_first, -1, model, options,
-                                              options.min_second_votes, options.peaks_per_histogram);
-    for (const Eigen::Vector3d& p2 : seconds) {
-      Eigen::Matrix3d r;
-      r << p1, p2, p1.cross(p2);  // eqs. 33 and 21
-      r = orthonormalize<double>(r).as_matrix();
-      const double cost = detail::evidence_cost(scoring, r, model, options.refinement.inlier_prior);
-      hypotheses.push_back({r, cost, from_try});
-      if (cost < hypotheses[best_hypothesis].cost) best_hypothesis = hypotheses.size() - 1;
-    }
-    return !seconds.empty();
-  };
+  const std::vector<detail::Observation> scoring = detail::longest(obs, options.max_scoring_segments);
+  detail::GroupingSearch search(scoring, model, options);
   const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
   for (int t = 0; t < tries; ++t) {
-    const int j = t;  // scoring holds the segments longest first
-    // 4.2.3: candidates for the first vanishing point, on the circle ⊥ n_j.
-    const auto firsts = detail::circle_peaks(scoring, scoring[std::size_t(j)].n, kPi, none, j, model,
-                                             options, options.min_first_votes, options.peaks_per_histogram);
-    for (const Eigen::Vector3d& p1 : firsts) {
-      if (!second_stage(p1, t)) ++first_only;
-    }
-    // Stop when the best hypothesis has been found from enough different
-    // tries (agreement within 1° modulo the octahedral group).
-    const Rotationd best_rotation = Rotationd::from_matrix(hypotheses.empty() ? Eigen::Matrix3d::Identity()
-                                                                              : hypotheses[best_hypothesis].r);
-    std::vector<int> confirming;
-    for (const Hypothesis& h : hypotheses) {
-      if (std::find(confirming.begin(), confirming.end(), h.from_try) == confirming.end() &&
-          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < kDegree) {
-        confirming.push_back(h.from_try);
-      }
-    }
-    if (!hypotheses.empty() && int(confirming.size()) >= options.agreeing_tries) break;
+    search.try_first(t, t);  // scoring holds the segments longest first
+    if (search.confirmed()) break;
   }
-  // Joint support: a second structure that shares a direction with the
-  // building (a fence or a path sharing its vertical) can give the strongest
-  // single directions, and the tries can agree on its frame before the
-  // building's is seen. So every direction of the best hypothesis serves
-  // once more as the first vanishing point: the pair ⊥ it that explains most
-  // evidence (the building's two horizontals, 90° apart, fold onto one peak
-  // mod π/2) then competes on the evidence of all three.
-  if (!hypotheses.empty()) {
-    const Eigen::Matrix3d frame = hypotheses[best_hypothesis].r;
-    for (int k = 0; k < 3; ++k) second_stage(frame.col(k), tries);
-  }
-  if (hypotheses.empty()) {
-    return first_only > 0
+  search.complete_best(tries);
+  if (search.empty()) {
+    return search.first_only() > 0
                ? detail::no_estimate(Status::one_direction_only,
                                      "found a first vanishing point but no second: the rotation about it is free",
                                      segments.size())
@@ -330,23 +377,8 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
   // Refine the best distinct hypotheses on the scoring segments and keep the
   // best evidence; then refine the winner on all segments (the same thing
   // when there are no more segments than the scoring ones).
-  std::sort(hypotheses.begin(), hypotheses.end(),
-            [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
-  std::vector<detail::Mode> modes;
-  std::vector<Rotationd> refined_from;
-  for (const Hypothesis& h : hypotheses) {
-    if (int(refined_from.size()) >= options.refined_hypotheses) break;
-    const Rotationd rot = Rotationd::from_matrix(h.r);
-    bool seen = false;
-    for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
-    if (seen) continue;
-    refined_from.push_back(rot);
-    detail::Refined refined = detail::refine(scoring, h.r, model, options.refinement);
-    const double evidence =
-        refined.ok ? detail::evidence_cost(scoring, refined.r, model, options.refinement.inlier_prior) : 0.0;
-    modes.push_back({std::move(refined), evidence});
-  }
-  return detail::finish_search(modes, scoring, obs, model, options.refinement, segments.size(), io);
+  return detail::finish_search(search.refined_modes(options.refined_hypotheses), scoring, obs, model,
+                               options.refinement, segments.size(), io);
 }
 
 }  // namespace legoland

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <numeric>
 #include <vector>
 
 #include "rotkit/constants.hpp"
@@ -160,6 +161,19 @@ inline Eigen::Vector3d group_vanishing_direction(const Eigen::Matrix3d& informat
   eig.computeDirect(information);
   const Eigen::Vector3d v = eig.eigenvectors().col(0);
   return v.dot(like) < 0 ? Eigen::Vector3d(-v) : v;
+}
+
+/// The `count` longest observations, longest first (stable for equal lengths).
+inline std::vector<Observation> longest(const std::vector<Observation>& obs, int count) {
+  std::vector<std::size_t> order(obs.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
+  const std::size_t kept = std::min<std::size_t>(order.size(), std::size_t(std::max(1, count)));
+  std::vector<Observation> out;
+  out.reserve(kept);
+  for (std::size_t v = 0; v < kept; ++v) out.push_back(obs[order[v]]);
+  return out;
 }
 
 }  // namespace detail

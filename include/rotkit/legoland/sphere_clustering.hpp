@@ -157,19 +157,6 @@ inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d
   }
 }
 
-/// The `count` longest observations, longest first (stable for equal lengths).
-inline std::vector<Observation> longest(const std::vector<Observation>& obs, int count) {
-  std::vector<std::size_t> order(obs.size());
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
-  const std::size_t kept = std::min<std::size_t>(order.size(), std::size_t(std::max(1, count)));
-  std::vector<Observation> out;
-  out.reserve(kept);
-  for (std::size_t v = 0; v < kept; ++v) out.push_back(obs[order[v]]);
-  return out;
-}
-
 /// 4.3 before the refinement: each voter draws its three surfaces into the
 /// (empty) accumulator, the votes are smoothed, and the peaks are found on
 /// the smoothed values and placed by the raw votes (maximum_near).
@@ -207,7 +194,7 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
   const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
   if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
   GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
-  std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
+  const std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
   const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
   if (peaks.empty()) {
     return detail::no_estimate(Status::no_pronounced_peak,
@@ -227,11 +214,7 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
     for (int start = 0; start < starts; ++start) {
       Eigen::Vector3d u = peaks[rank].u;
       if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
-      detail::Refined refined =
-          detail::refine(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement);
-      const double evidence =
-          refined.ok ? detail::evidence_cost(scoring, refined.r, model, options.refinement.inlier_prior) : 0.0;
-      modes.push_back({std::move(refined), evidence});
+      modes.push_back(detail::refined_mode(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement));
     }
   }
   return detail::finish_search(modes, scoring, obs, model, options.refinement, segments.size(), io);
