@@ -85,15 +85,13 @@ struct Settings {
   bool json = false, demo = false;
 };
 
-/// The command line as CLI11 reads it: text, checked into Settings by
-/// settings_from().
-struct RawOptions {
-  std::vector<std::string> images;
-  std::string segments_path, size, principal_point, overlay, method = "grouping";
-  std::optional<double> principal_distance;
-  double min_length = 20;
+/// The options that are checked or parsed before they become Settings, as
+/// CLI11 reads them (it fills the plain fields of Settings directly).
+struct OptionText {
+  std::string size, principal_point, method = "grouping";
+  double principal_distance = 0;
+  bool principal_distance_given = false;
   unsigned jobs = 0;  // 0: every core
-  bool json = false, demo = false;
 };
 
 /// One input: an image and/or segments, and what the run found.
@@ -629,11 +627,7 @@ int run(const Settings& settings) {
     }
   };
   std::vector<std::thread> threads;
-  if (count == 1) {
-    work();  // one input: on this thread
-  } else {
-    for (std::size_t w = 0; w < std::min<std::size_t>(settings.jobs, count); ++w) threads.emplace_back(work);
-  }
+  for (std::size_t w = 0; w < std::min<std::size_t>(settings.jobs, count); ++w) threads.emplace_back(work);
   int exit_code = 0;
   std::exception_ptr error;
   for (std::size_t n = 0; n < count && !error; ++n) {
@@ -660,38 +654,30 @@ int run(const Settings& settings) {
   return exit_code;
 }
 
-/// Checks the options and turns their text into Settings.
-Settings settings_from(const RawOptions& raw, bool principal_distance_given) {
-  Settings s;
-  s.images = raw.images;
-  s.segments_path = raw.segments_path;
-  s.overlay = raw.overlay;
-  s.json = raw.json;
-  s.demo = raw.demo;
-  if (!std::isfinite(raw.min_length) || raw.min_length < 0) {
+/// Checks the options and completes the Settings CLI11 filled.
+void complete_settings(Settings& s, const OptionText& text) {
+  if (!std::isfinite(s.min_length) || s.min_length < 0) {
     throw UsageError("--min-length must be a non-negative number of pixels");
   }
-  s.min_length = raw.min_length;
-  if (raw.method == "grouping") {
+  if (text.method == "grouping") {
     s.method = Method::grouping;
-  } else if (raw.method == "sphere") {
+  } else if (text.method == "sphere") {
     s.method = Method::sphere;
   } else {
-    throw UsageError("unknown method '" + raw.method + "': use grouping or sphere");
+    throw UsageError("unknown method '" + text.method + "': use grouping or sphere");
   }
-  if (principal_distance_given) {
-    if (!raw.principal_distance || !std::isfinite(*raw.principal_distance) || !(*raw.principal_distance > 0)) {
+  if (text.principal_distance_given) {
+    if (!std::isfinite(text.principal_distance) || !(text.principal_distance > 0)) {
       throw UsageError("--principal-distance must be a positive finite number of pixels");
     }
-    s.principal_distance = raw.principal_distance;
+    s.principal_distance = text.principal_distance;
   }
-  if (!raw.size.empty()) s.size = parse_size(raw.size);
-  if (!raw.principal_point.empty()) s.principal_point = parse_point(raw.principal_point);
+  if (!text.size.empty()) s.size = parse_size(text.size);
+  if (!text.principal_point.empty()) s.principal_point = parse_point(text.principal_point);
   if (!s.segments_path.empty() && s.images.size() > 1) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
   }
-  s.jobs = raw.jobs > 0 ? raw.jobs : std::max(1u, std::thread::hardware_concurrency());
-  return s;
+  s.jobs = text.jobs > 0 ? text.jobs : std::max(1u, std::thread::hardware_concurrency());
 }
 
 }  // namespace
@@ -700,21 +686,21 @@ int main(int argc, char** argv) {
   CLI::App app{"rotkit-legoland: a camera's rotation from the straight lines of one image of a Manhattan scene.\n"
                "Without IMAGE and --segments it runs --demo. Exit codes: 0 estimate found, 1 no estimate,\n"
                "2 bad usage or unreadable input."};
-  RawOptions raw;
-  double principal_distance = 0;
-  app.add_option("IMAGE", raw.images, "image file(s); several give JSON Lines with --json");
-  app.add_option("--segments", raw.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
-  app.add_option("--size", raw.size,
+  Settings settings;
+  OptionText text;
+  app.add_option("IMAGE", settings.images, "image file(s); several give JSON Lines with --json");
+  app.add_option("--segments", settings.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
+  app.add_option("--size", text.size,
                  "image size WxH; with --segments and no image, needed for the default principal point or --overlay");
-  auto* c_option = app.add_option("--principal-distance", principal_distance,
+  auto* c_option = app.add_option("--principal-distance", text.principal_distance,
                                   "principal distance in pixels (default: estimated from the vanishing points)");
-  app.add_option("--principal-point", raw.principal_point, "principal point X,Y in pixels (default: image centre)");
-  app.add_option("--method", raw.method, "grouping (default) or sphere");
-  app.add_option("--min-length", raw.min_length, "LSD's minimum segment length in pixels (default 20)");
-  app.add_flag("--json", raw.json, "print one JSON object per input");
-  app.add_option("--overlay", raw.overlay, "write a picture of the estimate (PNG)");
-  app.add_option("--jobs", raw.jobs, "images estimated at once (default: every core); results stay in input order");
-  app.add_flag("--demo", raw.demo, "run the built-in synthetic scene and check the error");
+  app.add_option("--principal-point", text.principal_point, "principal point X,Y in pixels (default: image centre)");
+  app.add_option("--method", text.method, "grouping (default) or sphere");
+  app.add_option("--min-length", settings.min_length, "LSD's minimum segment length in pixels (default 20)");
+  app.add_flag("--json", settings.json, "print one JSON object per input");
+  app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
+  app.add_option("--jobs", text.jobs, "images estimated at once (default: every core); results stay in input order");
+  app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -726,8 +712,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    if (c_option->count() > 0) raw.principal_distance = principal_distance;
-    return run(settings_from(raw, c_option->count() > 0));
+    text.principal_distance_given = c_option->count() > 0;
+    complete_settings(settings, text);
+    return run(settings);
   } catch (const UsageError& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return 2;

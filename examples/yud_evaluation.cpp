@@ -38,7 +38,7 @@ struct Image {
   std::string name;
   Eigen::Matrix3d truth;
   std::vector<Segment> labelled;
-  int width = 0;  // pixels, of images/NAME.jpg
+  cv::Mat image;  // images/NAME.jpg, grey, read once
 };
 
 [[noreturn]] void die(const std::string& why) {
@@ -91,9 +91,8 @@ std::vector<Image> read_images(const std::string& root) {
       ++k;
     }
     if (k != 3) die("bad rotation in gt/" + name + "_R.txt");
-    const cv::Mat image = cv::imread(root + "/images/" + name + ".jpg", cv::IMREAD_GRAYSCALE);
-    if (image.empty()) die("cannot read images/" + name + ".jpg");
-    im.width = image.cols;
+    im.image = cv::imread(root + "/images/" + name + ".jpg", cv::IMREAD_GRAYSCALE);
+    if (im.image.empty()) die("cannot read images/" + name + ".jpg");
     std::ifstream segs = open(root + "/gt/" + name + "_segments.csv");
     std::getline(segs, row);  // header
     for (int number = 2; std::getline(segs, row); ++number) {
@@ -242,10 +241,8 @@ int main(int argc, char** argv) {
     for (const Image& im : images) {
       std::vector<Segment> segments = im.labelled;
       if (std::string(input) == "lsd") {
-        const cv::Mat image = cv::imread(root + "/images/" + im.name + ".jpg", cv::IMREAD_GRAYSCALE);
-        if (image.empty()) die("cannot read images/" + im.name + ".jpg");
         const auto t0 = std::chrono::steady_clock::now();
-        segments = detect_segments(image, lsd);
+        segments = detect_segments(im.image, lsd);
         lsd_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         lsd_count += double(segments.size());
       }
@@ -256,7 +253,7 @@ int main(int argc, char** argv) {
         };
         ManhattanEstimate e;
         if (c_ratio > 0) {
-          InteriorOrientation guess{io.principal_point, c_ratio * im.width};
+          InteriorOrientation guess{io.principal_point, c_ratio * im.image.cols};
           PrincipalDistanceEstimate info;
           e = estimate_with_principal_distance(segments, guess, run, info);
           if (info.estimated) {

@@ -41,9 +41,12 @@ struct RotationMean {
 
 namespace detail {
 
+/// The weights of a mean's input, checked (all ones when none are given),
+/// after checking that there are rotations at all.
 template <typename S>
-void require_rotations(const std::vector<Rotation<S>>& r, const char* where) {
+VectorX<S> checked_mean_input(const std::vector<Rotation<S>>& r, const VectorX<S>& weights, const char* where) {
   if (r.empty()) fail(where, "no rotations given");
+  return checked_weights(weights, static_cast<Eigen::Index>(r.size()), where);
 }
 
 /// 2 atan2(|v|, |w|) of q_a⁻¹ q_b: the angle between two rotations.
@@ -83,8 +86,7 @@ RotationMean<S> mean_chordal(const std::vector<Rotation<S>>& rotations, const Ve
   using std::max;
   using std::sqrt;
   const char* where = "mean_chordal";
-  detail::require_rotations(rotations, where);
-  const VectorX<S> w = detail::checked_weights(weights, static_cast<Eigen::Index>(rotations.size()), where);
+  const VectorX<S> w = detail::checked_mean_input(rotations, weights, where);
   Eigen::Matrix<S, 4, 4> m = Eigen::Matrix<S, 4, 4>::Zero();
   for (std::size_t i = 0; i < rotations.size(); ++i) {
     const Quaternion<S>& q = rotations[i].quaternion();
@@ -116,8 +118,7 @@ RotationMean<S> mean_quaternion(const std::vector<Rotation<S>>& rotations, const
   using std::max;
   using std::sqrt;
   const char* where = "mean_quaternion";
-  detail::require_rotations(rotations, where);
-  const VectorX<S> w = detail::checked_weights(weights, static_cast<Eigen::Index>(rotations.size()), where);
+  const VectorX<S> w = detail::checked_mean_input(rotations, weights, where);
   auto aligned_sum = [&](const Vector4<S>& reference) {
     Vector4<S> sum = Vector4<S>::Zero();
     for (std::size_t i = 0; i < rotations.size(); ++i) {
@@ -148,8 +149,7 @@ template <typename S>
 RotationMean<S> mean_geodesic(const std::vector<Rotation<S>>& rotations, const VectorX<S>& weights = VectorX<S>(),
                               int max_iterations = 100) {
   const char* where = "mean_geodesic";
-  detail::require_rotations(rotations, where);
-  const VectorX<S> w = detail::checked_weights(weights, static_cast<Eigen::Index>(rotations.size()), where);
+  const VectorX<S> w = detail::checked_mean_input(rotations, weights, where);
   const S total = w.sum();
   auto cost_and_step = [&](const Rotation<S>& r, Vector3<S>& step) {
     S cost = S(0);
@@ -201,8 +201,7 @@ RotationMean<S> median_l1(const std::vector<Rotation<S>>& rotations, const Vecto
                           int max_iterations = 200) {
   using std::sqrt;
   const char* where = "median_l1";
-  detail::require_rotations(rotations, where);
-  const VectorX<S> w = detail::checked_weights(weights, static_cast<Eigen::Index>(rotations.size()), where);
+  const VectorX<S> w = detail::checked_mean_input(rotations, weights, where);
   const S close = S(1000) * Tolerances<S>::epsilon();
   Rotation<S> r = mean_chordal(rotations, w).mean;
   for (int it = 0; it < max_iterations; ++it) {

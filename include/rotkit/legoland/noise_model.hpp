@@ -19,8 +19,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <numeric>
+#include <sstream>
 #include <vector>
 
 #include "rotkit/constants.hpp"
