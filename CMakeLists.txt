@@ -14,6 +14,7 @@ option(ROTKIT_BUILD_EXAMPLES "Build the examples and the rotkit-legoland command
 option(ROTKIT_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(ROTKIT_INSTALL "Generate rotkit's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(ROTKIT_WITH_OPENCV "Provide rotkit::opencv (LSD detection, overlays) when OpenCV is found" ON)
+option(ROTKIT_BUILD_PYTHON "Build the Python module rotkit._core (pip install . sets it)" OFF)
 option(ROTKIT_SANITIZE "Build the project's own targets with AddressSanitizer and UBSan" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -63,6 +64,9 @@ if(ROTKIT_BUILD_BENCHMARKS)
 endif()
 if(ROTKIT_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
+endif()
+if(ROTKIT_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # --- install and package ------------------------------------------------------

@@ -51,25 +51,11 @@ using json = nlohmann::json;
 using rotkit::kDegree;
 constexpr int kMaxSide = 16384;                 // pixels, for --size and images
 constexpr std::size_t kMaxSegments = 20000;     // the longest are kept
-constexpr double kInitialDistanceRatio = 1.0;   // c0 = ratio × the larger image side
 const char* const kProgram = "rotkit-legoland";
 
 /// Bad usage or unreadable input: exit 2 with this reason.
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
-};
-
-enum class Method { grouping, sphere };
-const char* name_of(Method m) { return m == Method::sphere ? "sphere" : "grouping"; }
-
-/// Where the principal distance of a result came from.
-enum class DistanceSource { given, estimated, assumed };
-const char* name_of(DistanceSource s) {
-  return s == DistanceSource::given ? "given" : (s == DistanceSource::estimated ? "estimated" : "assumed");
-}
-
-struct ImageSize {
-  int width = 0, height = 0;
 };
 
 /// The command line, parsed and checked once.
@@ -107,11 +93,7 @@ struct Job {
 };
 
 struct Result {
-  ManhattanEstimate estimate;
-  InteriorOrientation io;
-  std::string principal_point_source, principal_distance_note;
-  DistanceSource principal_distance_source = DistanceSource::given;
-  double principal_distance_sigma = std::numeric_limits<double>::quiet_NaN();
+  CameraEstimate camera;
   double estimation_ms = 0;
 };
 
@@ -266,52 +248,13 @@ void detect(Job& job, double min_length) {
   }
 }
 
-ManhattanEstimate run_method(Method method, const std::vector<Segment>& segments, const InteriorOrientation& io) {
-  return method == Method::sphere ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
-}
-
-/// The scale of the first guess of the principal distance: the larger side
-/// of the image, or without one (segments and a given principal point) the
-/// larger side of the box the segments span.
-double image_scale(const Job& job) {
-  if (job.width > 0) return std::max(job.width, job.height);
-  Eigen::AlignedBox2d box;
-  for (const Segment& s : job.segments) {
-    box.extend(s.start);
-    box.extend(s.end);
-  }
-  return box.isEmpty() ? 1.0 : std::max(1.0, box.sizes().maxCoeff());
-}
-
 Result estimate(const Job& job, const Settings& settings) {
   Result result;
-  if (settings.principal_point) {
-    result.io.principal_point = *settings.principal_point;
-    result.principal_point_source = "given";
-  } else {
-    result.io.principal_point = Eigen::Vector2d((job.width - 1) / 2.0, (job.height - 1) / 2.0);
-    result.principal_point_source = "image centre";
-  }
+  std::optional<ImageSize> size;
+  if (job.width > 0) size = ImageSize{job.width, job.height};
   const auto t0 = std::chrono::steady_clock::now();
-  auto method = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
-    return run_method(settings.method, s, io);
-  };
-  if (settings.principal_distance) {
-    result.io.principal_distance = *settings.principal_distance;
-    result.principal_distance_source = DistanceSource::given;
-    result.estimate = method(job.segments, result.io);
-  } else {
-    result.io.principal_distance = kInitialDistanceRatio * image_scale(job);
-    PrincipalDistanceEstimate info;
-    result.estimate = estimate_with_principal_distance(job.segments, result.io, method, info);
-    if (info.estimated) {
-      result.principal_distance_source = DistanceSource::estimated;
-      result.principal_distance_sigma = info.sigma;
-    } else {
-      result.principal_distance_source = DistanceSource::assumed;
-    }
-    result.principal_distance_note = info.message;
-  }
+  result.camera = estimate_camera(job.segments, size, {settings.principal_point, settings.principal_distance},
+                                  settings.method);
   result.estimation_ms = milliseconds_since(t0);
   return result;
 }
@@ -329,12 +272,12 @@ std::array<int, 4> label_counts(const ManhattanEstimate& e, std::size_t n) {
 }
 
 json to_json(const Job& job, const Result& r, const Settings& settings) {
-  const ManhattanEstimate& e = r.estimate;
+  const ManhattanEstimate& e = r.camera.estimate;
   json out;
   out["input"] = job.name;
   out["status"] = to_string(e.status);
   out["message"] = e.message;
-  out["method"] = name_of(settings.method);
+  out["method"] = to_string(settings.method);
   if (e.ok()) {
     out["rotation"] = matrix_json(e.rotation.as_matrix());
     out["rotation_covariance"] = matrix_json(e.covariance);
@@ -363,13 +306,13 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
   }
   out["other_directions"] = others;
   out["image_size"] = job.width > 0 ? json{job.width, job.height} : json(nullptr);
-  out["principal_point"] = {r.io.principal_point.x(), r.io.principal_point.y()};
-  out["principal_point_source"] = r.principal_point_source;
-  out["principal_distance"] = r.io.principal_distance;
-  out["principal_distance_source"] = name_of(r.principal_distance_source);
-  out["principal_distance_estimated"] = r.principal_distance_source == DistanceSource::estimated;
-  if (!r.principal_distance_note.empty()) out["principal_distance_note"] = r.principal_distance_note;
-  if (std::isfinite(r.principal_distance_sigma)) out["principal_distance_sigma"] = r.principal_distance_sigma;
+  out["principal_point"] = {r.camera.io.principal_point.x(), r.camera.io.principal_point.y()};
+  out["principal_point_source"] = r.camera.principal_point_given ? "given" : "image centre";
+  out["principal_distance"] = r.camera.io.principal_distance;
+  out["principal_distance_source"] = to_string(r.camera.principal_distance_source);
+  out["principal_distance_estimated"] = r.camera.principal_distance_source == DistanceSource::vanishing_points;
+  if (!r.camera.principal_distance_note.empty()) out["principal_distance_note"] = r.camera.principal_distance_note;
+  if (std::isfinite(r.camera.principal_distance_sigma)) out["principal_distance_sigma"] = r.camera.principal_distance_sigma;
   out["labels"] = e.labels.empty() ? std::vector<int>(job.segments.size(), 0) : e.labels;
   json segs = json::array();
   for (const Segment& s : job.segments) segs.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
@@ -402,13 +345,13 @@ std::string point_text(const Eigen::Vector3d& v) {
 
 /// The human-readable summary of one job.
 std::string summary(const Job& job, const Result& r, const Settings& settings) {
-  const ManhattanEstimate& e = r.estimate;
+  const ManhattanEstimate& e = r.camera.estimate;
   Text out;
   out.printf("%s: %s", kProgram, job.name.c_str());
   if (job.width > 0) out.printf(" (%d×%d)", job.width, job.height);
   out.printf(", %zu segments from %s\n", job.segments.size(), job.segments_source.c_str());
   for (const std::string& note : job.notes) out.printf("  note: %s\n", note.c_str());
-  out.printf("  method              %s\n", name_of(settings.method));
+  out.printf("  method              %s\n", to_string(settings.method));
   out.printf("  status              %s: %s\n", to_string(e.status), e.message.c_str());
   if (e.ok()) {
     const Eigen::Matrix3d m = e.rotation.as_matrix();
@@ -431,16 +374,16 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
     out.printf("  evidence            NFA 10^%.1f (random segments would give a frame this well supported %s)\n",
                 e.log10_nfa, e.log10_nfa <= 0 ? "less than once" : "about as often");
   }
-  out.printf("  principal point     (%.1f, %.1f), %s\n", r.io.principal_point.x(), r.io.principal_point.y(),
-              r.principal_point_source.c_str());
-  const std::string source = name_of(r.principal_distance_source);
+  out.printf("  principal point     (%.1f, %.1f), %s\n", r.camera.io.principal_point.x(), r.camera.io.principal_point.y(),
+              (r.camera.principal_point_given ? "given" : "image centre"));
+  const std::string source = to_string(r.camera.principal_distance_source);
   const std::string distance_text =
-      r.principal_distance_note.empty()
+      r.camera.principal_distance_note.empty()
           ? source
-          : (r.principal_distance_source == DistanceSource::estimated ? r.principal_distance_note
-                                                                        : source + ": " + r.principal_distance_note);
-  out.printf("  principal distance  %.1f px, %s", r.io.principal_distance, distance_text.c_str());
-  if (std::isfinite(r.principal_distance_sigma)) out.printf(", σ %.1f px", r.principal_distance_sigma);
+          : (r.camera.principal_distance_source == DistanceSource::vanishing_points ? r.camera.principal_distance_note
+                                                                        : source + ": " + r.camera.principal_distance_note);
+  out.printf("  principal distance  %.1f px, %s", r.camera.io.principal_distance, distance_text.c_str());
+  if (std::isfinite(r.camera.principal_distance_sigma)) out.printf(", σ %.1f px", r.camera.principal_distance_sigma);
   out.printf("\n");
   const auto counts = label_counts(e, job.segments.size());
   out.printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
@@ -459,7 +402,7 @@ std::string overlay_path(const std::string& overlay, const std::string& name, bo
 void write_overlay(const std::string& path, const Job& job, const Result& r) {
   cv::Mat canvas = job.image.empty() ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
                                      : job.image.clone();
-  draw_overlay(canvas, job.segments, r.estimate, r.io);
+  draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io);
   bool written = false;
   try {
     written = cv::imwrite(path, canvas);
@@ -479,10 +422,10 @@ int run_demo(const Settings& settings) {
   job.height = scene.image.rows;
   detect(job, settings.min_length);
   const Result r = estimate(job, settings);
-  const bool ok = r.estimate.ok();
-  const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.estimate.rotation, scene.rotation) / kDegree
+  const bool ok = r.camera.estimate.ok();
+  const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.camera.estimate.rotation, scene.rotation) / kDegree
                           : 180.0;
-  const double c_error = 100 * (r.io.principal_distance / scene.io.principal_distance - 1);
+  const double c_error = 100 * (r.camera.io.principal_distance / scene.io.principal_distance - 1);
   if (settings.json) {
     json out = to_json(job, r, settings);
     out["truth"] = {{"rotation", matrix_json(scene.rotation.as_matrix())},
@@ -505,7 +448,7 @@ int run_demo(const Settings& settings) {
   }
   if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r);
   if (!ok) {
-    std::fprintf(stderr, "%s: demo: no estimate: %s\n", kProgram, r.estimate.message.c_str());
+    std::fprintf(stderr, "%s: demo: no estimate: %s\n", kProgram, r.camera.estimate.message.c_str());
     return 1;
   }
   if (!(error < 1.0)) {
@@ -585,13 +528,13 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
     if (several) {
       Text line;
       line.printf("%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms", kProgram, n + 1, count, job.name.c_str(),
-                  to_string(r.estimate.status), job.segments.size(), job.detection_ms + r.estimation_ms);
+                  to_string(r.camera.estimate.status), job.segments.size(), job.detection_ms + r.estimation_ms);
       o.progress = line.s;
     }
     o.out = settings.json ? to_json(job, r, settings).dump() + "\n" : summary(job, r, settings);
     if (!settings.overlay.empty()) write_overlay(overlay_path(settings.overlay, job.name, several), job, r);
-    if (!r.estimate.ok()) {
-      o.reason = std::string(kProgram) + ": " + job.name + ": no estimate: " + r.estimate.message;
+    if (!r.camera.estimate.ok()) {
+      o.reason = std::string(kProgram) + ": " + job.name + ": no estimate: " + r.camera.estimate.message;
       o.code = 1;
     }
   } catch (...) {

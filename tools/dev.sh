@@ -2,7 +2,8 @@
 # rotkit's developer entry point: the README's two commands and CI call it.
 #
 #   tools/dev.sh demo           build and run the main job: the rotkit-legoland demo
-#   tools/dev.sh test           build everything and run the whole test suite (CTest)
+#   tools/dev.sh test           build everything and run the whole test suite (CTest),
+#                               then `pip install .` into build/python/venv and pytest
 #   tools/dev.sh sanitize       the test suite under AddressSanitizer + UBSan (clang)
 #   tools/dev.sh bench [ARGS]   build and run every benchmark (ARGS go to each)
 #   tools/dev.sh bench-smoke    run every benchmark once, briefly (CI)
@@ -18,6 +19,7 @@ jobs=$(nproc 2>/dev/null || echo 2)
 
 base_packages=(cmake ninja-build g++ libeigen3-dev catch2 libbenchmark-dev
                libopencv-dev nlohmann-json3-dev libcli11-dev)
+python_packages=(python3 python3-venv python3-dev)
 fuzz_packages=(clang libclang-rt-14-dev)
 
 need() {
@@ -54,6 +56,18 @@ configure_sanitize() {
     -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
 }
 
+# The Python package: a virtual environment under build/ with the pinned
+# build and test requirements from PyPI, and `pip install .` into it (the
+# extension's build tree, build/python/<wheel tag>, is kept between runs).
+python_env() {
+  need "${python_packages[@]}"
+  local venv="$root/build/python/venv"
+  [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "$root"
+  python="$venv/bin/python"
+}
+
 cmd=${1:-}
 [ $# -gt 0 ] && shift
 case "$cmd" in
@@ -68,6 +82,8 @@ case "$cmd" in
     configure "$root/build/release"
     cmake --build "$root/build/release" -j "$jobs"
     ctest --test-dir "$root/build/release" --output-on-failure -j "$jobs"
+    python_env
+    (cd "$root/tests/python" && "$python" -m pytest -q -W error)
     ;;
   sanitize)
     need "${base_packages[@]}" "${fuzz_packages[@]}"
@@ -88,6 +104,9 @@ case "$cmd" in
       echo "== $(basename "$b")"
       "$b" "${args[@]}"
     done
+    python_env
+    echo "== bench_python.py"
+    if [ "$cmd" = bench-smoke ]; then "$python" "$root/bench/bench_python.py" --quick; else "$python" "$root/bench/bench_python.py"; fi
     ;;
   fuzz)
     need "${base_packages[@]}" "${fuzz_packages[@]}"

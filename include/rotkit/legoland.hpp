@@ -5,6 +5,7 @@
 
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/camera_estimate.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/evidence.hpp"
 #include "rotkit/legoland/false_alarms.hpp"

@@ -194,7 +194,7 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   for (const auto& p : j.at("vanishing_points")) CHECK(p.size() == 3);
   CHECK(j.at("principal_point").size() == 2);
   CHECK(j.at("principal_distance").get<double>() > 0);
-  CHECK(j.at("principal_distance_source") == "estimated");
+  CHECK(j.at("principal_distance_source") == "vanishing_points");
   CHECK(j.at("labels").size() == j.at("segments").size());
   CHECK(j.at("segments").size() > 50);
   for (const char* t : {"detection", "estimation", "total"}) CHECK(j.at("timings_ms").at(t).get<double>() >= 0);
@@ -236,7 +236,7 @@ TEST_CASE("without --principal-distance the principal distance is estimated and 
     REQUIRE(o.code == 0);
     const json j = json::parse(o.out);
     const bool was_estimated = j.at("principal_distance_estimated").get<bool>();
-    CHECK(j.at("principal_distance_source") == (was_estimated ? "estimated" : "assumed"));
+    CHECK(j.at("principal_distance_source") == (was_estimated ? "vanishing_points" : "assumed"));
     if (!was_estimated) continue;
     ++estimated;
     const double c = j.at("principal_distance").get<double>();

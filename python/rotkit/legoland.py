@@ -1,0 +1,110 @@
+"""A camera's rotation from the straight lines of one image of a Manhattan
+("legoland") scene: LSD segments in, the rotation whose columns are the
+three scene directions in the camera frame out, with its covariance, the
+evidence that the image holds one, and the interior orientation used.
+
+    image = rotkit.legoland.read_image("photo.jpg")
+    segments = rotkit.legoland.detect_segments(image)
+    e = rotkit.legoland.estimate(segments, image.shape[1::-1])
+    if e.ok:
+        print(e.rotation.as_matrix(), e.principal_distance)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ._core import Rotation, _legoland_estimate, demo_scene, detect_segments, read_image
+
+__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "read_image"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Estimate:
+    """The fields of the C++ ManhattanEstimate, and the interior orientation.
+
+    ``status`` is one of ok, too_few_segments, no_pronounced_peak,
+    one_direction_only, no_structure; without an estimate ``rotation`` is
+    None and the arrays are NaN. ``labels[i]`` is 0 for background and k =
+    1..3 for the rotation's column k. ``principal_distance_source`` is
+    given, vanishing_points or assumed. Picklable.
+    """
+
+    status: str
+    message: str
+    method: str
+    rotation: Optional[Rotation]
+    covariance: np.ndarray
+    vanishing_points: np.ndarray
+    labels: np.ndarray
+    directions_found: int
+    support: Tuple[int, int, int]
+    sigma0: float
+    log10_nfa: float
+    direction_log10_nfa: np.ndarray
+    other_directions: list
+    principal_point: np.ndarray
+    principal_point_source: str
+    principal_distance: float
+    principal_distance_source: str
+    principal_distance_sigma: float
+    principal_distance_note: str
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain Python values (lists, floats, None), e.g. for JSON."""
+        out: dict[str, Any] = {}
+        for field in dataclasses.fields(self):
+            out[field.name] = _plain(getattr(self, field.name))
+        return out
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Rotation):
+        return value.as_matrix().tolist()
+    if isinstance(value, np.ndarray):
+        return [None if isinstance(v, float) and v != v else v for v in value.ravel().tolist()] \
+            if value.ndim == 1 else [_plain(row) for row in value]
+    if isinstance(value, float) and value != value:
+        return None
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def estimate(
+    segments: Any,
+    image_size: Optional[Sequence[float]],
+    principal_distance: Optional[float] = None,
+    principal_point: Optional[Sequence[float]] = None,
+    method: str = "grouping",
+) -> Estimate:
+    """The Manhattan estimate of segments (N, 4) of an image of image_size
+    (width, height), as ``rotkit-legoland`` computes it.
+
+    The principal point defaults to the image centre; without a principal
+    distance it is estimated from the vanishing points (and
+    ``principal_distance_source`` says whether it was). ``method`` is
+    "grouping" (paper 4.2) or "sphere" (paper 4.3). Bad input is a
+    ValueError; an image that holds no estimate is not an error: see
+    ``status``.
+    """
+    size = None if image_size is None else _pair(image_size, "image_size")
+    point = None if principal_point is None else _pair(principal_point, "principal_point")
+    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, method))
+
+
+def _pair(value: Any, name: str) -> Tuple[float, float]:
+    try:
+        a, b = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be two numbers, got {value!r}") from None
+    return a, b

@@ -1,0 +1,269 @@
+// rotkit.legoland's native part: LSD on a numpy image, the estimate of one
+// image (legoland::estimate_camera, as the command line computes it), image
+// reading, and the command line's demo scene.
+
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <rotkit/legoland/camera_estimate.hpp>
+#include <rotkit/legoland/opencv.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <Python.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "demo_scene.hpp"
+#include "py_rotation.hpp"
+
+namespace rotkit_python {
+
+namespace {
+
+namespace ll = rotkit::legoland;
+using Uint8In = nb::ndarray<const std::uint8_t, nb::c_contig, nb::device::cpu>;
+
+/// A numpy image, (H, W) or (H, W, C) with C = 1, 3 (RGB) or 4 (RGBA), as a
+/// grey cv::Mat (8 bit, or 32-bit float for other dtypes, which LSD's
+/// adapter rescales).
+cv::Mat grey_image(nb::handle image) {
+  const char* expected = "(H, W) or (H, W, C) with C = 1, 3 (RGB) or 4 (RGBA)";
+  Uint8In bytes;
+  Float64 values;
+  std::vector<std::size_t> shape;
+  const void* data = nullptr;
+  bool eight_bit = nb::try_cast<Uint8In>(image, bytes, false);
+  if (eight_bit) {
+    for (std::size_t i = 0; i < bytes.ndim(); ++i) shape.push_back(bytes.shape(i));
+    data = bytes.data();
+  } else {
+    values = to_float64(image, "image", expected);
+    shape = values.shape();
+    data = values.data();
+  }
+  const bool fits = (shape.size() == 2 || (shape.size() == 3 && (shape[2] == 1 || shape[2] == 3 || shape[2] == 4))) &&
+                    shape[0] > 0 && shape[1] > 0;
+  if (!fits) throw nb::value_error(("image must have shape " + std::string(expected) + ", got " + shape_text(shape)).c_str());
+  if (shape[0] > 16384 || shape[1] > 16384) throw nb::value_error("image is larger than 16384 pixels on a side");
+  const int rows = static_cast<int>(shape[0]), cols = static_cast<int>(shape[1]);
+  const int channels = shape.size() == 3 ? static_cast<int>(shape[2]) : 1;
+  cv::Mat wrapped(rows, cols, CV_MAKETYPE(eight_bit ? CV_8U : CV_64F, channels), const_cast<void*>(data));
+  cv::Mat grey;
+  if (!eight_bit) wrapped.convertTo(wrapped, CV_MAKETYPE(CV_32F, channels));
+  if (channels == 3) {
+    cv::cvtColor(wrapped, grey, cv::COLOR_RGB2GRAY);
+  } else if (channels == 4) {
+    cv::cvtColor(wrapped, grey, cv::COLOR_RGBA2GRAY);
+  } else {
+    grey = wrapped.clone();  // owns its pixels: the input may go away
+  }
+  return grey;
+}
+
+NumpyArray segments_array(const std::vector<ll::Segment>& segments) {
+  double* data = nullptr;
+  NumpyArray out = new_array(segments.size(), false, {4}, data);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    data[4 * i + 0] = segments[i].start.x();
+    data[4 * i + 1] = segments[i].start.y();
+    data[4 * i + 2] = segments[i].end.x();
+    data[4 * i + 3] = segments[i].end.y();
+  }
+  return out;
+}
+
+NumpyArray detect(nb::handle image, double min_length) {
+  if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
+  const cv::Mat grey = grey_image(image);
+  ll::LsdOptions options;
+  options.min_length = min_length;
+  std::vector<ll::Segment> segments;
+  {
+    nb::gil_scoped_release release;
+    segments = ll::detect_segments(grey, options);
+  }
+  return segments_array(segments);
+}
+
+/// An RGB (H, W, 3) uint8 array of a cv::Mat BGR image.
+nb::ndarray<nb::numpy, std::uint8_t> rgb_array(const cv::Mat& bgr) {
+  const std::size_t rows = std::size_t(bgr.rows), cols = std::size_t(bgr.cols);
+  auto* data = new std::uint8_t[rows * cols * 3];
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::uint8_t*>(p); });
+  cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, data);
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const std::size_t shape[3] = {rows, cols, 3};
+  return nb::ndarray<nb::numpy, std::uint8_t>(data, 3, shape, owner);
+}
+
+nb::ndarray<nb::numpy, std::uint8_t> read_image(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    PyErr_SetString(PyExc_FileNotFoundError, ("image '" + path + "' is not a file").c_str());
+    throw nb::python_error();
+  }
+  cv::Mat image;
+  {
+    nb::gil_scoped_release release;
+    try {
+      image = cv::imread(path, cv::IMREAD_COLOR);  // applies the EXIF orientation
+    } catch (const cv::Exception&) {
+      image.release();
+    }
+  }
+  if (image.empty()) throw nb::value_error(("image '" + path + "' is not an image OpenCV can read").c_str());
+  return rgb_array(image);
+}
+
+std::vector<ll::Segment> segments_of(nb::handle segments) {
+  const Batch b = to_batch(segments, "segments", {4});
+  if (b.single) throw nb::value_error("segments must have shape (N, 4), got (4,)");
+  std::vector<ll::Segment> out(b.count);
+  for (std::size_t i = 0; i < b.count; ++i) {
+    const double* p = b.item(i);
+    out[i] = ll::Segment{Eigen::Vector2d(p[0], p[1]), Eigen::Vector2d(p[2], p[3])};
+  }
+  return out;
+}
+
+NumpyArray vector_array(const double* v, std::size_t n) {
+  double* data = nullptr;
+  NumpyArray out = new_array(n, false, {}, data);
+  std::memcpy(data, v, n * sizeof(double));
+  return out;
+}
+
+template <int R, int C>
+NumpyArray matrix_array(const Eigen::Matrix<double, R, C>& m) {
+  double* data = nullptr;
+  NumpyArray out = new_array(1, true, {std::size_t(R), std::size_t(C)}, data);
+  Eigen::Map<Eigen::Matrix<double, R, C, Eigen::RowMajor>> view(data);
+  view = m;
+  return out;
+}
+
+nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
+                  std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
+                  const std::string& method) {
+  const std::vector<ll::Segment> s = segments_of(segments);
+  std::optional<ll::ImageSize> size;
+  if (image_size) {
+    const auto [w, h] = *image_size;
+    if (!(w >= 1 && h >= 1 && w <= 16384 && h <= 16384) || w != std::floor(w) || h != std::floor(h)) {
+      throw nb::value_error("image_size must be (width, height) in whole pixels from 1 to 16384");
+    }
+    size = ll::ImageSize{int(w), int(h)};
+  }
+  ll::CameraPrior prior;
+  prior.principal_distance = principal_distance;
+  if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  const ll::Method m = ll::method_from_string(method);
+  ll::CameraEstimate r;
+  {
+    nb::gil_scoped_release release;
+    r = ll::estimate_camera(s, size, prior, m);
+  }
+  const ll::ManhattanEstimate& e = r.estimate;
+  nb::dict out;
+  out["status"] = ll::to_string(e.status);
+  out["message"] = e.message;
+  out["method"] = ll::to_string(m);
+  if (e.ok()) {
+    PyRotation rotation;
+    rotation.r.push_back(e.rotation);
+    out["rotation"] = rotation;
+  } else {
+    out["rotation"] = nb::none();
+  }
+  out["covariance"] = matrix_array<3, 3>(e.covariance);
+  Eigen::Matrix3d vps;
+  vps.setConstant(std::numeric_limits<double>::quiet_NaN());
+  if (e.ok()) {
+    for (int k = 0; k < 3; ++k) vps.row(k) = e.vanishing_points[std::size_t(k)].transpose();
+  }
+  out["vanishing_points"] = matrix_array<3, 3>(vps);
+  std::vector<std::int32_t> labels(s.size(), 0);
+  for (std::size_t i = 0; i < e.labels.size() && i < labels.size(); ++i) labels[i] = e.labels[i];
+  auto* label_data = new std::int32_t[labels.empty() ? 1 : labels.size()];
+  std::copy(labels.begin(), labels.end(), label_data);
+  nb::capsule owner(label_data, [](void* p) noexcept { delete[] static_cast<std::int32_t*>(p); });
+  const std::size_t label_shape[1] = {labels.size()};
+  out["labels"] = nb::ndarray<nb::numpy, std::int32_t>(label_data, 1, label_shape, owner);
+  out["directions_found"] = e.directions_found;
+  out["support"] = nb::make_tuple(e.support[0], e.support[1], e.support[2]);
+  out["sigma0"] = e.sigma0;
+  out["log10_nfa"] = e.log10_nfa;
+  out["direction_log10_nfa"] = vector_array(e.direction_log10_nfa.data(), 3);
+  nb::list others;
+  for (const ll::OtherDirection& d : e.other_directions) {
+    nb::dict o;
+    o["direction"] = vector_array(d.direction.data(), 3);
+    o["vanishing_point"] = vector_array(d.vanishing_point.data(), 3);
+    o["segments"] = d.segments;
+    o["log10_nfa"] = d.log10_nfa;
+    o["angle_to_frame_deg"] = vector_array(d.angle_to_frame_deg.data(), 3);
+    others.append(o);
+  }
+  out["other_directions"] = others;
+  out["principal_point"] = vector_array(r.io.principal_point.data(), 2);
+  out["principal_point_source"] = r.principal_point_given ? "given" : "image centre";
+  out["principal_distance"] = r.io.principal_distance;
+  out["principal_distance_source"] = ll::to_string(r.principal_distance_source);
+  out["principal_distance_sigma"] = r.principal_distance_sigma;
+  out["principal_distance_note"] = r.principal_distance_note;
+  return out;
+}
+
+nb::dict demo_scene(int width, int height, std::uint64_t seed) {
+  if (width < 64 || height < 64 || width > 4096 || height > 4096) {
+    throw nb::value_error("the demo scene is from 64 to 4096 pixels on a side");
+  }
+  demo::DemoScene scene;
+  {
+    nb::gil_scoped_release release;
+    scene = demo::render_demo_scene(width, height, seed);
+  }
+  nb::dict out;
+  out["image"] = rgb_array(scene.image);
+  PyRotation rotation;
+  rotation.r.push_back(scene.rotation);
+  out["rotation"] = rotation;
+  out["principal_point"] = vector_array(scene.io.principal_point.data(), 2);
+  out["principal_distance"] = scene.io.principal_distance;
+  return out;
+}
+
+}  // namespace
+
+void bind_legoland(nb::module_& m) {
+  using nb::arg;
+  // Registered on the module itself (rotkit.legoland re-exports them), so
+  // that one stub file describes the whole native module.
+  nb::module_& ll_module = m;
+  ll_module.def("detect_segments", &detect, arg("image"), arg("min_length") = 20.0,
+                "Straight segments (N, 4) as x1, y1, x2, y2 (pixels, origin at the top-left pixel's\n"
+                "centre) by OpenCV's LSD, at least min_length long, of a numpy image (H, W) or\n"
+                "(H, W, C), C = 1, 3 (RGB) or 4 (RGBA).");
+  ll_module.def("read_image", &read_image, arg("path"),
+                "The image at path as an RGB (H, W, 3) uint8 array (OpenCV decodes it and applies\n"
+                "its EXIF orientation).");
+  ll_module.def("_legoland_estimate", &estimate, arg("segments"), arg("image_size").none(), arg("principal_distance").none(),
+                arg("principal_point").none(), arg("method"));
+  ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
+                "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
+                "'rotation' (the truth), 'principal_point' and 'principal_distance'.");
+}
+
+}  // namespace rotkit_python

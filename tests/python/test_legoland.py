@@ -1,0 +1,106 @@
+"""rotkit.legoland on the rendered demo scene of rotkit-legoland --demo."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+import rotkit
+from rotkit import legoland
+
+DEGREE = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return legoland.demo_scene()
+
+
+def test_the_demo_scene_gives_its_rotation_with_a_true_covariance(scene):
+    image = scene["image"]
+    assert image.shape == (480, 640, 3) and image.dtype == np.uint8
+    segments = legoland.detect_segments(image)
+    assert segments.ndim == 2 and segments.shape[1] == 4 and len(segments) > 50
+    assert (np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]) >= 20).all()
+    for method in ("grouping", "sphere"):
+        e = legoland.estimate(segments, (640, 480), principal_distance=scene["principal_distance"], method=method)
+        assert e.ok and e.method == method and e.principal_distance_source == "given"
+        error = rotkit.octahedral().distance(e.rotation, scene["rotation"])
+        assert error < 0.5 * DEGREE
+        assert e.log10_nfa < -10 and e.directions_found == 3 and e.labels.shape == (len(segments),)
+        assert np.isfinite(e.covariance).all() and np.linalg.eigvalsh(e.covariance).min() > 0
+        assert np.array_equal(e.principal_point, [319.5, 239.5]) and e.principal_point_source == "image centre"
+
+
+def test_without_a_principal_distance_it_is_estimated(scene):
+    segments = legoland.detect_segments(scene["image"])
+    e = legoland.estimate(segments, (640, 480))
+    assert e.ok and e.principal_distance_source == "vanishing_points"
+    assert abs(e.principal_distance / scene["principal_distance"] - 1) < 0.03
+    assert 0 < e.principal_distance_sigma < 0.1 * e.principal_distance
+    assert rotkit.octahedral().distance(e.rotation, scene["rotation"]) < 1 * DEGREE
+
+
+def test_grey_and_float_images_and_a_given_principal_point(scene):
+    grey = scene["image"].mean(axis=2)
+    assert len(legoland.detect_segments(grey)) > 50
+    assert len(legoland.detect_segments(grey.astype(np.uint8))) > 50
+    segments = legoland.detect_segments(scene["image"], min_length=40)
+    e = legoland.estimate(segments, None, principal_distance=608.0, principal_point=(319.5, 239.5))
+    assert e.ok and e.principal_point_source == "given"
+
+
+def test_random_segments_hold_no_estimate_and_that_is_not_an_error():
+    rng = np.random.default_rng(9)
+    segments = rng.uniform(0, 640, size=(200, 4))
+    e = legoland.estimate(segments, (640, 640), principal_distance=600)
+    assert not e.ok and e.status in ("no_structure", "no_pronounced_peak", "one_direction_only")
+    assert e.rotation is None and np.isnan(e.covariance).all()
+    few = legoland.estimate(segments[:2], (640, 640), principal_distance=600)
+    assert few.status == "too_few_segments"
+
+
+def test_an_estimate_pickles_and_turns_into_plain_values(scene):
+    segments = legoland.detect_segments(scene["image"])
+    e = legoland.estimate(segments, (640, 480), principal_distance=608.0)
+    again = pickle.loads(pickle.dumps(e))
+    assert again.status == e.status and np.array_equal(again.labels, e.labels)
+    assert again.rotation.approx_equal(e.rotation, 0.0)
+    plain = e.as_dict()
+    import json
+    text = json.dumps(plain)
+    assert '"status": "ok"' in text and len(plain["rotation"]) == 3
+
+
+def test_read_image(tmp_path, scene):
+    path = tmp_path / "scene.ppm"
+    write_ppm(path, scene["image"])
+    image = legoland.read_image(str(path))
+    assert np.array_equal(image, scene["image"])
+    with pytest.raises(FileNotFoundError):
+        legoland.read_image(str(tmp_path / "missing.png"))
+    (tmp_path / "bad.png").write_bytes(b"not a png")
+    with pytest.raises(ValueError, match="not an image"):
+        legoland.read_image(str(tmp_path / "bad.png"))
+
+
+def write_ppm(path, rgb):
+    h, w, _ = rgb.shape
+    path.write_bytes(b"P6 %d %d 255\n" % (w, h) + np.ascontiguousarray(rgb).tobytes())
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: legoland.detect_segments(np.zeros((4, 4, 2))), r"image must have shape"),
+    (lambda: legoland.detect_segments(np.zeros((0, 4))), r"image must have shape"),
+    (lambda: legoland.detect_segments(np.zeros((8, 8)), min_length=-1), "min_length"),
+    (lambda: legoland.estimate(np.zeros((5, 3)), (640, 480)), r"segments must have shape"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), None), "principal point must be given"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (0, 480)), "image_size"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (640, 480), principal_distance=-1), "principal distance"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (640, 480), method="hough"), "neither"),
+    (lambda: legoland.estimate(np.full((5, 4), np.nan), (640, 480), principal_distance=500), "finite"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), "640x480"), "image_size must be two numbers"),
+])
+def test_legoland_errors(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
