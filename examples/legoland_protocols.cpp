@@ -66,6 +66,29 @@ void report(const char* method, Tally& t, bool structureless) {
   std::printf("          %.3f ms per estimate\n", t.ms / t.n);
 }
 
+/// Runs one estimate of a scene into its tally; prints a failure when asked.
+void run_one(Tally& t, bool grouping_method, const rotkit_test::Scene& scene, const GroupingOptions& grouping,
+             const SphereOptions& sphere, bool structureless, bool verbose, std::uint64_t seed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ManhattanEstimate e = grouping_method ? estimate_by_grouping(scene.segments, scene.io, grouping)
+                                              : estimate_by_sphere_clustering(scene.segments, scene.io, sphere);
+  t.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ++t.n;
+  if (std::isfinite(e.log10_nfa)) t.log10_nfa.push_back(e.log10_nfa);
+  if (!e.ok()) {
+    ++t.no_estimate;
+    t.errors.push_back(180);
+  } else {
+    t.errors.push_back(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDegree);
+    t.nees.push_back(nees(e, scene.rotation));
+  }
+  if (verbose && (structureless ? e.ok() : t.errors.back() >= 2)) {
+    std::printf("seed %llu %s: %s, error %.2f°, log10 NFA %.2f, support %d %d %d\n",
+                static_cast<unsigned long long>(seed), grouping_method ? "grouping" : "sphere", to_string(e.status),
+                t.errors.back(), e.log10_nfa, e.support[0], e.support[1], e.support[2]);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -76,6 +99,8 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 40000;
   bool exact = false, verbose = false;
   double direction_sigma = -1;
+  GroupingOptions grouping;
+  SphereOptions sphere;
   app.add_option("protocol", protocol, "paper, competing or structureless")->required();
   app.add_option("--scenes", scenes, "number of scenes (default 1000)");
   app.add_option("--seed", seed, "first seed; scene i uses seed + i (default 40000)");
@@ -86,16 +111,12 @@ int main(int argc, char** argv) {
   app.add_option("--direction-sigma-deg", direction_sigma, "the direction-level sigma (or its floor), degrees");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
       ->transform(CLI::CheckedTransformer(rasterizers()));
-  SphereOptions sphere_defaults;
-  double sampling_step = sphere_defaults.sampling_step, smoothing_sigma = sphere_defaults.smoothing_sigma;
-  app.add_option("--sampling-step", sampling_step, "the sphere method's sampling step, cells");
-  app.add_option("--smoothing-sigma", smoothing_sigma, "the sphere method's smoothing, cells");
-  int placement_radius = sphere_defaults.placement_radius, grid = sphere_defaults.grid;
-  app.add_option("--grid", grid, "the sphere method's accumulator cells per axis");
-  int peaks = sphere_defaults.peaks, multistart_peaks = sphere_defaults.multistart_peaks;
-  app.add_option("--multistart-peaks", multistart_peaks, "the sphere method's peaks refined from 13 starts");
-  app.add_option("--peaks", peaks, "the sphere method's peaks refined");
-  app.add_option("--placement-radius", placement_radius, "the sphere method's placement by the raw votes, cells");
+  app.add_option("--sampling-step", sphere.sampling_step, "the sphere method's sampling step, cells");
+  app.add_option("--smoothing-sigma", sphere.smoothing_sigma, "the sphere method's smoothing, cells");
+  app.add_option("--grid", sphere.grid, "the sphere method's accumulator cells per axis");
+  app.add_option("--multistart-peaks", sphere.multistart_peaks, "the sphere method's peaks refined from 13 starts");
+  app.add_option("--peaks", sphere.peaks, "the sphere method's peaks refined");
+  app.add_option("--placement-radius", sphere.placement_radius, "the sphere method's placement by the raw votes, cells");
   CLI11_PARSE(app, argc, argv);
 
   rotkit_test::SceneOptions so;
@@ -106,55 +127,28 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "unknown protocol '%s'\n", protocol.c_str());
     return 2;
   }
-  GroupingOptions grouping;
-  SphereOptions sphere;
   sphere.rasterizer = sphere_rasterizer;
-  sphere.sampling_step = sampling_step;
-  sphere.smoothing_sigma = smoothing_sigma;
-  sphere.placement_radius = placement_radius;
-  sphere.grid = grid;
-  sphere.peaks = peaks;
-  sphere.multistart_peaks = multistart_peaks;
-  if (exact) {
-    for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
+  for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
+    if (exact) {
       r->endpoint_sigma = so.endpoint_sigma;
       r->model_sigma_deg = 0.05;
       r->direction_sigma_deg = 0;
     }
-  }
-  for (RefinementOptions* r : {&grouping.refinement, &sphere.refinement}) {
     if (direction_sigma >= 0) r->direction_sigma_deg = direction_sigma;
   }
+  const bool structureless = protocol == "structureless";
   Tally g, s;
   for (int i = 0; i < scenes; ++i) {
     std::mt19937_64 rng(seed + std::uint64_t(i));
-    const rotkit_test::Scene scene = protocol == "structureless" ? rotkit_test::make_structureless(rng, count)
-                                                                 : rotkit_test::make_scene(rng, so);
-    for (Tally* t : {&g, &s}) {
-      const bool is_grouping = t == &g;
-      if (method != "both" && method != (is_grouping ? "grouping" : "sphere")) continue;
-      const auto t0 = std::chrono::steady_clock::now();
-      const ManhattanEstimate e = is_grouping ? estimate_by_grouping(scene.segments, scene.io, grouping)
-                                              : estimate_by_sphere_clustering(scene.segments, scene.io, sphere);
-      t->ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      ++t->n;
-      if (std::isfinite(e.log10_nfa)) t->log10_nfa.push_back(e.log10_nfa);
-      if (!e.ok()) {
-        ++t->no_estimate;
-        t->errors.push_back(180);
-      } else {
-        const double err = rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDegree;
-        t->errors.push_back(err);
-        t->nees.push_back(nees(e, scene.rotation));
-      }
-      if (verbose && (protocol == "structureless" ? e.ok() : t->errors.back() >= 2)) {
-        std::printf("seed %llu %s: %s, error %.2f°, log10 NFA %.2f, support %d %d %d\n",
-                    static_cast<unsigned long long>(seed + std::uint64_t(i)), is_grouping ? "grouping" : "sphere",
-                    to_string(e.status), t->errors.back(), e.log10_nfa, e.support[0], e.support[1], e.support[2]);
-      }
+    const rotkit_test::Scene scene =
+        structureless ? rotkit_test::make_structureless(rng, count) : rotkit_test::make_scene(rng, so);
+    if (method == "both" || method == "grouping") {
+      run_one(g, true, scene, grouping, sphere, structureless, verbose, seed + std::uint64_t(i));
+    }
+    if (method == "both" || method == "sphere") {
+      run_one(s, false, scene, grouping, sphere, structureless, verbose, seed + std::uint64_t(i));
     }
   }
-  const bool structureless = protocol == "structureless";
   if (g.n) report("grouping", g, structureless);
   if (s.n) report("sphere", s, structureless);
   return 0;

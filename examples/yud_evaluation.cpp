@@ -189,118 +189,144 @@ void print_row(const Row& r) {
   }
 }
 
+/// The command line.
+struct Settings {
+  std::string root;
+  LsdOptions lsd;
+  GroupingOptions grouping;
+  SphereOptions sphere;
+  bool per_image = false;
+  std::string only;   // "labelled", "lsd", or both when empty
+  double c_ratio = 0; // > 0: self-calibrate from this multiple of the image width
+};
+
+/// The estimate of one image's segments by the row's method, with the
+/// principal distance given or (settings.c_ratio > 0) estimated; the row
+/// counts c's errors.
+ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const InteriorOrientation& io, int image_width,
+                                   const Settings& settings, Row& row) {
+  auto run = [&](const std::vector<Segment>& s, const InteriorOrientation& i) {
+    return row.method == "grouping" ? estimate_by_grouping(s, i, settings.grouping)
+                                    : estimate_by_sphere_clustering(s, i, settings.sphere);
+  };
+  if (!(settings.c_ratio > 0)) return run(segments, io);
+  InteriorOrientation guess{io.principal_point, settings.c_ratio * image_width};
+  PrincipalDistanceEstimate info;
+  ManhattanEstimate e = estimate_with_principal_distance(segments, guess, run, info);
+  if (info.estimated) {
+    row.c_errors.push_back(100 * (info.value / io.principal_distance - 1));
+  } else {
+    ++row.c_not_estimated;
+  }
+  row.c_iterations += info.iterations;
+  return e;
+}
+
+/// Scores one estimate against the image's truth into the row.
+void score(Row& row, const ManhattanEstimate& e, const Image& im, std::size_t segments, bool per_image) {
+  const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
+  row.errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDegree : 90.0);
+  if (e.ok()) {
+    row.nees.push_back(normalized_error(e, t));
+  } else {
+    ++row.no_estimate;
+  }
+  if (row.errors.back() > row.worst_error) {
+    row.worst_error = row.errors.back();
+    row.worst_image = im.name;
+  }
+  const std::array<double, 3> axes = axis_errors(e, im.truth);
+  for (double a : axes) row.axes.push_back(a);
+  if (per_image) {
+    std::fprintf(stderr,
+                 "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, log10 NFA %.1f, %zu segments, %d of them "
+                 "labelled, %zu other directions\n",
+                 im.name.c_str(), row.input.c_str(), row.method.c_str(), row.errors.back(), axes[0], axes[1], axes[2],
+                 e.ok() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.log10_nfa, segments,
+                 e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
+  }
+}
+
+/// Detection time and count of LSD over the images.
+struct LsdTotals {
+  double ms = 0, segments = 0;
+};
+
+/// The two methods' rows for one input ("labelled" or "lsd").
+std::array<Row, 2> evaluate(const std::string& input, const std::vector<Image>& images, const InteriorOrientation& io,
+                            const Settings& settings, LsdTotals& lsd) {
+  std::array<Row, 2> rows;
+  rows[0].method = "grouping";
+  rows[1].method = "sphere";
+  for (Row& row : rows) row.input = input;
+  for (const Image& im : images) {
+    std::vector<Segment> segments = im.labelled;
+    if (input == "lsd") {
+      const auto t0 = std::chrono::steady_clock::now();
+      segments = detect_segments(im.image, settings.lsd);
+      lsd.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      lsd.segments += double(segments.size());
+    }
+    for (Row& row : rows) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const ManhattanEstimate e = estimate_for_row(segments, io, im.image.cols, settings, row);
+      row.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+                double(images.size());
+      score(row, e, im, segments.size(), settings.per_image);
+    }
+  }
+  return rows;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  Settings settings;
   Rasterizer sphere_rasterizer = Rasterizer::bresenham;
   CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
-  std::string root;
   double min_length = 30;
-  LsdOptions lsd;
   double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1;
-  bool per_image = false;
-  std::string only;
-  double c_ratio = 0;
-  app.add_option("dataset", root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
+  app.add_option("dataset", settings.root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
   app.add_option("--lsd-min-length", min_length, "minimum LSD segment length in pixels (default 30)");
   app.add_option("--endpoint-sigma", sigma, "endpoint sigma of the noise model (default: the library's)");
   app.add_option("--model-sigma-deg", model_sigma, "model-error floor of the noise model, degrees");
-  app.add_flag("--per-image", per_image, "print each image's errors on stderr");
+  app.add_flag("--per-image", settings.per_image, "print each image's errors on stderr");
   app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
-  app.add_option("--lsd-scale", lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
-  app.add_option("--lsd-sigma-scale", lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
-  app.add_option("--only", only, "labelled or lsd (default both)");
+  app.add_option("--lsd-scale", settings.lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
+  app.add_option("--lsd-sigma-scale", settings.lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
+  app.add_option("--only", settings.only, "labelled or lsd (default both)");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
       ->transform(CLI::CheckedTransformer(rasterizers()));
-  app.add_option("--self-calibrate", c_ratio,
+  app.add_option("--self-calibrate", settings.c_ratio,
                  "estimate the principal distance, starting from this multiple of the image width");
   CLI11_PARSE(app, argc, argv);
 
-  const InteriorOrientation io = read_camera(root);
-  const std::vector<Image> images = read_images(root);
-  GroupingOptions grouping;
-  SphereOptions sphere;
-  sphere.rasterizer = sphere_rasterizer;
-  if (sigma > 0) grouping.refinement.endpoint_sigma = sphere.refinement.endpoint_sigma = sigma;
-  if (model_sigma >= 0) grouping.refinement.model_sigma_deg = sphere.refinement.model_sigma_deg = model_sigma;
-  if (direction_sigma >= 0) {
-    grouping.refinement.direction_sigma_deg = sphere.refinement.direction_sigma_deg = direction_sigma;
+  settings.sphere.rasterizer = sphere_rasterizer;
+  for (RefinementOptions* r : {&settings.grouping.refinement, &settings.sphere.refinement}) {
+    if (sigma > 0) r->endpoint_sigma = sigma;
+    if (model_sigma >= 0) r->model_sigma_deg = model_sigma;
+    if (direction_sigma >= 0) r->direction_sigma_deg = direction_sigma;
+    if (threshold > 0) r->inlier_threshold = threshold;
   }
-  if (threshold > 0) grouping.refinement.inlier_threshold = sphere.refinement.inlier_threshold = threshold;
-  lsd.min_length = min_length;
+  settings.lsd.min_length = min_length;
 
+  const InteriorOrientation io = read_camera(settings.root);
+  const std::vector<Image> images = read_images(settings.root);
   std::vector<Row> rows;
-  double lsd_ms = 0, lsd_count = 0;
+  LsdTotals lsd;
   for (const std::string input : {"labelled", "lsd"}) {
-    if (!only.empty() && only != input) continue;
-    Row g, s;
-    g.input = s.input = input;
-    g.method = "grouping";
-    s.method = "sphere";
-    for (const Image& im : images) {
-      std::vector<Segment> segments = im.labelled;
-      if (std::string(input) == "lsd") {
-        const auto t0 = std::chrono::steady_clock::now();
-        segments = detect_segments(im.image, lsd);
-        lsd_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        lsd_count += double(segments.size());
-      }
-      for (Row* row : {&g, &s}) {
-        const auto t0 = std::chrono::steady_clock::now();
-        auto run = [&](const std::vector<Segment>& s, const InteriorOrientation& i) {
-          return row == &g ? estimate_by_grouping(s, i, grouping) : estimate_by_sphere_clustering(s, i, sphere);
-        };
-        ManhattanEstimate e;
-        if (c_ratio > 0) {
-          InteriorOrientation guess{io.principal_point, c_ratio * im.image.cols};
-          PrincipalDistanceEstimate info;
-          e = estimate_with_principal_distance(segments, guess, run, info);
-          if (info.estimated) {
-            row->c_errors.push_back(100 * (info.value / io.principal_distance - 1));
-          } else {
-            ++row->c_not_estimated;
-          }
-          row->c_iterations += info.iterations;
-        } else {
-          e = run(segments, io);
-        }
-        row->ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
-                   double(images.size());
-        const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
-        row->errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDegree : 90.0);
-        if (e.ok()) {
-          row->nees.push_back(normalized_error(e, t));
-        } else {
-          ++row->no_estimate;
-        }
-        if (row->errors.back() > row->worst_error) {
-          row->worst_error = row->errors.back();
-          row->worst_image = im.name;
-        }
-        const std::array<double, 3> axes = axis_errors(e, im.truth);
-        for (double a : axes) row->axes.push_back(a);
-        if (per_image) {
-          std::fprintf(stderr,
-                       "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, log10 NFA %.1f, %zu segments, %d of them "
-                       "labelled, %zu other directions\n",
-                       im.name.c_str(), input.c_str(), row->method.c_str(), row->errors.back(), axes[0], axes[1], axes[2],
-                       e.ok() ? row->nees.back() : std::numeric_limits<double>::quiet_NaN(), e.log10_nfa, segments.size(),
-                       e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
-        }
-      }
-    }
-    rows.push_back(g);
-    rows.push_back(s);
+    if (!settings.only.empty() && settings.only != input) continue;
+    for (Row& row : evaluate(input, images, io, settings, lsd)) rows.push_back(std::move(row));
   }
   std::printf("York Urban Database, %zu images (camera: f = %.1f px, principal point (%.1f, %.1f))\n\n", images.size(),
               io.principal_distance, io.principal_point.x(), io.principal_point.y());
   std::printf("| segments | method | within 2° | within 5° | within 10° | median | mean | AA@3° | AA@5° | AA@10° | median NEES | worst | time/image |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) print_row(r);
-  if (lsd_count > 0) {
+  if (lsd.segments > 0) {
     std::printf("\nLSD (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times above).\n",
-                min_length, lsd_ms / double(images.size()), lsd_count / double(images.size()));
+                min_length, lsd.ms / double(images.size()), lsd.segments / double(images.size()));
   }
   return 0;
 }

@@ -75,7 +75,7 @@ EIGEN_STRONG_INLINE Vector3<S> unit_column(const Matrix3X<S>& m, Eigen::Index i,
   using std::sqrt;
   const Vector3<S> c = m.col(i);
   const S n2 = c.squaredNorm();
-  if (abs(n2 - S(1)) <= S(4) * Tolerances<S>::epsilon()) return c;
+  if (abs(n2 - S(1)) <= Tolerances<S>::unit_squared_norm()) return c;
   if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) return c / sqrt(n2);
   if (!c.allFinite() || c.isZero(S(0))) {
     std::ostringstream out;
@@ -209,7 +209,7 @@ Rotation<S> rotation_from_sums_cayley(const DirectionSums<S>& s, int iterations)
     Vector3<S> u;
     if (!cayley_step(s, r.as_matrix(), u)) break;
     r = Rotation<S>::from_cayley(u) * r;
-    if (u.norm() <= S(4) * Tolerances<S>::epsilon()) break;
+    if (u.norm() <= Tolerances<S>::converged_step()) break;
   }
   return r;
 }
@@ -228,7 +228,7 @@ void direction_covariance(const Matrix3X<S>& x, const Matrix3X<S>& y, const Vect
   using std::sqrt;
   const Matrix3<S> rm = r.as_matrix();
   S ssr = S(2) * (s.total - (rm.cwiseProduct(s.h)).sum());
-  if (!(ssr > S(1024) * Tolerances<S>::epsilon() * s.total)) {
+  if (!(ssr > Tolerances<S>::residual_cancellation() * s.total)) {
     ssr = S(0);
     for_each_pair(x, y, w, where,
                   [&](const Vector3<S>& xi, const Vector3<S>& yi, S wi) { ssr += wi * (yi - rm * xi).squaredNorm(); });

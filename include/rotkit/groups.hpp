@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "rotkit/rotation.hpp"
+#include "rotkit/tolerances.hpp"
 
 namespace rotkit {
 
@@ -87,7 +88,7 @@ class FiniteGroup {
     for (const Vector4<S>& v : wxyz) {
       const Rotation<S> r = Rotation<S>::from_wxyz(v);
       bool seen = false;
-      for (const Rotation<S>& e : elements_) seen = seen || e.angle_to(r) < S(1e-3);
+      for (const Rotation<S>& e : elements_) seen = seen || e.angle_to(r) < Tolerances<S>::same_group_element();
       if (!seen) elements_.push_back(r);
     }
     conjugates_.resize(static_cast<Eigen::Index>(elements_.size()), 4);

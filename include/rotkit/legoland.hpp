@@ -16,4 +16,5 @@
 #include "rotkit/legoland/refinement.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
+#include "rotkit/legoland/stages.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

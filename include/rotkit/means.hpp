@@ -167,16 +167,16 @@ RotationMean<S> mean_geodesic(const std::vector<Rotation<S>>& rotations, const V
   Rotation<S> r = mean_chordal(rotations, w).mean;
   Vector3<S> step;
   S cost = cost_and_step(r, step);
-  for (int it = 0; it < max_iterations && step.norm() > S(4) * Tolerances<S>::epsilon(); ++it) {
+  for (int it = 0; it < max_iterations && step.norm() > Tolerances<S>::converged_step(); ++it) {
     // A rise of the cost beyond its own rounding means the data reach
     // beyond the ball where the full step descends: halve the step. (Near
     // the optimum the decrease, ~|step|², is below that rounding.)
-    const S slack = S(64) * Tolerances<S>::epsilon() * cost;
+    const S slack = Tolerances<S>::cost_rounding() * cost;
     S scale = S(1);
     Vector3<S> next_step;
     Rotation<S> next = r * Rotation<S>::from_rotation_vector(step);
     S next_cost = cost_and_step(next, next_step);
-    while (next_cost > cost + slack && scale > S(1e-4)) {
+    while (next_cost > cost + slack && scale > Tolerances<S>::min_step_fraction()) {
       scale *= S(0.5);
       next = r * Rotation<S>::from_rotation_vector(scale * step);
       next_cost = cost_and_step(next, next_step);
@@ -192,8 +192,8 @@ RotationMean<S> mean_geodesic(const std::vector<Rotation<S>>& rotations, const V
 /// Geodesic L1 median: argmin Σ w_i θ_i, robust to outliers (breakdown near
 /// 50 %). Weiszfeld iterations on SO(3) (Hartley, Aftab & Trumpf 2011) from
 /// the chordal mean: R ← R exp(Σ (w_i/θ_i) v_i / Σ (w_i/θ_i)), v_i =
-/// log(R⁻¹ R_i), until the step is below 1e-4 √ε rad; rotations within
-/// 1e3·ε of R are skipped (their direction is undefined). sigma_angle is robust: 1.1260 × the weighted median of
+/// log(R⁻¹ R_i), until the step is below Tolerances::weiszfeld_step(); rotations within
+/// Tolerances::coincident_angle() of R are skipped (their direction is undefined). sigma_angle is robust: 1.1260 × the weighted median of
 /// √w_i θ_i, which is consistent for isotropic Gaussian errors (the median of
 /// a χ₃ variable is 1.5382, and √3/1.5382 = 1.1260).
 template <typename S>
@@ -202,7 +202,7 @@ RotationMean<S> median_l1(const std::vector<Rotation<S>>& rotations, const Vecto
   using std::sqrt;
   const char* where = "median_l1";
   const VectorX<S> w = detail::checked_mean_input(rotations, weights, where);
-  const S close = S(1000) * Tolerances<S>::epsilon();
+  const S close = Tolerances<S>::coincident_angle();
   Rotation<S> r = mean_chordal(rotations, w).mean;
   for (int it = 0; it < max_iterations; ++it) {
     const Rotation<S> inv = r.inverse();
@@ -219,9 +219,7 @@ RotationMean<S> median_l1(const std::vector<Rotation<S>>& rotations, const Vecto
     if (!(den > S(0))) break;
     const Vector3<S> step = num / den;
     r = r * Rotation<S>::from_rotation_vector(step);
-    // Weiszfeld converges linearly; 1e-4 √ε (1.5e-12 rad in double) is far
-    // below the statistical precision of any median.
-    if (step.norm() <= S(1e-4) * Tolerances<S>::series_threshold()) break;
+    if (step.norm() <= Tolerances<S>::weiszfeld_step()) break;
   }
   // robust dispersion
   std::vector<std::pair<S, S>> scaled;  // (√w θ, w)

@@ -158,7 +158,7 @@ Quaternion<S> normalized_robust(const Quaternion<S>& q, const char* where) {
   // would only add a rounding.
   if (n2 > std::numeric_limits<S>::min() && n2 < std::numeric_limits<S>::max()) {
     using std::abs;
-    if (abs(n2 - S(1)) <= S(2) * Tolerances<S>::epsilon()) return q;
+    if (abs(n2 - S(1)) <= Tolerances<S>::unit_quaternion_squared_norm()) return q;
     return Quaternion<S>(q.coeffs() / sqrt(n2));
   }
   require_finite(q.coeffs(), where, "quaternion");
@@ -258,15 +258,21 @@ Vector3<S> rotation_vector_from_unit_quaternion(const Quaternion<S>& q_in) {
 /// φ = 2 atan2(|q|, q0), r = N(q)). At φ = 0 the axis is not defined; rotkit
 /// returns (1, 0, 0) there.
 template <typename S>
-AxisAngle<S> axis_angle_from_unit_quaternion(const Quaternion<S>& q_in) {
+AxisAngle<S> axis_angle_from_unit_quaternion(const Quaternion<S>& q) {
+  using std::abs;
   using std::atan2;
-  const Quaternion<S> q = canonical(q_in);
   const Vector3<S> vec = q.vec();
   const S s = detail::norm_robust(vec);  // exact axis also for φ ~ 1e-300
   if (s == S(0)) {
     return {Vector3<S>::UnitX(), S(0)};
   }
-  return {vec / s, S(2) * atan2(s, q.w())};
+  // The angle first (nothing but s and w live across atan2's call), then
+  // the canonical sign (w ≥ 0; at w = 0 canonical()'s choice) goes into the
+  // divisor instead of a negated copy of q: the same bits, less work.
+  const S angle = S(2) * atan2(s, abs(q.w()));
+  bool flip = q.w() < S(0);
+  if (EIGEN_PREDICT_FALSE(q.w() == S(0))) flip = canonical(q).vec() != q.vec();
+  return {vec / (flip ? -s : s), angle};
 }
 
 /// Rodrigues vector m = 2 q/q0 of a unit quaternion (Table 1). Throws at 180°

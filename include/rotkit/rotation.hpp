@@ -62,7 +62,7 @@ class Rotation {
     if (!(deviation <= Tolerances<S>::matrix_orthonormality())) reject_matrix(m);
     // A matrix orthonormal to a few ulps gives a unit quaternion to working
     // precision; only a matrix farther off needs renormalising.
-    if (deviation <= S(32) * Tolerances<S>::epsilon()) {
+    if (deviation <= Tolerances<S>::matrix_orthonormal_to_rounding()) {
       return Rotation(InPlace{}, [&] { return quaternion_from_rotation_matrix(m); });
     }
     return Rotation(InPlace{}, [&] { return detail::renormalized_near_unit(quaternion_from_rotation_matrix(m)); });
@@ -95,12 +95,15 @@ class Rotation {
     // proves it finite and non-zero) is used as is; a non-finite angle shows
     // up as NaN in cos(angle/2). Everything else takes the careful path,
     // which normalises or throws.
-    if (abs(axis.squaredNorm() - S(1)) <= S(4) * Tolerances<S>::epsilon()) {
-      using std::cos;
-      using std::sin;
-      const S half = S(0.5) * angle;
-      const S c = cos(half), s = sin(half);
-      if (abs(c) <= S(1)) return Rotation(c, s * axis.x(), s * axis.y(), s * axis.z());
+    // The sine and cosine come first: the check, after the call, then
+    // needs nothing kept across it (measured: 1.12× Eigen's time before,
+    // see bench_representations).
+    using std::cos;
+    using std::sin;
+    const S half = S(0.5) * angle;
+    const S c = cos(half), s = sin(half);
+    if (EIGEN_PREDICT_TRUE(abs(axis.squaredNorm() - S(1)) <= Tolerances<S>::unit_squared_norm() && abs(c) <= S(1))) {
+      return Rotation(c, s * axis.x(), s * axis.y(), s * axis.z());
     }
     return from_axis_angle_careful(axis, angle);
   }

@@ -58,6 +58,77 @@ struct Tolerances {
   /// which an estimation problem is declared degenerate (its solution would be
   /// determined by rounding errors alone).
   static constexpr S degenerate_relative() { return S(64) * epsilon(); }
+
+  /// "Unit to working precision", for an axis or a direction: a vector
+  /// whose squared norm is within this (4ε) of 1 is used as is. Normalising
+  /// a vector in S and summing its squares again rounds to within about 2ε
+  /// of 1, so a normalised vector always passes, and keeping it saves a
+  /// division that would move it by at most 2ε (relative) anyway.
+  static constexpr S unit_squared_norm() { return S(4) * epsilon(); }
+
+  /// The same for a quaternion, tighter (2ε): a rotation's matrix is
+  /// quadratic in q, so |q|² = 1 + δ scales it by 1 + δ and its determinant
+  /// by 1 + 3δ; with δ ≤ 2ε the determinant stays within the 16ε the tests
+  /// demand, with 4ε it would not (tested: orthonormalize's determinant).
+  static constexpr S unit_quaternion_squared_norm() { return S(2) * epsilon(); }
+
+  /// A matrix whose orthonormality deviation (see matrix_orthonormality) is
+  /// at most this (32ε) is a rotation to rounding: its quaternion comes out
+  /// unit to working precision and needs no renormalising.
+  static constexpr S matrix_orthonormal_to_rounding() { return S(32) * epsilon(); }
+
+  /// An iteration on rotations has converged when its step is at most this
+  /// angle (4ε rad): a smaller step no longer changes the rotation's matrix.
+  static constexpr S converged_step() { return S(4) * epsilon(); }
+
+  /// The L1 median's Weiszfeld iteration converges linearly; it stops at a
+  /// step of 1e-4 √ε (1.5e-12 rad in double), far below the statistical
+  /// precision of any median.
+  static S weiszfeld_step() {
+    using std::sqrt;
+    return S(1e-4) * sqrt(epsilon());
+  }
+
+  /// Rotations within this angle (1000ε rad) of the L1 median's current
+  /// estimate are skipped in its step: their direction log(R⁻¹ R_i)/θ is
+  /// rounding noise.
+  static constexpr S coincident_angle() { return S(1000) * epsilon(); }
+
+  /// A cost that rose by at most this fraction (64ε) of itself did not rise:
+  /// that is the rounding of a sum of many squared angles.
+  static constexpr S cost_rounding() { return S(64) * epsilon(); }
+
+  /// A step-halving line search gives up below this fraction of the full
+  /// step (1e-4, after 14 halvings): the direction is then no descent.
+  static constexpr S min_step_fraction() { return S(1e-4); }
+
+  /// A weighted sum of squared unit-vector residuals Σ w |r|² computed as
+  /// 2 Σw − 2 tr(R Hᵀ) cancels; below this fraction (1024ε) of Σw the
+  /// difference is rounding, and the residuals are summed one by one.
+  static constexpr S residual_cancellation() { return S(1024) * epsilon(); }
+
+  /// Two rotations closer than this angle (1e-3 rad) are the same element
+  /// when a finite group is built from its quaternions (the closest distinct
+  /// elements of T, O and I are 72° apart).
+  static constexpr S same_group_element() { return S(1e-3); }
+};
+
+/// Thresholds of legoland (double only), each with its reason; see also
+/// RefinementOptions for the statistical ones.
+struct LegolandTolerances {
+  /// Two unit directions whose cross product is shorter than this are the
+  /// same (or opposite) direction: three vanishing points that give them
+  /// span no frame.
+  static constexpr double parallel_directions() { return 1e-9; }
+  /// A homogeneous point whose w is below this fraction of its scale is at
+  /// infinity (its image position would be rounding noise).
+  static constexpr double at_infinity_relative() { return 1e-12; }
+  /// A normal matrix whose smallest pivot (or determinant, per dimension) is
+  /// below this fraction of its trace is singular: the frame is not fixed.
+  static constexpr double singular_relative() { return 1e-12; }
+  /// Gauss–Newton on a frame stops at a step of this (rad), far below the
+  /// 1e-3 rad precision of an image's rotation.
+  static constexpr double gauss_newton_step() { return 1e-13; }
 };
 
 }  // namespace rotkit

@@ -218,6 +218,32 @@ inline std::optional<ManhattanEstimate> too_few_segments(const std::vector<Obser
                      segment_count);
 }
 
+/// What a search's hypothesis generator hands back: the refined candidate
+/// modes, or (`none` set) the estimate that says why there are none.
+struct Hypotheses {
+  std::vector<Mode> modes;
+  std::optional<ManhattanEstimate> none;
+};
+
+/// The skeleton that the grouping (4.2) and the sphere clustering (4.3)
+/// share; they differ only in where hypotheses come from. The segments are
+/// prepared (at least min_length px); with fewer than four the search ends;
+/// `generate(scoring, model)` makes and refines hypotheses on the
+/// `scoring_count` longest, the `scoring` segments; finish_search ranks
+/// them, refines the winner on all segments and checks it against chance.
+template <class Generate>
+ManhattanEstimate search_manhattan_frame(const std::vector<Segment>& segments, const InteriorOrientation& io,
+                                         double min_length, int scoring_count, const RefinementOptions& refinement,
+                                         const char* where, Generate&& generate) {
+  const std::vector<Observation> obs = prepare(segments, io, min_length, where);
+  if (auto few = too_few_segments(obs, min_length, segments.size())) return *few;
+  const NoiseModel model(refinement);
+  const std::vector<Observation> scoring = longest(obs, scoring_count);
+  Hypotheses hypotheses = generate(scoring, model);
+  if (hypotheses.none) return std::move(*hypotheses.none);
+  return finish_search(hypotheses.modes, scoring, obs, model, refinement, segments.size(), io);
+}
+
 }  // namespace detail
 }  // namespace legoland
 }  // namespace rotkit

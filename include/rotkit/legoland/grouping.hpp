@@ -352,32 +352,33 @@ class GroupingSearch {
 inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segments, const InteriorOrientation& io,
                                               const GroupingOptions& options = GroupingOptions()) {
   const char* where = "legoland::estimate_by_grouping";
-  const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
-  if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
-  const detail::NoiseModel model(options.refinement);
+  using detail::Hypotheses;
+  auto generate = [&](const std::vector<detail::Observation>& scoring, const detail::NoiseModel& model) {
+    detail::GroupingSearch search(scoring, model, options);
+    const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
+    for (int t = 0; t < tries; ++t) {
+      search.try_first(t, t);  // scoring holds the segments longest first
+      if (search.confirmed()) break;
+    }
+    search.complete_best(tries);
+    if (search.empty()) {
+      return Hypotheses{{},
+                        search.first_only() > 0
+                            ? detail::no_estimate(Status::one_direction_only,
+                                                  "found a first vanishing point but no second: the rotation about "
+                                                  "it is free",
+                                                  segments.size())
+                            : detail::no_estimate(Status::no_pronounced_peak,
+                                                  "no candidate segment produced a pronounced histogram peak",
+                                                  segments.size())};
+    }
+    // the best distinct hypotheses, refined on the scoring segments
+    return Hypotheses{search.refined_modes(options.refined_hypotheses), std::nullopt};
+  };
   // Hypotheses come from and are ranked on the longest segments only; the
   // final refinement uses all.
-  const std::vector<detail::Observation> scoring = detail::longest(obs, options.max_scoring_segments);
-  detail::GroupingSearch search(scoring, model, options);
-  const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
-  for (int t = 0; t < tries; ++t) {
-    search.try_first(t, t);  // scoring holds the segments longest first
-    if (search.confirmed()) break;
-  }
-  search.complete_best(tries);
-  if (search.empty()) {
-    return search.first_only() > 0
-               ? detail::no_estimate(Status::one_direction_only,
-                                     "found a first vanishing point but no second: the rotation about it is free",
-                                     segments.size())
-               : detail::no_estimate(Status::no_pronounced_peak,
-                                     "no candidate segment produced a pronounced histogram peak", segments.size());
-  }
-  // Refine the best distinct hypotheses on the scoring segments and keep the
-  // best evidence; then refine the winner on all segments (the same thing
-  // when there are no more segments than the scoring ones).
-  return detail::finish_search(search.refined_modes(options.refined_hypotheses), scoring, obs, model,
-                               options.refinement, segments.size(), io);
+  return detail::search_manhattan_frame(segments, io, options.min_length, options.max_scoring_segments,
+                                        options.refinement, where, generate);
 }
 
 }  // namespace legoland

@@ -21,6 +21,7 @@
 #include "rotkit/legoland/evidence.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/rotation.hpp"
+#include "rotkit/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -105,11 +106,11 @@ inline Eigen::Matrix3d gauss_newton(const std::vector<Observation>& obs, const s
     const NormalEquations eq = normal_equations(obs, labels, r, model);
     const Eigen::Matrix3d& normal = eq.normal;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * normal.trace())) break;
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > LegolandTolerances::singular_relative() * normal.trace())) break;
     const Eigen::Vector3d delta = -ldlt.solve(eq.gradient);
     if (!delta.allFinite()) break;
     r = Rotationd::from_rotation_vector(delta).as_matrix() * r;
-    if (delta.norm() < 1e-13) break;
+    if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
   }
   return orthonormalize<double>(r).as_matrix();  // a rotation to working precision
 }
@@ -176,7 +177,7 @@ inline bool fuse_directions(const std::vector<Observation>& obs, const std::vect
       const Eigen::Vector3d delta = -ldlt.solve(gradient);
       if (!delta.allFinite()) return false;
       q = Rotationd::from_rotation_vector(delta).as_matrix() * q;
-      if (delta.norm() < 1e-13) break;
+      if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
     }
     misclosure = 0;
     for (std::size_t k = 0; k < 3; ++k) {
@@ -273,7 +274,7 @@ inline Refined refine(const std::vector<Observation>& obs, const Eigen::Matrix3d
   int found = 0;
   for (int s : out.support) found += s >= 2 ? 1 : 0;
   const double third = normal.trace() / 3;
-  out.ok = found >= 2 && normal.determinant() > 1e-12 * third * third * third;
+  out.ok = found >= 2 && normal.determinant() > LegolandTolerances::singular_relative() * third * third * third;
   out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / ((inliers - 3) * model.truncation)) : 1.0;
   out.covariance = out.ok ? Eigen::Matrix3d(out.sigma0 * out.sigma0 * normal.inverse())
                           : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());

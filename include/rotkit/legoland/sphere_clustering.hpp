@@ -190,33 +190,37 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
   if (!(options.sampling_step > 0) || !(options.smoothing_sigma >= 0) || options.peaks < 1) {
     rotkit::detail::fail(where, "sampling_step must be positive, smoothing_sigma non-negative, peaks ≥ 1");
   }
-  const std::vector<detail::Observation> obs = detail::prepare(segments, io, options.min_length, where);
-  if (auto few = detail::too_few_segments(obs, options.min_length, segments.size())) return *few;
-  GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
-  const std::vector<detail::Observation> scoring = detail::longest(obs, options.max_voters);  // the voters
-  const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
-  if (peaks.empty()) {
-    return detail::no_estimate(Status::no_pronounced_peak,
-                               "the accumulator has no peak of at least " + detail::number_text(options.min_peak_votes) +
-                                   " votes",
-                               segments.size());
-  }
-  const detail::NoiseModel model(options.refinement);
-  // Each peak is refined from its position and, for the highest peaks, from
-  // starts nudged by ±¾ and ±1½ cells along each axis: a peak is good to
-  // about a cell, and an optimum's basin can be narrower.
-  std::vector<detail::Mode> modes;
-  const double nudge = 0.75 * acc.cell_size();
-  for (std::size_t rank = 0; rank < peaks.size(); ++rank) {
-    const int starts =
-        int(rank) < options.multistart_peaks ? std::min(13, std::max(1, options.starts_per_peak)) : 1;
-    for (int start = 0; start < starts; ++start) {
-      Eigen::Vector3d u = peaks[rank].u;
-      if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
-      modes.push_back(detail::refined_mode(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement));
+  using detail::Hypotheses;
+  auto generate = [&](const std::vector<detail::Observation>& scoring, const detail::NoiseModel& model) {
+    GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
+    const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
+    if (peaks.empty()) {
+      return Hypotheses{{},
+                        detail::no_estimate(Status::no_pronounced_peak,
+                                            "the accumulator has no peak of at least " +
+                                                detail::number_text(options.min_peak_votes) + " votes",
+                                            segments.size())};
     }
-  }
-  return detail::finish_search(modes, scoring, obs, model, options.refinement, segments.size(), io);
+    // Each peak is refined from its position and, for the highest peaks, from
+    // starts nudged by ±¾ and ±1½ cells along each axis: a peak is good to
+    // about a cell, and an optimum's basin can be narrower.
+    Hypotheses out;
+    const double nudge = 0.75 * acc.cell_size();
+    for (std::size_t rank = 0; rank < peaks.size(); ++rank) {
+      const int starts =
+          int(rank) < options.multistart_peaks ? std::min(13, std::max(1, options.starts_per_peak)) : 1;
+      for (int start = 0; start < starts; ++start) {
+        Eigen::Vector3d u = peaks[rank].u;
+        if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
+        out.modes.push_back(
+            detail::refined_mode(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement));
+      }
+    }
+    return out;
+  };
+  // the voters are the longest segments
+  return detail::search_manhattan_frame(segments, io, options.min_length, options.max_voters, options.refinement,
+                                        where, generate);
 }
 
 }  // namespace legoland

@@ -14,6 +14,7 @@
 #include "rotkit/estimators.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/rotation.hpp"
+#include "rotkit/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -25,7 +26,7 @@ namespace detail {
 inline Eigen::Vector2d finite_point(const Eigen::Vector3d& v, int index, const char* where) {
   rotkit::detail::require_finite(v, where, "vanishing point");
   const double scale = std::max(std::abs(v.x()), std::abs(v.y()));
-  if (!(std::abs(v.z()) > 1e-12 * scale) || v.z() == 0) {
+  if (!(std::abs(v.z()) > LegolandTolerances::at_infinity_relative() * scale) || v.z() == 0) {
     std::ostringstream out;
     out << "vanishing point " << index << " is at infinity (w = " << v.z()
         << "): the principal point needs three finite vanishing points";
@@ -50,7 +51,7 @@ inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const
                                             direction_from_vanishing_point(v3, io)};
   for (int i = 0; i < 3; ++i) {
     for (int j = i + 1; j < 3; ++j) {
-      if (!(d[std::size_t(i)].cross(d[std::size_t(j)]).norm() > 1e-9)) {
+      if (!(d[std::size_t(i)].cross(d[std::size_t(j)]).norm() > LegolandTolerances::parallel_directions())) {
         std::ostringstream out;
         out << "vanishing points " << i + 1 << " and " << j + 1 << " give the same direction";
         rotkit::detail::fail(where, out.str());
@@ -72,7 +73,7 @@ inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const
   const Eigen::Vector3d d1 = direction_from_vanishing_point(v1, io);
   const Eigen::Vector3d d2 = direction_from_vanishing_point(v2, io);
   const Eigen::Vector3d d3 = d1.cross(d2);
-  if (!(d3.norm() > 1e-9)) rotkit::detail::fail(where, "vanishing points 1 and 2 give the same direction");
+  if (!(d3.norm() > LegolandTolerances::parallel_directions())) rotkit::detail::fail(where, "vanishing points 1 and 2 give the same direction");
   Eigen::Matrix3d m;
   m << d1, d2, d3.normalized();
   return orthonormalize<double>(m);
@@ -98,7 +99,7 @@ inline InteriorOrientation interior_orientation_from_vanishing_points(const Eige
   const double size = std::max({p1.norm(), p2.norm(), p3.norm()});
   const Eigen::Vector2d e1 = p2 - p1, e2 = p3 - p1;
   const double twice_area = e1.x() * e2.y() - e1.y() * e2.x();
-  if (!(std::abs(twice_area) > 1e-12 * size * size)) {
+  if (!(std::abs(twice_area) > LegolandTolerances::singular_relative() * size * size)) {
     rotkit::detail::fail(where, "the three vanishing points are collinear: the principal point is not determined");
   }
   const Eigen::Vector3d x(p1.x(), p2.x(), p3.x()), y(p1.y(), p2.y(), p3.y());
