@@ -25,6 +25,7 @@
 #include "rotkit/legoland/other_directions.hpp"
 #include "rotkit/legoland/refinement.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
+#include "rotkit/orthonormalize.hpp"
 #include "rotkit/rotation.hpp"
 
 namespace rotkit {
@@ -78,9 +79,17 @@ inline Refined combine_modes(const std::vector<Mode>& modes, const std::vector<O
   }
   Refined out = best->refined;
   if (rotations.size() < 2) return out;
-  VectorX<double> w(Eigen::Index(weights.size()));
-  for (std::size_t k = 0; k < weights.size(); ++k) w(Eigen::Index(k)) = weights[k];
-  const Rotationd mean = mean_chordal(rotations, w).mean;
+  // Their chordal mean, the rotation closest to Σ w R (3.2.1): all lie within
+  // 6° of the best, so the sum is far from rank-deficient. (The same optimum
+  // as mean_chordal, without its 4×4 eigensolver, the costliest template of
+  // a legoland translation unit to compile.)
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  double total = 0;
+  for (std::size_t k = 0; k < rotations.size(); ++k) {
+    sum += weights[k] * rotations[k].as_matrix();
+    total += weights[k];
+  }
+  const Rotationd mean = orthonormalize(sum);
   out.r = mean.as_matrix();
   out.cost = classify(obs, out.r, model, out.labels);
   out.support = {{0, 0, 0}};
@@ -92,7 +101,7 @@ inline Refined combine_modes(const std::vector<Mode>& modes, const std::vector<O
     const Eigen::Vector3d d = (rotations[k] * mean.inverse()).as_rotation_vector();
     spread += weights[k] * d * d.transpose();
   }
-  out.covariance += spread / w.sum();
+  out.covariance += spread / total;
   return out;
 }
 

@@ -16,7 +16,7 @@
 #include <limits>
 #include <vector>
 
-#include "rotkit/estimators.hpp"
+#include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/evidence.hpp"
 #include "rotkit/legoland/noise_model.hpp"

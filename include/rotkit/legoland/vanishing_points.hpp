@@ -11,7 +11,7 @@
 #include <string>
 
 #include "rotkit/detail/checks.hpp"
-#include "rotkit/estimators.hpp"
+#include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
