@@ -7,12 +7,14 @@ if(ROTKIT_HAVE_OPENCV)
   find_package(CLI11 QUIET)
   find_package(nlohmann_json 3 QUIET)
   find_package(Threads REQUIRED)  # rotkit-legoland --jobs
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(LIBEXIF REQUIRED IMPORTED_TARGET GLOBAL libexif)  # the focal length of photographs
 endif()
 if(ROTKIT_HAVE_OPENCV AND CLI11_FOUND AND nlohmann_json_FOUND)
 
   add_executable(rotkit-legoland rotkit_legoland.cpp)
   target_link_libraries(rotkit-legoland PRIVATE rotkit::legoland rotkit::opencv opencv_imgcodecs CLI11::CLI11
-                                                nlohmann_json::nlohmann_json Threads::Threads)
+                                                nlohmann_json::nlohmann_json Threads::Threads PkgConfig::LIBEXIF)
   rotkit_project_target(rotkit-legoland)
   if(ROTKIT_INSTALL)
     install(TARGETS rotkit-legoland RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -21,7 +23,8 @@ if(ROTKIT_HAVE_OPENCV AND CLI11_FOUND AND nlohmann_json_FOUND)
   option(ROTKIT_BUILD_YUD_EVAL "Build the evaluations: rotkit-yud-eval (York Urban Database) and rotkit-protocols (synthetic)" ON)
   if(ROTKIT_BUILD_YUD_EVAL)
     add_executable(rotkit-yud-eval yud_evaluation.cpp)
-    target_link_libraries(rotkit-yud-eval PRIVATE rotkit::legoland rotkit::opencv opencv_imgcodecs CLI11::CLI11)
+    target_link_libraries(rotkit-yud-eval PRIVATE rotkit::legoland rotkit::opencv opencv_imgcodecs CLI11::CLI11
+                                                  PkgConfig::LIBEXIF)
     rotkit_project_target(rotkit-yud-eval)
     # the synthetic protocols of the README (seeded scenes of tests/support)
     add_executable(rotkit-protocols legoland_protocols.cpp)

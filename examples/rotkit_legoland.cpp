@@ -4,11 +4,12 @@
 //   rotkit-legoland [IMAGE...] [--segments FILE] [--size WxH]
 //                   [--principal-distance C] [--principal-point X,Y]
 //                   [--method grouping|sphere] [--min-length PX] [--json]
-//                   [--overlay OUT.png] [--jobs N] [--demo]
+//                   [--overlay OUT.png] [--jobs N] [--no-exif] [--same-camera] [--demo]
 //
 // Segments come from OpenCV's LSD on the image, or from --segments. Without
 // --principal-distance it is estimated from the vanishing points
-// (self_calibration.hpp). Several images: one JSON object per line (JSON
+// (self_calibration.hpp), fused with the EXIF focal length of the image as a
+// prior (exif_camera.hpp; --no-exif ignores it). Several images: one JSON object per line (JSON
 // Lines) with --json, in the order given, estimated --jobs at a time, with a
 // progress line per image on stderr as each one ends.
 // Exit codes: 0 every estimate found, 1 some image has no estimate (its
@@ -34,6 +35,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -42,6 +44,7 @@
 #include <vector>
 
 #include "demo_scene.hpp"
+#include "exif_camera.hpp"
 #include "segments_file.hpp"
 
 namespace {
@@ -69,6 +72,8 @@ struct Settings {
   double min_length = 20;  // LSD's minimum segment length, pixels
   unsigned jobs = 1;       // images estimated at once
   bool json = false, demo = false;
+  bool exif = true;  // use the images' EXIF focal length as a prior of c
+  bool same_camera = false;  // one c for all images (else for images of equal EXIF camera)
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -90,6 +95,10 @@ struct Job {
   std::string segments_source;
   std::vector<std::string> notes;
   double detection_ms = 0;
+  std::optional<exif_camera::Camera> exif;        // read unless --no-exif
+  std::optional<exif_camera::FocalPrior> focal;   // c from the EXIF, for the image as read
+  std::optional<JointDistance> shared;            // the c its camera's images share
+  std::string camera;                             // the camera it shares c with ("" none)
 };
 
 struct Result {
@@ -253,8 +262,23 @@ Result estimate(const Job& job, const Settings& settings) {
   std::optional<ImageSize> size;
   if (job.width > 0) size = ImageSize{job.width, job.height};
   const auto t0 = std::chrono::steady_clock::now();
-  result.camera = estimate_camera(job.segments, size, {settings.principal_point, settings.principal_distance},
-                                  settings.method);
+  CameraPrior prior{settings.principal_point, settings.principal_distance, std::nullopt};
+  if (job.focal) {
+    prior.distance_prior = DistancePrior{job.focal->principal_distance, exif_camera::kRelativeSigma * job.focal->principal_distance};
+  }
+  if (job.shared && !settings.principal_distance) {
+    // the c of its camera, from all its images, with that c's uncertainty
+    prior.principal_distance = job.shared->value;
+    result.camera = estimate_camera(job.segments, size, prior, settings.method);
+    detail::add_principal_distance_uncertainty(result.camera.estimate, job.segments, result.camera.io, job.shared->sigma);
+    result.camera.principal_distance_source = DistanceSource::vanishing_points;
+    result.camera.principal_distance_sigma = job.shared->sigma;
+    result.camera.principal_distance_note = "shared by the " + std::to_string(job.shared->used) +
+                                            " images of " + (job.camera.empty() ? "one camera" : job.camera) +
+                                            " whose vanishing points gave c";
+  } else {
+    result.camera = estimate_camera(job.segments, size, prior, settings.method);
+  }
   result.estimation_ms = milliseconds_since(t0);
   return result;
 }
@@ -312,7 +336,28 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
   out["principal_distance_source"] = to_string(r.camera.principal_distance_source);
   out["principal_distance_estimated"] = r.camera.principal_distance_source == DistanceSource::vanishing_points;
   if (!r.camera.principal_distance_note.empty()) out["principal_distance_note"] = r.camera.principal_distance_note;
-  if (std::isfinite(r.camera.principal_distance_sigma)) out["principal_distance_sigma"] = r.camera.principal_distance_sigma;
+  out["principal_distance_sigma"] = r.camera.principal_distance_sigma;
+  if (job.exif && job.exif->has_exif) {
+    const exif_camera::Camera& x = *job.exif;
+    auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+    out["exif"] = {{"make", x.make},
+                   {"model", x.model},
+                   {"orientation", x.orientation},
+                   {"focal_length_35mm", optional_number(x.focal_35mm)},
+                   {"focal_length_mm", optional_number(x.focal_mm)},
+                   {"principal_distance", job.focal ? json(job.focal->principal_distance) : json(nullptr)}};
+  } else {
+    out["exif"] = nullptr;
+  }
+  if (e.ok() && job.width > 0) {
+    const Horizon h = horizon(e, r.camera.io, job.width, r.camera.principal_distance_sigma);
+    out["horizon"] = {h.line.x(), h.line.y(), h.line.z()};
+    out["horizon_sigma"] = {std::isfinite(h.sigma[0]) ? json(h.sigma[0]) : json(nullptr),
+                            std::isfinite(h.sigma[1]) ? json(h.sigma[1]) : json(nullptr)};
+  } else {
+    out["horizon"] = nullptr;
+    out["horizon_sigma"] = nullptr;
+  }
   out["labels"] = e.labels.empty() ? std::vector<int>(job.segments.size(), 0) : e.labels;
   json segs = json::array();
   for (const Segment& s : job.segments) segs.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
@@ -383,8 +428,17 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
           : (r.camera.principal_distance_source == DistanceSource::vanishing_points ? r.camera.principal_distance_note
                                                                         : source + ": " + r.camera.principal_distance_note);
   out.printf("  principal distance  %.1f px, %s", r.camera.io.principal_distance, distance_text.c_str());
-  if (std::isfinite(r.camera.principal_distance_sigma)) out.printf(", σ %.1f px", r.camera.principal_distance_sigma);
+  if (r.camera.principal_distance_sigma > 0) out.printf(", σ %.1f px", r.camera.principal_distance_sigma);
   out.printf("\n");
+  if (job.focal) {
+    out.printf("  EXIF prior          %.1f px (%s), σ %.0f %%\n", job.focal->principal_distance, job.focal->tag.c_str(),
+               100 * exif_camera::kRelativeSigma);
+  }
+  if (e.ok() && job.width > 0) {
+    const Horizon h = horizon(e, r.camera.io, job.width, r.camera.principal_distance_sigma);
+    out.printf("  horizon             y = %.1f and %.1f px at the left and right edges (1σ %.1f and %.1f px)\n",
+               line_height(h.line, 0), line_height(h.line, job.width - 1), h.sigma[0], h.sigma[1]);
+  }
   const auto counts = label_counts(e, job.segments.size());
   out.printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
               counts[2], counts[3], counts[0]);
@@ -402,7 +456,9 @@ std::string overlay_path(const std::string& overlay, const std::string& name, bo
 void write_overlay(const std::string& path, const Job& job, const Result& r) {
   cv::Mat canvas = job.image.empty() ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
                                      : job.image.clone();
-  draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io);
+  OverlayOptions options;
+  options.principal_distance_sigma = r.camera.principal_distance_sigma;
+  draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io, options);
   bool written = false;
   try {
     written = cv::imwrite(path, canvas);
@@ -490,6 +546,11 @@ void load(Job& job, const Settings& settings) {
   job.image = read_image(job.name);
   job.width = job.image.cols;
   job.height = job.image.rows;
+  if (settings.exif) {
+    job.exif = exif_camera::read(job.name);
+    job.focal = exif_camera::principal_distance_prior(*job.exif, job.width, job.height);
+    for (const std::string& note : job.exif->notes) job.notes.push_back(note);
+  }
   if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
     throw UsageError("--size " + std::to_string(settings.size->width) + "x" + std::to_string(settings.size->height) +
                      " differs from the image's " + std::to_string(job.width) + "x" + std::to_string(job.height));
@@ -516,7 +577,8 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
   const bool several = count > 1;
   try {
     try {
-      if (job.image.empty() && !settings.images.empty()) load(job, settings);
+      const bool loaded = job.width > 0 && (!job.image.empty() || settings.overlay.empty());
+      if (!loaded && !settings.images.empty()) load(job, settings);
     } catch (const UsageError& e) {
       if (!several) throw;
       o.progress = std::string(kProgram) + ": [" + std::to_string(n + 1) + "/" + std::to_string(count) + "] " + e.what();
@@ -545,9 +607,57 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
   return o;
 }
 
+/// Runs body(n) for n in [0, count) on `threads` threads.
+template <class Body>
+void parallel_for(std::size_t count, unsigned threads, Body&& body) {
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t n; (n = next++) < count;) body(n);
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < std::min<std::size_t>(threads, count); ++t) pool.emplace_back(work);
+  for (std::thread& t : pool) t.join();
+}
+
+/// The first pass of a run whose images share a camera (--same-camera, or
+/// equal EXIF make, model and focal length): each image's c from its own
+/// vanishing points, then one c per camera from all of them
+/// (joint_principal_distance), which the second pass uses for each image.
+/// Unreadable images are left for the second pass to report.
+void share_principal_distances(std::vector<Job>& jobs, const Settings& settings) {
+  if (settings.principal_distance || jobs.size() < 2 || settings.images.empty()) return;
+  std::vector<std::optional<DistancePrior>> found(jobs.size());
+  parallel_for(jobs.size(), settings.jobs, [&](std::size_t n) {
+    Job& job = jobs[n];
+    try {
+      load(job, settings);
+    } catch (const UsageError&) {
+      return;
+    }
+    job.camera = settings.same_camera ? "the run" : (job.exif ? job.exif->key() : "");
+    if (settings.overlay.empty()) job.image.release();  // the second pass needs only the segments
+    if (job.camera.empty()) return;
+    const Result r = estimate(job, settings);
+    if (r.camera.principal_distance_source == DistanceSource::vanishing_points ||
+        r.camera.principal_distance_source == DistanceSource::exif_and_vanishing_points) {
+      found[n] = DistancePrior{r.camera.io.principal_distance, r.camera.principal_distance_sigma};
+    }
+  });
+  std::map<std::string, std::vector<DistancePrior>> by_camera;
+  for (std::size_t n = 0; n < jobs.size(); ++n) {
+    if (found[n]) by_camera[jobs[n].camera].push_back(*found[n]);
+  }
+  for (Job& job : jobs) {
+    const auto it = by_camera.find(job.camera);
+    if (job.camera.empty() || it == by_camera.end() || it->second.size() < 2) continue;
+    job.shared = joint_principal_distance(it->second);
+  }
+}
+
 int run(const Settings& settings) {
   if (settings.demo || (settings.images.empty() && settings.segments_path.empty())) return run_demo(settings);
   std::vector<Job> jobs = read_jobs(settings);
+  share_principal_distances(jobs, settings);
   const std::size_t count = jobs.size();
   // Workers take the jobs in input order; the results are printed in that
   // order as soon as each one and all before it are done, the progress
@@ -644,6 +754,11 @@ int main(int argc, char** argv) {
   app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
   app.add_option("--jobs", text.jobs, "images estimated at once (default: every core); results stay in input order");
   app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
+  bool no_exif = false;
+  app.add_flag("--no-exif", no_exif, "ignore the images' EXIF focal length (a prior of the principal distance)");
+  app.add_flag("--same-camera", settings.same_camera,
+               "the images share one camera: one principal distance from all of them (images of equal EXIF camera "
+               "and focal length share it anyway)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -656,6 +771,7 @@ int main(int argc, char** argv) {
   }
   try {
     text.principal_distance_given = c_option->count() > 0;
+    settings.exif = !no_exif;
     complete_settings(settings, text);
     return run(settings);
   } catch (const UsageError& e) {

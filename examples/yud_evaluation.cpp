@@ -8,6 +8,17 @@
 // and 10°; AA@τ, the area under the recall curve of the per-axis
 // vanishing-direction errors up to τ, divided by τ (a failed image counts
 // 90° on every axis); mean estimation time per image after LSD.
+//
+// --self-calibrate estimates as rotkit-legoland does without
+// --principal-distance (legoland::estimate_camera, with the dataset's
+// principal point, or with --centre-principal-point the image centre, as
+// the command line assumes without --principal-point), once without and once with
+// the images' EXIF focal length as a prior, and adds c's error (every image,
+// whatever the source of its c), the sources, and the horizon AUC: per
+// image the largest vertical distance between the estimated and the true
+// horizon at the image's left and right edges over the image height, and
+// the area under its cumulative curve up to 0.25, over 0.25 (no estimate:
+// an unbounded error).
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -23,10 +34,12 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "exif_camera.hpp"
 #include "rasterizer_option.hpp"
 
 namespace {
@@ -39,7 +52,9 @@ struct Image {
   Eigen::Matrix3d truth;
   std::vector<Segment> labelled;
   cv::Mat image;  // images/NAME.jpg, grey, read once
+  std::optional<exif_camera::FocalPrior> focal;  // from its EXIF
 };
+
 
 [[noreturn]] void die(const std::string& why) {
   std::cerr << "rotkit-yud-eval: " << why << "\n";
@@ -91,7 +106,10 @@ std::vector<Image> read_images(const std::string& root) {
       ++k;
     }
     if (k != 3) die("bad rotation in gt/" + name + "_R.txt");
-    im.image = cv::imread(root + "/images/" + name + ".jpg", cv::IMREAD_GRAYSCALE);
+    const std::string path = root + "/images/" + name + ".jpg";
+    im.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    exif_camera::Camera camera = exif_camera::read(path);
+    im.focal = exif_camera::principal_distance_prior(camera, im.image.cols, im.image.rows);
     if (im.image.empty()) die("cannot read images/" + name + ".jpg");
     std::ifstream segs = open(root + "/gt/" + name + "_segments.csv");
     std::getline(segs, row);  // header
@@ -161,7 +179,47 @@ struct Row {
   double ms = 0;
   std::vector<double> c_errors;  // percent, of the images where c was estimated
   int c_not_estimated = 0, c_iterations = 0;
+  bool self_calibrated = false, exif = false;
+  std::map<std::string, int> c_sources;  // self-calibrated: how often each source of c
+  std::vector<double> horizon_errors;    // self-calibrated: per image, over the image height
+  std::vector<DistancePrior> c_found;    // self-calibrated: c and σ of the images whose c the VPs gave
 };
+
+/// How a camera's c shared by n of its images (joint_principal_distance of
+/// their vanishing-point estimates) approaches the truth: over random
+/// subsets of n, the median error and the median σ the joint estimate
+/// claims, both in per cent of the true c.
+void print_joint_c(const Row& r, double truth) {
+  if (r.c_found.empty()) return;
+  std::mt19937_64 rng(2026);
+  std::printf("\nc shared by n images (%s, %s; joint_principal_distance of the %zu images whose c the vanishing "
+              "points gave; 200 random subsets each):\n\n| n | median error | 90th percentile | median σ |\n|---|---|---|---|\n",
+              r.input.c_str(), r.method.c_str(), r.c_found.size());
+  for (std::size_t n : {std::size_t(1), std::size_t(2), std::size_t(4), std::size_t(8), std::size_t(16),
+                        std::size_t(32), r.c_found.size()}) {
+    if (n > r.c_found.size()) continue;
+    std::vector<double> errors, sigmas;
+    const int subsets = n == r.c_found.size() ? 1 : 200;
+    std::vector<DistancePrior> pool = r.c_found;
+    for (int k = 0; k < subsets; ++k) {
+      std::shuffle(pool.begin(), pool.end(), rng);
+      const JointDistance j = joint_principal_distance(std::vector<DistancePrior>(pool.begin(), pool.begin() + long(n)));
+      errors.push_back(100 * std::abs(j.value / truth - 1));
+      sigmas.push_back(100 * j.sigma / truth);
+    }
+    std::sort(errors.begin(), errors.end());
+    std::sort(sigmas.begin(), sigmas.end());
+    std::printf("| %zu | %.2f %% | %.2f %% | %.2f %% |\n", n, errors[errors.size() / 2], errors[errors.size() * 9 / 10],
+                sigmas[sigmas.size() / 2]);
+  }
+}
+
+/// The horizon AUC of the header comment.
+double horizon_auc(const std::vector<double>& errors) {
+  double area = 0;
+  for (double e : errors) area += std::max(0.0, 0.25 - e) / 0.25;
+  return errors.empty() ? 0 : area / double(errors.size());
+}
 
 void print_row(const Row& r) {
   std::vector<double> e = r.errors;
@@ -179,7 +237,15 @@ void print_row(const Row& r) {
               area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), nees_median,
               r.worst_image.c_str(), r.worst_error, r.ms);
   if (r.no_estimate > 0) std::printf("|   | no estimate on %d images (counted as 90°) |\n", r.no_estimate);
-  if (!r.c_errors.empty() || r.c_not_estimated > 0) {
+  if (r.self_calibrated) {
+    std::vector<double> a;
+    for (double x : r.c_errors) a.push_back(std::abs(x));
+    std::sort(a.begin(), a.end());
+    std::string sources;
+    for (const auto& [name, n] : r.c_sources) sources += (sources.empty() ? "" : ", ") + name + " " + std::to_string(n);
+    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %% (every image); c from: %s; horizon AUC %.3f |\n",
+                a[a.size() / 2], a[a.size() * 9 / 10], sources.c_str(), horizon_auc(r.horizon_errors));
+  } else if (!r.c_errors.empty() || r.c_not_estimated > 0) {
     // an image without an estimate of c counts as an unbounded error
     std::vector<double> a(std::size_t(r.c_not_estimated), std::numeric_limits<double>::infinity());
     for (double x : r.c_errors) a.push_back(std::abs(x));
@@ -198,19 +264,51 @@ struct Settings {
   bool per_image = false;
   std::string only;   // "labelled", "lsd", or both when empty
   double c_ratio = 0; // > 0: self-calibrate from this multiple of the image width
+  bool self_calibrate = false;  // as rotkit-legoland does, without and with EXIF
+  bool centre_principal_point = false;  // self-calibrated: the image centre, not the dataset's principal point
 };
 
 /// The estimate of one image's segments by the row's method, with the
 /// principal distance given or (settings.c_ratio > 0) estimated; the row
 /// counts c's errors.
-ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const InteriorOrientation& io, int image_width,
+ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const InteriorOrientation& io, const Image& im,
                                    const Settings& settings, Row& row) {
   auto run = [&](const std::vector<Segment>& s, const InteriorOrientation& i) {
     return row.method == "grouping" ? estimate_by_grouping(s, i, settings.grouping)
                                     : estimate_by_sphere_clustering(s, i, settings.sphere);
   };
+  if (row.self_calibrated) {
+    CameraPrior prior;
+    if (!settings.centre_principal_point) prior.principal_point = io.principal_point;
+    if (row.exif && im.focal) {
+      prior.distance_prior = DistancePrior{im.focal->principal_distance, exif_camera::kRelativeSigma * im.focal->principal_distance};
+    }
+    const int w = im.image.cols, h = im.image.rows;
+    CameraEstimate c = estimate_camera_with(segments, ImageSize{w, h}, prior, run);
+    row.c_errors.push_back(100 * (c.io.principal_distance / io.principal_distance - 1));
+    ++row.c_sources[to_string(c.principal_distance_source)];
+    if (c.principal_distance_source == DistanceSource::vanishing_points) {
+      row.c_found.push_back({c.io.principal_distance, c.principal_distance_sigma});
+    }
+    const ManhattanEstimate truth_estimate = [&] {
+      ManhattanEstimate t;
+      t.status = Status::ok;
+      t.rotation = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
+      return t;
+    }();
+    const Horizon true_horizon = horizon(truth_estimate, io, w);
+    const Horizon found = horizon(c.estimate, c.io, w);
+    double error = std::numeric_limits<double>::infinity();
+    if (c.estimate.ok()) {
+      error = std::max(std::abs(line_height(found.line, 0) - line_height(true_horizon.line, 0)),
+                       std::abs(line_height(found.line, w - 1) - line_height(true_horizon.line, w - 1))) / h;
+      if (!std::isfinite(error)) error = std::numeric_limits<double>::infinity();
+    }
+    row.horizon_errors.push_back(error);
+    return c.estimate;
+  }
   if (!(settings.c_ratio > 0)) return run(segments, io);
-  InteriorOrientation guess{io.principal_point, settings.c_ratio * image_width};
+  InteriorOrientation guess{io.principal_point, settings.c_ratio * im.image.cols};
   PrincipalDistanceEstimate info;
   ManhattanEstimate e = estimate_with_principal_distance(segments, guess, run, info);
   if (info.estimated) {
@@ -253,12 +351,19 @@ struct LsdTotals {
 };
 
 /// The two methods' rows for one input ("labelled" or "lsd").
-std::array<Row, 2> evaluate(const std::string& input, const std::vector<Image>& images, const InteriorOrientation& io,
-                            const Settings& settings, LsdTotals& lsd) {
-  std::array<Row, 2> rows;
-  rows[0].method = "grouping";
-  rows[1].method = "sphere";
-  for (Row& row : rows) row.input = input;
+std::vector<Row> evaluate(const std::string& input, const std::vector<Image>& images, const InteriorOrientation& io,
+                          const Settings& settings, LsdTotals& lsd) {
+  std::vector<Row> rows;
+  for (const bool exif : settings.self_calibrate ? std::vector<bool>{false, true} : std::vector<bool>{false}) {
+    for (const char* method : {"grouping", "sphere"}) {
+      Row row;
+      row.method = method;
+      row.input = settings.self_calibrate ? input + (exif ? ", EXIF" : ", no EXIF") : input;
+      row.self_calibrated = settings.self_calibrate;
+      row.exif = exif;
+      rows.push_back(row);
+    }
+  }
   for (const Image& im : images) {
     std::vector<Segment> segments = im.labelled;
     if (input == "lsd") {
@@ -269,7 +374,7 @@ std::array<Row, 2> evaluate(const std::string& input, const std::vector<Image>& 
     }
     for (Row& row : rows) {
       const auto t0 = std::chrono::steady_clock::now();
-      const ManhattanEstimate e = estimate_for_row(segments, io, im.image.cols, settings, row);
+      const ManhattanEstimate e = estimate_for_row(segments, io, im, settings, row);
       row.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
                 double(images.size());
       score(row, e, im, segments.size(), settings.per_image);
@@ -298,8 +403,13 @@ int main(int argc, char** argv) {
   app.add_option("--only", settings.only, "labelled or lsd (default both)");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
       ->transform(CLI::CheckedTransformer(rasterizers()));
-  app.add_option("--self-calibrate", settings.c_ratio,
-                 "estimate the principal distance, starting from this multiple of the image width");
+  app.add_option("--self-calibrate-from", settings.c_ratio,
+                 "estimate the principal distance with the principal point known, starting from this multiple of "
+                 "the image width");
+  app.add_flag("--self-calibrate", settings.self_calibrate,
+               "estimate as rotkit-legoland does without --principal-distance, without and with the EXIF prior");
+  app.add_flag("--centre-principal-point", settings.centre_principal_point,
+               "with --self-calibrate: the image centre as the principal point, not the dataset's");
   CLI11_PARSE(app, argc, argv);
 
   settings.sphere.rasterizer = sphere_rasterizer;
@@ -324,6 +434,9 @@ int main(int argc, char** argv) {
   std::printf("| segments | method | within 2° | within 5° | within 10° | median | mean | AA@3° | AA@5° | AA@10° | median NEES | worst | time/image |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) print_row(r);
+  for (const Row& r : rows) {
+    if (r.self_calibrated && !r.exif && r.method == "grouping") print_joint_c(r, io.principal_distance);
+  }
   if (lsd.segments > 0) {
     std::printf("\nLSD (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times above).\n",
                 min_length, lsd.ms / double(images.size()), lsd.segments / double(images.size()));

@@ -47,6 +47,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_accumulator.cpp
     legoland/test_sphere_clustering.cpp
     legoland/test_self_calibration.cpp
+    legoland/test_camera_estimate.cpp
   LIBRARIES rotkit::legoland)
 
 # --- OpenCV: detection and overlays; the command line as users run it -------
@@ -55,8 +56,8 @@ if(ROTKIT_HAVE_OPENCV)
   set(opencv_test_libraries rotkit::opencv)
   if(TARGET rotkit-legoland)
     find_package(nlohmann_json 3 REQUIRED)
-    list(APPEND opencv_test_sources cli/test_segments_file.cpp cli/test_cli.cpp)
-    list(APPEND opencv_test_libraries nlohmann_json::nlohmann_json)
+    list(APPEND opencv_test_sources cli/test_segments_file.cpp cli/test_cli.cpp cli/test_exif_camera.cpp)
+    list(APPEND opencv_test_libraries nlohmann_json::nlohmann_json PkgConfig::LIBEXIF)
   endif()
   rotkit_add_tests(rotkit_opencv_tests SOURCES ${opencv_test_sources} LIBRARIES ${opencv_test_libraries}
     PROPERTIES TIMEOUT 300)

@@ -18,7 +18,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=$(nproc 2>/dev/null || echo 2)
 
 base_packages=(cmake ninja-build g++ libeigen3-dev catch2 libbenchmark-dev
-               libopencv-dev nlohmann-json3-dev libcli11-dev)
+               libopencv-dev nlohmann-json3-dev libcli11-dev libexif-dev pkg-config)
 python_packages=(python3 python3-venv python3-dev)
 fuzz_packages=(clang libclang-rt-14-dev)
 

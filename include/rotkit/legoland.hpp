@@ -11,6 +11,7 @@
 #include "rotkit/legoland/false_alarms.hpp"
 #include "rotkit/legoland/finish.hpp"
 #include "rotkit/legoland/grouping.hpp"
+#include "rotkit/legoland/horizon.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/other_directions.hpp"
 #include "rotkit/legoland/refinement.hpp"

@@ -30,7 +30,10 @@ class Estimate:
     one_direction_only, no_structure; without an estimate ``rotation`` is
     None and the arrays are NaN. ``labels[i]`` is 0 for background and k =
     1..3 for the rotation's column k. ``principal_distance_source`` is
-    given, vanishing_points or assumed. Picklable.
+    given, exif (the prior alone), vanishing_points, exif+vanishing_points
+    or assumed. ``horizon`` is the image line [a, b, c] (a x + b y + c = 0)
+    and ``horizon_sigma`` its 1-sigma height at the left and right image
+    edges (NaN without an estimate or an image size). Picklable.
     """
 
     status: str
@@ -52,6 +55,8 @@ class Estimate:
     principal_distance_source: str
     principal_distance_sigma: float
     principal_distance_note: str
+    horizon: np.ndarray
+    horizon_sigma: np.ndarray
 
     @property
     def ok(self) -> bool:
@@ -86,20 +91,24 @@ def estimate(
     principal_distance: Optional[float] = None,
     principal_point: Optional[Sequence[float]] = None,
     method: str = "grouping",
+    principal_distance_prior: Optional[Sequence[float]] = None,
 ) -> Estimate:
     """The Manhattan estimate of segments (N, 4) of an image of image_size
     (width, height), as ``rotkit-legoland`` computes it.
 
     The principal point defaults to the image centre; without a principal
-    distance it is estimated from the vanishing points (and
-    ``principal_distance_source`` says whether it was). ``method`` is
+    distance it is estimated from the vanishing points, fused with
+    ``principal_distance_prior`` = (c, sigma) in pixels when given (e.g.
+    from the photograph's EXIF focal length); ``principal_distance_source``
+    says where c came from, and the covariance includes its uncertainty. ``method`` is
     "grouping" (paper 4.2) or "sphere" (paper 4.3). Bad input is a
     ValueError; an image that holds no estimate is not an error: see
     ``status``.
     """
     size = None if image_size is None else _pair(image_size, "image_size")
     point = None if principal_point is None else _pair(principal_point, "principal_point")
-    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, method))
+    prior = None if principal_distance_prior is None else _pair(principal_distance_prior, "principal_distance_prior")
+    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, prior, method))
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:

@@ -8,6 +8,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <rotkit/legoland/camera_estimate.hpp>
+#include <rotkit/legoland/horizon.hpp>
 #include <rotkit/legoland/opencv.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -15,6 +16,7 @@
 
 #include <Python.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -156,7 +158,7 @@ NumpyArray matrix_array(const Eigen::Matrix<double, R, C>& m) {
 
 nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
                   std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
-                  const std::string& method) {
+                  std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method) {
   const std::vector<ll::Segment> s = segments_of(segments);
   std::optional<ll::ImageSize> size;
   if (image_size) {
@@ -169,6 +171,9 @@ nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> 
   ll::CameraPrior prior;
   prior.principal_distance = principal_distance;
   if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  if (principal_distance_prior) {
+    prior.distance_prior = ll::DistancePrior{principal_distance_prior->first, principal_distance_prior->second};
+  }
   const ll::Method m = ll::method_from_string(method);
   ll::CameraEstimate r;
   {
@@ -223,6 +228,15 @@ nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> 
   out["principal_distance_source"] = ll::to_string(r.principal_distance_source);
   out["principal_distance_sigma"] = r.principal_distance_sigma;
   out["principal_distance_note"] = r.principal_distance_note;
+  Eigen::Vector3d line = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::array<double, 2> band{{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()}};
+  if (e.ok() && size) {
+    const ll::Horizon h = ll::horizon(e, r.io, size->width, r.principal_distance_sigma);
+    line = h.line;
+    band = h.sigma;
+  }
+  out["horizon"] = vector_array(line.data(), 3);
+  out["horizon_sigma"] = vector_array(band.data(), 2);
   return out;
 }
 
@@ -260,7 +274,7 @@ void bind_legoland(nb::module_& m) {
                 "The image at path as an RGB (H, W, 3) uint8 array (OpenCV decodes it and applies\n"
                 "its EXIF orientation).");
   ll_module.def("_legoland_estimate", &estimate, arg("segments"), arg("image_size").none(), arg("principal_distance").none(),
-                arg("principal_point").none(), arg("method"));
+                arg("principal_point").none(), arg("principal_distance_prior").none(), arg("method"));
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -28,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/exif_writer.hpp"
 #include "demo_scene.hpp"
 #include "support/sanitizers.hpp"
 #include "support/scene.hpp"
@@ -330,6 +332,76 @@ TEST_CASE("on an image: the summary, the overlay of the image's size, and JSON L
   CHECK(json::parse(mixed_lines[0]).at("status") == "ok");
   CHECK(json::parse(mixed_lines[1]).at("status") == "unreadable");
   CHECK(mixed.err.find("does not exist") != std::string::npos);
+}
+
+TEST_CASE("a photograph's EXIF focal length is a prior of c; --no-exif ignores it; absurd ones are noted",
+          "[cli][image][exif]") {
+  // The demo camera: c = 608 px on 640 × 480, a 32.9 mm equivalent; EXIF says 33.
+  const cv::Mat image = demo::render_demo_scene().image;
+  exif_writer::Tags tags;
+  tags.focal_35mm = 33;
+  tags.make = "rotkit";
+  tags.model = "demo";
+  const std::string with_exif = scratch("demo-exif.jpg");
+  exif_writer::write_jpeg(with_exif, image, exif_writer::block(tags));
+  const Outcome o = run_cli(quoted(with_exif) + " --json");
+  INFO(o.err);
+  REQUIRE(o.code == 0);
+  const json j = json::parse(o.out);
+  CHECK(j.at("principal_distance_source") == "exif+vanishing_points");
+  CHECK(j.at("exif").at("focal_length_35mm") == 33.0);
+  CHECK(j.at("exif").at("make") == "rotkit");
+  CHECK(std::abs(j.at("exif").at("principal_distance").get<double>() - 33 / 43.266615305567875 * 800) < 1e-6);
+  const double c = j.at("principal_distance").get<double>();
+  CHECK(std::abs(c / 608 - 1) < 0.02);
+  CHECK(j.at("principal_distance_sigma").get<double>() > 0);
+  CHECK(j.at("principal_distance_sigma").get<double>() < 0.05 * c);
+  REQUIRE(j.at("horizon").size() == 3);
+  CHECK(j.at("horizon_sigma").size() == 2);
+
+  const json ignored = json::parse(run_cli(quoted(with_exif) + " --json --no-exif").out);
+  CHECK(ignored.at("principal_distance_source") == "vanishing_points");
+  CHECK(ignored.at("exif").is_null());
+
+  tags.focal_35mm = 10000;
+  const std::string absurd = scratch("demo-absurd.jpg");
+  exif_writer::write_jpeg(absurd, image, exif_writer::block(tags));
+  const json noted = json::parse(run_cli(quoted(absurd) + " --json").out);
+  CHECK(noted.at("principal_distance_source") == "vanishing_points");
+  CHECK(noted.at("exif").at("focal_length_35mm").is_null());
+  bool has_note = false;
+  for (const auto& note : noted.at("notes")) has_note = has_note || note.get<std::string>().find("absurd") != std::string::npos;
+  CHECK(has_note);
+  const Outcome summary = run_cli(quoted(with_exif));
+  CHECK(summary.out.find("EXIF prior") != std::string::npos);
+  CHECK(summary.out.find("horizon") != std::string::npos);
+}
+
+TEST_CASE("images of one camera (--same-camera): one principal distance from all, with its uncertainty", "[cli][image][exif]") {
+  std::string images;
+  for (std::uint64_t seed : {7, 11, 19, 23}) {
+    const std::string path = scratch("camera-" + std::to_string(seed) + ".png");
+    REQUIRE(cv::imwrite(path, demo::render_demo_scene(640, 480, seed).image));
+    images += quoted(path) + " ";
+  }
+  const Outcome each = run_cli(images + "--json");
+  const Outcome shared = run_cli(images + "--json --same-camera");
+  INFO(shared.err);
+  REQUIRE(shared.code == 0);
+  const std::vector<std::string> alone = lines_of(each.out), together = lines_of(shared.out);
+  REQUIRE(together.size() == 4);
+  double c = 0, sigma_alone = 0;
+  for (std::size_t i = 0; i < together.size(); ++i) {
+    const json j = json::parse(together[i]);
+    CHECK(j.at("status") == "ok");
+    CHECK(j.at("principal_distance_note").get<std::string>().find("shared by the") != std::string::npos);
+    if (i == 0) c = j.at("principal_distance").get<double>();
+    CHECK(j.at("principal_distance").get<double>() == c);
+    sigma_alone += json::parse(alone[i]).at("principal_distance_sigma").get<double>() / 4;
+  }
+  CHECK(std::abs(c / 608 - 1) < 0.02);  // the demo camera's c is 0.95 × 640
+  const double sigma_shared = json::parse(together[0]).at("principal_distance_sigma").get<double>();
+  CHECK(sigma_shared < sigma_alone);
 }
 
 TEST_CASE("unreadable images: exit 2 with a one-line reason", "[cli][hostile]") {

@@ -104,3 +104,15 @@ def write_ppm(path, rgb):
 def test_legoland_errors(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_a_prior_of_c_is_fused_and_the_horizon_is_reported(scene):
+    segments = legoland.detect_segments(scene["image"])
+    e = legoland.estimate(segments, (640, 480), principal_distance_prior=(610.0, 30.0))
+    assert e.ok and e.principal_distance_source == "exif+vanishing_points"
+    alone = legoland.estimate(segments, (640, 480))
+    assert e.principal_distance_sigma < min(alone.principal_distance_sigma, 30.0)
+    assert e.horizon.shape == (3,) and abs(np.hypot(*e.horizon[:2]) - 1) < 1e-12
+    assert (e.horizon_sigma > 0).all()
+    with pytest.raises(ValueError, match="prior"):
+        legoland.estimate(segments, (640, 480), principal_distance_prior=(610.0, 0.0))

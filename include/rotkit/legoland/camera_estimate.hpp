@@ -19,7 +19,10 @@
 #include "rotkit/errors.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/finish.hpp"
 #include "rotkit/legoland/grouping.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/refinement.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
 
@@ -46,16 +49,21 @@ inline ManhattanEstimate estimate_by(Method method, const std::vector<Segment>& 
 }
 
 /// Where the principal distance of a CameraEstimate came from (DESIGN.md
-/// names): given by the caller, estimated from the vanishing points, or the
-/// first guess kept because the vanishing points could not tell it.
-enum class DistanceSource { given, vanishing_points, assumed };
+/// names): given by the caller; the prior alone (the EXIF focal length, when
+/// the vanishing points cannot tell c); the vanishing points alone; both,
+/// fused; or the first guess kept, with a wide σ, when neither is there.
+enum class DistanceSource { given, exif, vanishing_points, exif_and_vanishing_points, assumed };
 
 inline const char* to_string(DistanceSource s) {
   switch (s) {
     case DistanceSource::given:
       return "given";
+    case DistanceSource::exif:
+      return "exif";
     case DistanceSource::vanishing_points:
       return "vanishing_points";
+    case DistanceSource::exif_and_vanishing_points:
+      return "exif+vanishing_points";
     case DistanceSource::assumed:
       return "assumed";
   }
@@ -67,11 +75,20 @@ struct ImageSize {
   int width = 0, height = 0;
 };
 
+/// A prior of the principal distance with its standard deviation (pixels),
+/// e.g. from the EXIF focal length.
+struct DistancePrior {
+  double value = 0;
+  double sigma = 0;
+};
+
 /// What the caller knows of the camera; what is missing is defaulted or
-/// estimated by estimate_camera.
+/// estimated by estimate_camera. A principal_distance is taken as exact; a
+/// distance_prior is fused with the vanishing points.
 struct CameraPrior {
   std::optional<Eigen::Vector2d> principal_point;
   std::optional<double> principal_distance;
+  std::optional<DistancePrior> distance_prior;
 };
 
 /// The first guess of c, as a multiple of the larger image side (a normal
@@ -79,14 +96,25 @@ struct CameraPrior {
 /// estimate_with_principal_distance also starts from 0.7 and 1.4 times it.
 constexpr double kInitialDistanceRatio = 1.0;
 
+/// The relative standard deviation of an assumed c (no prior, and the
+/// vanishing points cannot tell it): a "normal" lens, c = the larger side,
+/// stands for fields of view from about 40° to 75° across that side.
+constexpr double kAssumedDistanceRelativeSigma = 0.3;
+
+/// A prior and the vanishing points' c whose difference exceeds this many
+/// standard deviations of the difference disagree: then the one whose
+/// estimate explains more segments wins (a wrong c cannot fit as many lines
+/// to one frame), instead of a fused value that neither supports.
+constexpr double kDistanceConsistencySigmas = 3.0;
 /// The estimate and the interior orientation it was computed with.
 struct CameraEstimate {
   ManhattanEstimate estimate;
   InteriorOrientation io;
   bool principal_point_given = false;  ///< false: the image centre
   DistanceSource principal_distance_source = DistanceSource::given;
-  /// Standard deviation of c (pixels); NaN unless estimated.
-  double principal_distance_sigma = std::numeric_limits<double>::quiet_NaN();
+  /// Standard deviation of c (pixels): 0 when given, else that of its
+  /// source. estimate.covariance includes its effect on the rotation.
+  double principal_distance_sigma = 0;
   std::string principal_distance_note;  ///< how c was found, or why it was not
 };
 
@@ -104,17 +132,45 @@ inline double image_scale(const std::optional<ImageSize>& size, const std::vecto
   return box.isEmpty() ? 1.0 : std::max(1.0, box.sizes().maxCoeff());
 }
 
+/// Adds c's uncertainty to the rotation's covariance: Σ += σc² J Jᵀ with
+/// J = ∂δ/∂c, the left rotation error per pixel of c, by central differences
+/// of the refinement from the estimate's rotation with c ± σc. (A first
+/// order propagation that treats c as known to σc, independent of the
+/// rotation's own errors.)
+inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::vector<Segment>& segments,
+                                               const InteriorOrientation& io, double sigma) {
+  if (!e.ok() || !(sigma > 0)) return;
+  const RefinementOptions options;
+  const NoiseModel model(options);
+  const double h = std::min(sigma, 0.5 * io.principal_distance);
+  auto refined_at = [&](double c) {
+    const InteriorOrientation shifted{io.principal_point, c};
+    const std::vector<Observation> obs =
+        prepare(segments, shifted, GroupingOptions().min_length, "legoland::estimate_camera");
+    return Rotationd::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
+  };
+  const Rotationd plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
+  const Eigen::Vector3d j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
+  e.covariance += sigma * sigma * j * j.transpose();
+}
+
 }  // namespace detail
 
-/// The Manhattan estimate of one image's segments by `method`. The principal
+/// The Manhattan estimate of one image's segments by `estimator(segments,
+/// io)` (a ManhattanEstimate). The principal
 /// point is prior.principal_point, else the centre ((w − 1)/2, (h − 1)/2) of
 /// an image of `size` (pixel centres from 0). The principal distance is
-/// prior.principal_distance, else estimated from the vanishing points from
-/// kInitialDistanceRatio × the larger image side. Throws invalid_input when
+/// prior.principal_distance (exact), else estimated from the vanishing points
+/// (from kInitialDistanceRatio × the larger image side; an estimate whose σ
+/// exceeds kAssumedDistanceRelativeSigma × c does not count) and fused with
+/// prior.distance_prior when there is one (see DistanceSource and
+/// kDistanceConsistencySigmas). Unless c was given, the
+/// rotation's covariance includes c's uncertainty. Throws invalid_input when
 /// neither a principal point nor a size is given, for a size that is not
 /// positive, and for a bad principal point or distance.
-inline CameraEstimate estimate_camera(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
-                                      const CameraPrior& prior = CameraPrior(), Method method = Method::grouping) {
+template <class Estimator>
+CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
+                                    const CameraPrior& prior, Estimator&& estimator) {
   const char* where = "legoland::estimate_camera";
   if (size && (size->width < 1 || size->height < 1)) {
     throw invalid_input(std::string(where) + ": the image size " + std::to_string(size->width) + "×" +
@@ -129,22 +185,130 @@ inline CameraEstimate estimate_camera(const std::vector<Segment>& segments, cons
   } else {
     throw invalid_input(std::string(where) + ": without the image size the principal point must be given");
   }
-  auto estimator = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
-    return estimate_by(method, s, io);
-  };
   if (prior.principal_distance) {
     result.io.principal_distance = *prior.principal_distance;
     detail::check_interior_orientation(result.io, where);
     result.estimate = estimator(segments, result.io);
     return result;
   }
+  const std::optional<DistancePrior>& p = prior.distance_prior;
+  if (p && (!(p->value > 0) || !std::isfinite(p->value) || !(p->sigma > 0) || !std::isfinite(p->sigma))) {
+    throw invalid_input(std::string(where) + ": a principal-distance prior needs a positive value and σ");
+  }
+  // c from the vanishing points alone, from the same start with a prior or
+  // without (so that a wrong prior cannot lead the iteration astray, and
+  // the two are independent when fused).
   result.io.principal_distance = kInitialDistanceRatio * detail::image_scale(size, segments);
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info);
-  result.principal_distance_source = info.estimated ? DistanceSource::vanishing_points : DistanceSource::assumed;
-  if (info.estimated) result.principal_distance_sigma = info.sigma;
   result.principal_distance_note = info.message;
+  if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
+                          info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
+    // The vanishing points tell c no better than the assumption would (e.g.
+    // one finite point and two nearly at infinity): they do not tell it.
+    info.estimated = false;
+    result.principal_distance_note = "the vanishing points give c " + detail::number_text(info.value) + " ± " +
+                                     detail::number_text(info.sigma) + " px, no better than an assumed c";
+    result.io.principal_distance = kInitialDistanceRatio * detail::image_scale(size, segments);
+  }
+  if (!info.estimated && p) {
+    result.io.principal_distance = p->value;
+    result.estimate = estimator(segments, result.io);
+  }
+  if (!info.estimated) {
+    // The vanishing points cannot tell c: the prior, or the first guess.
+    result.principal_distance_source = p ? DistanceSource::exif : DistanceSource::assumed;
+    result.principal_distance_sigma = p ? p->sigma : kAssumedDistanceRelativeSigma * result.io.principal_distance;
+  } else if (!p) {
+    result.principal_distance_source = DistanceSource::vanishing_points;
+    result.principal_distance_sigma = info.sigma;
+  } else {
+    const double difference = info.value - p->value;
+    const double spread = std::hypot(info.sigma, p->sigma);
+    if (std::abs(difference) <= kDistanceConsistencySigmas * spread) {
+      // Consistent: the inverse-variance weighted mean.
+      const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (p->sigma * p->sigma);
+      result.io.principal_distance = (wv * info.value + wp * p->value) / (wv + wp);
+      result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
+      result.principal_distance_source = DistanceSource::exif_and_vanishing_points;
+      result.estimate = estimator(segments, result.io);
+    } else {
+      const InteriorOrientation at_prior{result.io.principal_point, p->value};
+      ManhattanEstimate e = estimator(segments, at_prior);
+      if (detail::total_support(e) > detail::total_support(result.estimate)) {
+        result.estimate = std::move(e);
+        result.io = at_prior;
+        result.principal_distance_source = DistanceSource::exif;
+        result.principal_distance_sigma = p->sigma;
+        result.principal_distance_note = "the vanishing points' c " + detail::number_text(info.value) +
+                                         " px disagrees with the prior and explains fewer segments";
+      } else {
+        result.principal_distance_source = DistanceSource::vanishing_points;
+        result.principal_distance_sigma = info.sigma;
+        result.principal_distance_note += "; the prior " + detail::number_text(p->value) + " px disagrees";
+      }
+    }
+  }
+  detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma);
   return result;
+}
+
+/// One principal distance for several images of one camera: the weighted
+/// mean of their estimates (value, σ), robust to the few that are wrong.
+/// Estimates more than kDistanceConsistencySigmas σ from the current mean
+/// (starting from the median) are left out, and the mean's σ is scaled by
+/// the variance factor √(χ²/(n − 1)) when the estimates scatter more than
+/// their σ say (it never shrinks below 1/√Σw). Throws invalid_input for no
+/// estimate or a non-positive σ.
+struct JointDistance {
+  double value = 0, sigma = 0;
+  int used = 0;  ///< estimates kept
+};
+
+inline JointDistance joint_principal_distance(const std::vector<DistancePrior>& estimates) {
+  const char* where = "legoland::joint_principal_distance";
+  if (estimates.empty()) throw invalid_input(std::string(where) + ": no estimates");
+  std::vector<double> values;
+  for (const DistancePrior& e : estimates) {
+    if (!(e.value > 0) || !(e.sigma > 0) || !std::isfinite(e.value) || !std::isfinite(e.sigma)) {
+      throw invalid_input(std::string(where) + ": each estimate needs a positive value and σ");
+    }
+    values.push_back(e.value);
+  }
+  std::nth_element(values.begin(), values.begin() + long(values.size() / 2), values.end());
+  JointDistance joint;
+  joint.value = values[values.size() / 2];
+  for (int iteration = 0; iteration < 5; ++iteration) {
+    double sw = 0, swc = 0, chi2 = 0;
+    int used = 0;
+    for (const DistancePrior& e : estimates) {
+      if (std::abs(e.value - joint.value) > kDistanceConsistencySigmas * e.sigma) continue;
+      const double w = 1 / (e.sigma * e.sigma);
+      sw += w;
+      swc += w * e.value;
+      ++used;
+    }
+    if (used == 0) break;  // none within: keep the median
+    const double mean = swc / sw;
+    for (const DistancePrior& e : estimates) {
+      if (std::abs(e.value - joint.value) > kDistanceConsistencySigmas * e.sigma) continue;
+      chi2 += (e.value - mean) * (e.value - mean) / (e.sigma * e.sigma);
+    }
+    const double variance_factor = used > 1 ? std::max(1.0, chi2 / (used - 1)) : 1.0;
+    joint = {mean, std::sqrt(variance_factor / sw), used};
+  }
+  if (joint.used == 0) {
+    joint.sigma = kAssumedDistanceRelativeSigma * joint.value;
+  }
+  return joint;
+}
+
+/// estimate_camera_with the estimator `method` with its default options.
+inline CameraEstimate estimate_camera(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
+                                      const CameraPrior& prior = CameraPrior(), Method method = Method::grouping) {
+  return estimate_camera_with(segments, size, prior, [method](const std::vector<Segment>& s, const InteriorOrientation& io) {
+    return estimate_by(method, s, io);
+  });
 }
 
 }  // namespace legoland

@@ -14,6 +14,8 @@
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/horizon.hpp"
 #include "rotkit/legoland/refinement.hpp"
 
 namespace rotkit {
@@ -114,6 +116,8 @@ struct OverlayOptions {
   bool legend = true;
   bool horizon = true;
   bool vanishing_points = true;
+  /// σ of the principal distance (pixels) for the horizon's 1σ band; 0: c known.
+  double principal_distance_sigma = 0;
 };
 
 /// Draws an estimate over `image` (converted to 3-channel BGR if needed):
@@ -157,17 +161,23 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
              is_other ? other_colour : colours[label], label == 0 && !is_other ? 1 : options.thickness, cv::LINE_AA);
   }
   if (estimate.ok()) {
-    const Eigen::Matrix3d r = estimate.rotation.as_matrix();
     if (options.horizon) {
-      // the direction most like the image's vertical (camera y)
-      Eigen::Index up;
-      r.row(1).cwiseAbs().maxCoeff(&up);
-      // vanishing line of the plane ⊥ d: l = K^(−T) d
-      const Eigen::Vector3d d = r.col(up);
-      const double c = io.principal_distance, x0 = io.principal_point.x(), y0 = io.principal_point.y();
-      const Eigen::Vector3d l(d.x() / c, d.y() / c, d.z() - (d.x() * x0 + d.y() * y0) / c);
+      // The horizon (horizon.hpp) and its 1σ band: dashed lines σ above and
+      // below it at the left and right edges.
+      const Horizon h = horizon(estimate, io, width, options.principal_distance_sigma);
+      const cv::Scalar colour(0, 220, 255);
       cv::Point2d a, b;
-      if (detail::clip_line(l, width - 1, height - 1, a, b)) cv::line(image, a, b, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+      if (detail::clip_line(h.line, width - 1, height - 1, a, b)) cv::line(image, a, b, colour, 1, cv::LINE_AA);
+      if (std::isfinite(h.sigma[0]) && std::isfinite(h.sigma[1])) {
+        for (const double side : {-1.0, 1.0}) {
+          const cv::Point2d left(0, line_height(h.line, 0) + side * h.sigma[0]);
+          const cv::Point2d right(width - 1, line_height(h.line, width - 1) + side * h.sigma[1]);
+          for (int k = 0; k < 40; k += 2) {  // dashed
+            cv::line(image, left + (right - left) * (k / 40.0), left + (right - left) * ((k + 1) / 40.0), colour, 1,
+                     cv::LINE_AA);
+          }
+        }
+      }
     }
     if (options.vanishing_points) {
       for (int k = 0; k < 3; ++k) {
