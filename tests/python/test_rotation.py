@@ -243,3 +243,14 @@ def test_the_package_ships_type_stubs_and_docstrings():
                  "def detect_segments", "class FiniteGroup"):
         assert name in text, name
     assert "w >= 0" in rotkit.Rotation.as_quat.__doc__
+
+
+def test_the_readme_example_runs_as_written():
+    import pathlib
+    import re
+    readme = (pathlib.Path(__file__).parents[2] / "README.md").read_text()
+    example = re.search(r"```python\n(.*?)```", readme, re.S).group(1)
+    scope = {}
+    exec(compile(example, "README.md", "exec"), scope)
+    assert scope["q"].shape == (100000, 4) and scope["R"].approx_equal(scope["r"][0])
+    assert 0.1 < scope["dispersion"] < 0.3
