@@ -34,7 +34,10 @@ rotkit_add_tests(rotkit_core_tests
     test_rotation.cpp
     test_compose.cpp
     test_groups.cpp
-    test_estimators.cpp
+    test_orthonormalize.cpp
+    test_means.cpp
+    test_alignment.cpp
+    test_absolute_orientation.cpp
   LIBRARIES rotkit::rotkit)
 
 rotkit_add_tests(rotkit_legoland_tests

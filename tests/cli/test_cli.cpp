@@ -379,9 +379,9 @@ TEST_CASE("a photograph's EXIF focal length is a prior of c; --no-exif ignores i
 
 TEST_CASE("images of one camera (--same-camera): one principal distance from all, with its uncertainty", "[cli][image][exif]") {
   std::string images;
-  for (std::uint64_t seed : {7, 11, 19, 23}) {
+  for (const int seed : {7, 11, 19, 23}) {
     const std::string path = scratch("camera-" + std::to_string(seed) + ".png");
-    REQUIRE(cv::imwrite(path, demo::render_demo_scene(640, 480, seed).image));
+    REQUIRE(cv::imwrite(path, demo::render_demo_scene(640, 480, std::uint64_t(seed)).image));
     images += quoted(path) + " ";
   }
   const Outcome each = run_cli(images + "--json");
