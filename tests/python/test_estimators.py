@@ -36,11 +36,12 @@ def test_geodesic_mean_zeroes_the_mean_log_and_l1_resists_outliers():
     assert np.abs(residual.mean(axis=0)).max() <= 1e-9
     assert abs(sigma - np.sqrt((residual ** 2).sum(axis=1).sum() / 299)) <= 1e-9
     q, _ = rotkit.mean(r, kind="quaternion")
-    assert q.inv().apply([1, 0, 0]) is not None and (q.inv() * g).magnitude() < 0.01
+    assert (q.inv() * g).magnitude() < 0.01  # the quaternion mean (3.2.2) is close to the geodesic one
     outliers = rotkit.Rotation.concatenate([r, rotkit.Rotation.random(200, seed=5)])
     robust, _ = rotkit.mean(outliers, kind="l1")
     chordal, _ = rotkit.mean(outliers, kind="chordal")
-    assert (robust.inv() * center).magnitude() < 0.03 < (chordal.inv() * center).magnitude() * 10
+    robust_error, chordal_error = (robust.inv() * center).magnitude(), (chordal.inv() * center).magnitude()
+    assert robust_error < 0.02 and robust_error < 0.6 * chordal_error  # 40 % uniform outliers
 
 
 def test_align_vectors_is_scipys_and_its_covariance_is_true():
