@@ -85,6 +85,11 @@ struct OptionText {
   unsigned jobs = 0;  // 0: every core
 };
 
+struct Result {
+  CameraEstimate camera;
+  double estimation_ms = 0;
+};
+
 /// One input: an image and/or segments, and what the run found.
 struct Job {
   std::string name;  // the image path, the segments path, or "demo"
@@ -99,11 +104,7 @@ struct Job {
   std::optional<exif_camera::FocalPrior> focal;   // c from the EXIF, for the image as read
   std::optional<JointDistance> shared;            // the c its camera's images share
   std::string camera;                             // the camera it shares c with ("" none)
-};
-
-struct Result {
-  CameraEstimate camera;
-  double estimation_ms = 0;
+  std::optional<Result> alone;                    // its estimate with its own c (first pass)
 };
 
 double milliseconds_since(std::chrono::steady_clock::time_point t0) {
@@ -269,10 +270,9 @@ Result estimate(const Job& job, const Settings& settings) {
   if (job.shared && !settings.principal_distance) {
     // the c of its camera, from all its images, with that c's uncertainty
     prior.principal_distance = job.shared->value;
+    prior.principal_distance_sigma = job.shared->sigma;
     result.camera = estimate_camera(job.segments, size, prior, settings.method);
-    detail::add_principal_distance_uncertainty(result.camera.estimate, job.segments, result.camera.io, job.shared->sigma);
     result.camera.principal_distance_source = DistanceSource::vanishing_points;
-    result.camera.principal_distance_sigma = job.shared->sigma;
     result.camera.principal_distance_note = "shared by the " + std::to_string(job.shared->used) +
                                             " images of " + (job.camera.empty() ? "one camera" : job.camera) +
                                             " whose vanishing points gave c";
@@ -586,7 +586,8 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
       o.code = 2;
       return o;
     }
-    const Result r = estimate(job, settings);
+    // the first pass's estimate serves unless the image takes its camera's shared c
+    const Result r = job.alone && !job.shared ? *job.alone : estimate(job, settings);
     if (several) {
       Text line;
       line.printf("%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms", kProgram, n + 1, count, job.name.c_str(),
@@ -604,6 +605,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
   }
   job.image.release();
   job.segments = {};
+  job.alone.reset();
   return o;
 }
 
@@ -637,7 +639,8 @@ void share_principal_distances(std::vector<Job>& jobs, const Settings& settings)
     job.camera = settings.same_camera ? "the run" : (job.exif ? job.exif->key() : "");
     if (settings.overlay.empty()) job.image.release();  // the second pass needs only the segments
     if (job.camera.empty()) return;
-    const Result r = estimate(job, settings);
+    job.alone = estimate(job, settings);
+    const Result& r = *job.alone;
     if (r.camera.principal_distance_source == DistanceSource::vanishing_points ||
         r.camera.principal_distance_source == DistanceSource::exif_and_vanishing_points) {
       found[n] = DistancePrior{r.camera.io.principal_distance, r.camera.principal_distance_sigma};

@@ -246,3 +246,24 @@ TEST_CASE("one camera, many images: the joint c is the robust weighted mean, its
   CHECK_THROWS_AS(joint_principal_distance({}), rotkit::invalid_input);
   CHECK_THROWS_AS(joint_principal_distance({{600, 0}}), rotkit::invalid_input);
 }
+
+TEST_CASE("a given principal distance known to a sigma: its uncertainty enters the covariance",
+          "[legoland][camera_estimate]") {
+  std::mt19937_64 rng(8);
+  const InteriorOrientation io{kCentre, 650};
+  const std::vector<Segment> s = segments_of(rotkit_test::random_rotation(rng).as_matrix(), io, rng, 12, 0.5);
+  CameraPrior exact;
+  exact.principal_distance = 650;
+  CameraPrior known = exact;
+  known.principal_distance_sigma = 20;
+  const CameraEstimate a = estimate_camera(s, ImageSize{kWidth, kHeight}, exact);
+  const CameraEstimate b = estimate_camera(s, ImageSize{kWidth, kHeight}, known);
+  REQUIRE(a.estimate.ok());
+  REQUIRE(b.estimate.ok());
+  CHECK(b.principal_distance_source == DistanceSource::given);
+  CHECK(b.principal_distance_sigma == 20);
+  CHECK(b.estimate.rotation.angle_to(a.estimate.rotation) == 0);
+  CHECK(b.estimate.covariance.trace() > a.estimate.covariance.trace());
+  known.principal_distance_sigma = -1;
+  CHECK_THROWS_AS(estimate_camera(s, ImageSize{kWidth, kHeight}, known), rotkit::invalid_input);
+}

@@ -83,12 +83,15 @@ struct DistancePrior {
 };
 
 /// What the caller knows of the camera; what is missing is defaulted or
-/// estimated by estimate_camera. A principal_distance is taken as exact; a
-/// distance_prior is fused with the vanishing points.
+/// estimated by estimate_camera. A principal_distance is used as is, known
+/// to principal_distance_sigma (0: exact; e.g. the σ of a c shared by the
+/// images of one camera, joint_principal_distance); a distance_prior is
+/// fused with the vanishing points.
 struct CameraPrior {
   std::optional<Eigen::Vector2d> principal_point;
   std::optional<double> principal_distance;
   std::optional<DistancePrior> distance_prior;
+  double principal_distance_sigma = 0;
 };
 
 /// The first guess of c, as a multiple of the larger image side (a normal
@@ -164,8 +167,8 @@ inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::
 /// (from kInitialDistanceRatio × the larger image side; an estimate whose σ
 /// exceeds kAssumedDistanceRelativeSigma × c does not count) and fused with
 /// prior.distance_prior when there is one (see DistanceSource and
-/// kDistanceConsistencySigmas). Unless c was given, the
-/// rotation's covariance includes c's uncertainty. Throws invalid_input when
+/// kDistanceConsistencySigmas). The rotation's covariance includes c's
+/// uncertainty (none for a c given as exact). Throws invalid_input when
 /// neither a principal point nor a size is given, for a size that is not
 /// positive, and for a bad principal point or distance.
 template <class Estimator>
@@ -188,7 +191,12 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   if (prior.principal_distance) {
     result.io.principal_distance = *prior.principal_distance;
     detail::check_interior_orientation(result.io, where);
+    if (!(prior.principal_distance_sigma >= 0) || !std::isfinite(prior.principal_distance_sigma)) {
+      throw invalid_input(std::string(where) + ": the σ of a given principal distance must be finite and ≥ 0");
+    }
     result.estimate = estimator(segments, result.io);
+    result.principal_distance_sigma = prior.principal_distance_sigma;
+    detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma);
     return result;
   }
   const std::optional<DistancePrior>& p = prior.distance_prior;
