@@ -7,18 +7,18 @@
 // Metrics: rotation error modulo the octahedral group; success within 2°, 5°
 // and 10°; AA@τ, the area under the recall curve of the per-axis
 // vanishing-direction errors up to τ, divided by τ (a failed image counts
-// 90° on every axis); mean estimation time per image after LSD.
+// 90° on every axis); mean estimation time per image after LSD; the horizon
+// AUC: per image the largest vertical distance between the estimated and
+// the true horizon at the image's left and right edges over the image
+// height, and the area under its cumulative curve up to 0.25, over 0.25 (no
+// estimate: an unbounded error).
 //
 // --self-calibrate estimates as rotkit-legoland does without
 // --principal-distance (legoland::estimate_camera, with the dataset's
 // principal point, or with --centre-principal-point the image centre, as
 // the command line assumes without --principal-point), once without and once with
 // the images' EXIF focal length as a prior, and adds c's error (every image,
-// whatever the source of its c), the sources, and the horizon AUC: per
-// image the largest vertical distance between the estimated and the true
-// horizon at the image's left and right edges over the image height, and
-// the area under its cumulative curve up to 0.25, over 0.25 (no estimate:
-// an unbounded error).
+// whatever the source of its c) and the sources.
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -181,8 +181,9 @@ struct Row {
   int c_not_estimated = 0, c_iterations = 0;
   bool self_calibrated = false, exif = false;
   std::map<std::string, int> c_sources;  // self-calibrated: how often each source of c
-  std::vector<double> horizon_errors;    // self-calibrated: per image, over the image height
+  std::vector<double> horizon_errors;    // per image, over the image height (not with --self-calibrate-from)
   std::vector<DistancePrior> c_found;    // self-calibrated: c and σ of the images whose c the VPs gave
+  std::vector<double> c_z;               // self-calibrated: |c error| / σ_c where c was not assumed
 };
 
 /// How a camera's c shared by n of its images (joint_principal_distance of
@@ -237,14 +238,19 @@ void print_row(const Row& r) {
               area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), nees_median,
               r.worst_image.c_str(), r.worst_error, r.ms);
   if (r.no_estimate > 0) std::printf("|   | no estimate on %d images (counted as 90°) |\n", r.no_estimate);
+  if (!r.self_calibrated && !r.horizon_errors.empty()) std::printf("|   | horizon AUC %.3f |\n", horizon_auc(r.horizon_errors));
   if (r.self_calibrated) {
     std::vector<double> a;
     for (double x : r.c_errors) a.push_back(std::abs(x));
     std::sort(a.begin(), a.end());
     std::string sources;
     for (const auto& [name, n] : r.c_sources) sources += (sources.empty() ? "" : ", ") + name + " " + std::to_string(n);
-    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %% (every image); c from: %s; horizon AUC %.3f |\n",
-                a[a.size() / 2], a[a.size() * 9 / 10], sources.c_str(), horizon_auc(r.horizon_errors));
+    std::vector<double> z = r.c_z;
+    std::sort(z.begin(), z.end());
+    std::printf("|   | c error: median %.1f %%, 90th percentile %.1f %% (every image), median |error|/σ %.2f (not "
+                "assumed; 0.67 if honest); c from: %s; horizon AUC %.3f |\n",
+                a[a.size() / 2], a[a.size() * 9 / 10], z.empty() ? std::numeric_limits<double>::quiet_NaN() : z[z.size() / 2],
+                sources.c_str(), horizon_auc(r.horizon_errors));
   } else if (!r.c_errors.empty() || r.c_not_estimated > 0) {
     // an image without an estimate of c counts as an unbounded error
     std::vector<double> a(std::size_t(r.c_not_estimated), std::numeric_limits<double>::infinity());
@@ -268,6 +274,23 @@ struct Settings {
   bool centre_principal_point = false;  // self-calibrated: the image centre, not the dataset's principal point
 };
 
+/// The horizon error of the header comment: the largest vertical distance
+/// between the estimated horizon (with the interior orientation `used`) and
+/// the true one (with the dataset's `truth_io`) at the image's left and right
+/// edges, over the image height; +∞ without an estimate.
+double horizon_error(const ManhattanEstimate& e, const InteriorOrientation& used, const Image& im,
+                     const InteriorOrientation& truth_io) {
+  if (!e.ok()) return std::numeric_limits<double>::infinity();
+  ManhattanEstimate truth;
+  truth.status = Status::ok;
+  truth.rotation = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
+  const int w = im.image.cols, h = im.image.rows;
+  const Horizon true_horizon = horizon(truth, truth_io, w), found = horizon(e, used, w);
+  const double error = std::max(std::abs(line_height(found.line, 0) - line_height(true_horizon.line, 0)),
+                                std::abs(line_height(found.line, w - 1) - line_height(true_horizon.line, w - 1))) / h;
+  return std::isfinite(error) ? error : std::numeric_limits<double>::infinity();
+}
+
 /// The estimate of one image's segments by the row's method, with the
 /// principal distance given or (settings.c_ratio > 0) estimated; the row
 /// counts c's errors.
@@ -283,31 +306,28 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
     if (row.exif && im.focal) {
       prior.distance_prior = DistancePrior{im.focal->principal_distance, exif_camera::kRelativeSigma * im.focal->principal_distance};
     }
-    const int w = im.image.cols, h = im.image.rows;
-    CameraEstimate c = estimate_camera_with(segments, ImageSize{w, h}, prior, run);
+    CameraEstimate c = estimate_camera_with(segments, ImageSize{im.image.cols, im.image.rows}, prior, run);
     row.c_errors.push_back(100 * (c.io.principal_distance / io.principal_distance - 1));
     ++row.c_sources[to_string(c.principal_distance_source)];
+    if (settings.per_image) {
+      std::fprintf(stderr, "%s %s %s: c %+.2f %% (σ %.2f %%, %s: %s)\n", im.name.c_str(), row.input.c_str(),
+                   row.method.c_str(), row.c_errors.back(), 100 * c.principal_distance_sigma / io.principal_distance,
+                   to_string(c.principal_distance_source), c.principal_distance_note.c_str());
+    }
+    if (c.principal_distance_source != DistanceSource::assumed) {
+      row.c_z.push_back(std::abs(c.io.principal_distance - io.principal_distance) / c.principal_distance_sigma);
+    }
     if (c.principal_distance_source == DistanceSource::vanishing_points) {
       row.c_found.push_back({c.io.principal_distance, c.principal_distance_sigma});
     }
-    const ManhattanEstimate truth_estimate = [&] {
-      ManhattanEstimate t;
-      t.status = Status::ok;
-      t.rotation = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
-      return t;
-    }();
-    const Horizon true_horizon = horizon(truth_estimate, io, w);
-    const Horizon found = horizon(c.estimate, c.io, w);
-    double error = std::numeric_limits<double>::infinity();
-    if (c.estimate.ok()) {
-      error = std::max(std::abs(line_height(found.line, 0) - line_height(true_horizon.line, 0)),
-                       std::abs(line_height(found.line, w - 1) - line_height(true_horizon.line, w - 1))) / h;
-      if (!std::isfinite(error)) error = std::numeric_limits<double>::infinity();
-    }
-    row.horizon_errors.push_back(error);
+    row.horizon_errors.push_back(horizon_error(c.estimate, c.io, im, io));
     return c.estimate;
   }
-  if (!(settings.c_ratio > 0)) return run(segments, io);
+  if (!(settings.c_ratio > 0)) {
+    ManhattanEstimate e = run(segments, io);
+    row.horizon_errors.push_back(horizon_error(e, io, im, io));
+    return e;
+  }
   InteriorOrientation guess{io.principal_point, settings.c_ratio * im.image.cols};
   PrincipalDistanceEstimate info;
   ManhattanEstimate e = estimate_with_principal_distance(segments, guess, run, info);
@@ -342,6 +362,10 @@ void score(Row& row, const ManhattanEstimate& e, const Image& im, std::size_t se
                  im.name.c_str(), row.input.c_str(), row.method.c_str(), row.errors.back(), axes[0], axes[1], axes[2],
                  e.ok() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.log10_nfa, segments,
                  e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
+    if (!row.horizon_errors.empty()) {
+      std::fprintf(stderr, "%s %s %s: horizon %.4f of the height\n", im.name.c_str(), row.input.c_str(),
+                   row.method.c_str(), row.horizon_errors.back());
+    }
   }
 }
 

@@ -129,6 +129,10 @@ struct LegolandTolerances {
   /// Gauss–Newton on a frame stops at a step of this (rad), far below the
   /// 1e-3 rad precision of an image's rotation.
   static constexpr double gauss_newton_step() { return 1e-13; }
+  /// A unit direction whose |z| is below this is parallel to the image
+  /// plane: its vanishing point is at infinity and does not move with c
+  /// (self-calibration counts it as not finite).
+  static constexpr double finite_vanishing_point() { return 1e-9; }
 };
 
 }  // namespace rotkit

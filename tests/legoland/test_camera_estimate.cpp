@@ -87,26 +87,49 @@ TEST_CASE("a given principal distance is used as is", "[legoland][camera_estimat
 }
 
 TEST_CASE("c from the vanishing points, with an honest sigma", "[legoland][camera_estimate]") {
+  // With the noise model of these scenes (exactly Manhattan, 0.5 px
+  // endpoints) σ_c is honest; the default model, which lets real buildings
+  // deviate from orthogonality by σ_direction, claims a wider σ_c on them.
+  GroupingOptions exact;
+  exact.refinement.endpoint_sigma = 0.5;
+  exact.refinement.model_sigma_deg = 0.02;
+  exact.refinement.direction_sigma_deg = 0;
+  SelfCalibrationOptions calibration;
+  calibration.refinement = exact.refinement;
+  auto grouping = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
+    return estimate_by_grouping(s, io, exact);
+  };
   std::mt19937_64 rng(2);
-  std::vector<double> z, relative;
+  std::vector<double> z, z_default, relative, relative_default;
   int from_vanishing_points = 0;
   const int scenes = 60;
   for (int n = 0; n < scenes; ++n) {
     const double c = std::uniform_real_distribution<double>(450, 1000)(rng);
     const InteriorOrientation io{kCentre, c};
     const Eigen::Matrix3d r = rotkit_test::random_rotation(rng).as_matrix();
-    const CameraEstimate e = estimate_camera(segments_of(r, io, rng, 12, 0.5), ImageSize{kWidth, kHeight});
+    const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
+    const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping, calibration);
+    const CameraEstimate d = estimate_camera(s, ImageSize{kWidth, kHeight});
+    if (d.principal_distance_source == DistanceSource::vanishing_points) {
+      z_default.push_back(std::abs(d.io.principal_distance - c) / d.principal_distance_sigma);
+      relative_default.push_back(std::abs(d.io.principal_distance / c - 1));
+    }
     if (e.principal_distance_source != DistanceSource::vanishing_points) continue;
     ++from_vanishing_points;
     REQUIRE(e.principal_distance_sigma > 0);
     z.push_back(std::abs(e.io.principal_distance - c) / e.principal_distance_sigma);
     relative.push_back(std::abs(e.io.principal_distance / c - 1));
   }
+  INFO("median |z| " << median(z) << " (default model " << median(z_default) << "), median |dc|/c "
+                     << median(relative) << " (default model " << median(relative_default) << ")");
   CHECK(from_vanishing_points >= scenes * 8 / 10);
   CHECK(median(relative) < 0.02);
+  CHECK(median(relative_default) < 0.02);
   // |z| of a standard normal: median 0.67; an honest σ keeps it near that
-  CHECK(median(z) > 0.3);
-  CHECK(median(z) < 1.3);
+  CHECK(median(z) > 0.4);
+  CHECK(median(z) < 1.0);
+  // the default model is conservative on exactly orthogonal scenes
+  CHECK(median(z_default) < median(z));
 }
 
 TEST_CASE("a level camera: c from the two horizontal vanishing points, the vertical one at infinity",
@@ -207,7 +230,9 @@ TEST_CASE("with c free the rotation's covariance is true (Monte Carlo)", "[legol
     const InteriorOrientation io{kCentre, std::uniform_real_distribution<double>(500, 900)(rng)};
     const Rotationd truth = rotkit_test::random_rotation(rng);
     const std::vector<Segment> s = segments_of(truth.as_matrix(), io, rng, 10, 0.7);
-    const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping);
+    SelfCalibrationOptions calibration;
+    calibration.refinement = exact.refinement;
+    const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping, calibration);
     if (!e.estimate.ok() || e.principal_distance_source != DistanceSource::vanishing_points) continue;
     const Eigen::Vector3d d = left_error(e.estimate.rotation, truth);
     with_c.push_back(d.dot(e.estimate.covariance.ldlt().solve(d)));

@@ -141,9 +141,9 @@ inline double image_scale(const std::optional<ImageSize>& size, const std::vecto
 /// order propagation that treats c as known to σc, independent of the
 /// rotation's own errors.)
 inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::vector<Segment>& segments,
-                                               const InteriorOrientation& io, double sigma) {
+                                               const InteriorOrientation& io, double sigma,
+                                               const RefinementOptions& options) {
   if (!e.ok() || !(sigma > 0)) return;
-  const RefinementOptions options;
   const NoiseModel model(options);
   const double h = std::min(sigma, 0.5 * io.principal_distance);
   auto refined_at = [&](double c) {
@@ -170,10 +170,13 @@ inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::
 /// kDistanceConsistencySigmas). The rotation's covariance includes c's
 /// uncertainty (none for a c given as exact). Throws invalid_input when
 /// neither a principal point nor a size is given, for a size that is not
-/// positive, and for a bad principal point or distance.
+/// positive, and for a bad principal point or distance. `calibration`
+/// holds the self-calibration's options; its noise model
+/// (calibration.refinement) should be the estimator's.
 template <class Estimator>
 CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
-                                    const CameraPrior& prior, Estimator&& estimator) {
+                                    const CameraPrior& prior, Estimator&& estimator,
+                                    const SelfCalibrationOptions& calibration = SelfCalibrationOptions()) {
   const char* where = "legoland::estimate_camera";
   if (size && (size->width < 1 || size->height < 1)) {
     throw invalid_input(std::string(where) + ": the image size " + std::to_string(size->width) + "×" +
@@ -196,7 +199,8 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
     }
     result.estimate = estimator(segments, result.io);
     result.principal_distance_sigma = prior.principal_distance_sigma;
-    detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma);
+    detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
+                                              calibration.refinement);
     return result;
   }
   const std::optional<DistancePrior>& p = prior.distance_prior;
@@ -208,7 +212,7 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   // the two are independent when fused).
   result.io.principal_distance = kInitialDistanceRatio * detail::image_scale(size, segments);
   PrincipalDistanceEstimate info;
-  result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info);
+  result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
   result.principal_distance_note = info.message;
   if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
                           info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
@@ -257,7 +261,8 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
       }
     }
   }
-  detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma);
+  detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
+                                              calibration.refinement);
   return result;
 }
 

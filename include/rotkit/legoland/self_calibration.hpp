@@ -6,19 +6,23 @@
 // was computed with they satisfy (p_i − x0)·(p_j − x0) = −c² exactly, so
 // they cannot tell c. The free vanishing points of the groups can: each
 // group's point alone, the weighted least-squares intersection of its
-// segments (erratum 8), which the lines fix whatever c. From two finite free
-// points and the principal point x0
-//   c² = −(p_i − x0)·(p_j − x0),
-// and from three, each pair gives one such value; the pairs are combined
-// with weights from the propagated precision of the points (a point far
-// from the image centre, nearly at infinity, says little). The estimate is
-// then recomputed with the new c, which may change the groups, until c
-// settles. With the principal point fixed, three points overdetermine c; the
-// orthocentre of 4.1.2 (interior_orientation_from_vanishing_points) frees
-// the principal point too, but on real images one of the three points is
-// usually far away, nearly at infinity, and the orthocentre then moves
-// along with that point's error, so the principal point is kept.
+// segments (erratum 8), which the lines fix whatever c. A point p fixes the
+// direction N(p − x0, c), which turns with c unless p is at infinity; c is
+// the value at which the free directions are best explained by one
+// rotation: Gauss–Newton for the rotation and ln c together
+// (fit_principal_distance), each direction weighted by its propagated
+// precision plus σ_direction² for what real buildings deviate from
+// orthogonality (the noise model of refinement.hpp's fusion). With two
+// finite points and x0 this is c² = −(p_i − x0)·(p_j − x0) (4.1.2); three
+// overdetermine it; a point at infinity constrains only the rotation. The
+// estimate is then recomputed with the new c, which may change the groups,
+// until c settles. The orthocentre of 4.1.2
+// (interior_orientation_from_vanishing_points) frees the principal point
+// too, but on real images one of the three points is usually far away,
+// nearly at infinity, and the orthocentre then moves along with that
+// point's error, so the principal point is kept.
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -27,10 +31,13 @@
 #include <string>
 #include <vector>
 
+#include "rotkit/constants.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
+#include "rotkit/rotation.hpp"
+#include "rotkit/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -59,17 +66,17 @@ struct SelfCalibrationOptions {
 
 namespace detail {
 
-/// Free vanishing point of one group in pixels, and its 2×2 covariance
-/// (σ̂0² (Σ w (n·t_a)(n·t_b))⁻¹ in the tangent plane of the direction,
-/// propagated by the Jacobian of the central projection).
+/// Free vanishing direction of one group at the principal distance it was
+/// computed with, and its 3×3 covariance in the direction's tangent plane
+/// (σ̂0² (Σ w (n·t_a)(n·t_b))⁻¹ in the eigenbasis t_a, t_b of the group's
+/// information).
 struct FreePoint {
-  Eigen::Vector2d p;
-  Eigen::Matrix2d covariance;
+  Eigen::Vector3d direction;
+  Eigen::Matrix3d covariance;
 };
 
 inline bool free_point(const std::vector<Observation>& obs, const std::vector<int>& labels, int k,
-                       const Eigen::Vector3d& d0, const NoiseModel& model, const InteriorOrientation& io,
-                       FreePoint& out) {
+                       const Eigen::Vector3d& d0, const NoiseModel& model, FreePoint& out) {
   // The group of the constrained estimate seeds the point; then the point is
   // refitted to the segments consistent with it alone (|z| ≤ the inlier
   // threshold, admissible) among the group and the background, so that a
@@ -112,16 +119,87 @@ inline bool free_point(const std::vector<Observation>& obs, const std::vector<in
   const double s02 = count > 2 ? std::max(1.0, sum / double(count - 2)) : 1.0;
   // in the eigenbasis the information is diagonal: λ1, λ2 along ta, tb
   const double la = eig.eigenvalues()(1), lb = eig.eigenvalues()(2);
-  if (!(la > 0) || !(lb > 0) || !(std::abs(d.z()) > 1e-9)) return false;
-  const double c = io.principal_distance;
-  const Eigen::Vector2d q = d.head<2>() / d.z();
-  out.p = io.principal_point + c * q;
-  // dp/dε for d + ε t: c/d_z (t_xy − q t_z)
-  Eigen::Matrix2d j;
-  j.col(0) = c / d.z() * (ta.head<2>() - q * ta.z());
-  j.col(1) = c / d.z() * (tb.head<2>() - q * tb.z());
-  out.covariance = s02 * j * Eigen::Vector2d(1 / la, 1 / lb).asDiagonal() * j.transpose();
-  return out.p.allFinite() && out.covariance.allFinite();
+  if (!(la > 0) || !(lb > 0)) return false;
+  out.direction = d;
+  out.covariance = s02 * (ta * ta.transpose() / la + tb * tb.transpose() / lb);
+  return out.direction.allFinite() && out.covariance.allFinite();
+}
+
+/// The principal distance fitted to free vanishing directions.
+struct DistanceFit {
+  bool ok = false;
+  double value = 0;  ///< c (pixels)
+  double sigma = 0;  ///< its standard deviation (pixels)
+  int finite = 0;    ///< directions used whose vanishing point is finite (they tell c)
+};
+
+/// c and the rotation R fitted to the free directions p_k (FreePoint, found
+/// at c0) by Gauss–Newton in (δ, t = ln c): a free point fixes the image
+/// point K0 p_k, so at c its direction is p_k(c) = N(A p_k), A = diag(s, s,
+/// 1), s = c0 / c (the principal point cancels); the residual of direction k
+/// is ρ_k = T_kᵀ R e_k in the tangent basis T_k of p_k(c), with
+/// ∂ρ/∂δ = −T_kᵀ [R e_k]× and ∂ρ/∂t = −T_kᵀ ∂p_k/∂t, and the weight
+/// (T_kᵀ Σ_k(c) T_k + σ_d² I)⁻¹, Σ_k(c) the free direction's covariance
+/// carried through N(A ·). σ_c = c √[N⁻¹]_tt. Not ok when fewer than two
+/// directions, or when c is not observable (no two finite points: N's
+/// Schur complement for t vanishes).
+inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points, const std::array<bool, 3>& have,
+                                          Eigen::Matrix3d r, double c0, double direction_sigma) {
+  DistanceFit fit;
+  int used = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!have[k]) continue;
+    ++used;
+    if (std::abs(points[k].direction.z()) > LegolandTolerances::finite_vanishing_point()) ++fit.finite;
+  }
+  if (used < 2 || fit.finite < 2) return fit;
+  const double sd2 = direction_sigma * direction_sigma;
+  double t = 0;  // ln(c / c0)
+  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  for (int it = 0; it < 20; ++it) {
+    const double scale = std::exp(-t);  // s = c0 / c
+    normal.setZero();
+    Eigen::Vector4d gradient = Eigen::Vector4d::Zero();
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!have[k]) continue;
+      const Eigen::Vector3d& p = points[k].direction;
+      const Eigen::Vector3d u(scale * p.x(), scale * p.y(), p.z());
+      const double length = u.norm();
+      const Eigen::Vector3d d = u / length;
+      const Eigen::Matrix3d project = Eigen::Matrix3d::Identity() - d * d.transpose();
+      const Eigen::Matrix3d jacobian = project * Eigen::Vector3d(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
+      const Eigen::Vector3d d_t = project * Eigen::Vector3d(-scale * p.x(), -scale * p.y(), 0) / length;
+      Eigen::Matrix<double, 3, 2> tangent;
+      tangent.col(0) = d.unitOrthogonal();
+      tangent.col(1) = d.cross(tangent.col(0));
+      const Eigen::Matrix2d cov = tangent.transpose() * jacobian * points[k].covariance * jacobian.transpose() * tangent +
+                                  sd2 * Eigen::Matrix2d::Identity();
+      const Eigen::Matrix2d weight = cov.inverse();
+      const Eigen::Vector3d x = r.col(int(k));
+      const Eigen::Vector2d rho = tangent.transpose() * x;
+      Eigen::Matrix<double, 2, 4> j;
+      j.leftCols<3>() = -tangent.transpose() * skew(x);
+      j.col(3) = -tangent.transpose() * d_t;
+      normal.noalias() += j.transpose() * weight * j;
+      gradient.noalias() += j.transpose() * weight * rho;
+    }
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(normal);
+    if (ldlt.info() != Eigen::Success) return fit;
+    const Eigen::Vector4d step = -ldlt.solve(gradient);
+    if (!step.allFinite()) return fit;
+    r = Rotationd::from_rotation_vector(step.head<3>()).as_matrix() * r;
+    t += std::clamp(step(3), -0.5, 0.5);  // at most a factor e^0.5 per step
+    if (step.norm() < LegolandTolerances::gauss_newton_step()) break;
+  }
+  // Var t = 1 / (N_tt − N_tδ N_δδ⁻¹ N_δt), the Schur complement
+  const Eigen::Matrix3d rotation_block = normal.topLeftCorner<3, 3>();
+  const Eigen::Vector3d coupling = normal.topRightCorner<3, 1>();
+  const double information = normal(3, 3) - coupling.dot(rotation_block.ldlt().solve(coupling));
+  if (!(information > LegolandTolerances::singular_relative() * normal(3, 3))) return fit;
+  fit.value = c0 * std::exp(t);
+  fit.sigma = fit.value / std::sqrt(information);
+  fit.ok = std::isfinite(fit.value) && std::isfinite(fit.sigma);
+  return fit;
 }
 
 /// The fixed-point iteration from one start: estimate at c, c from the free
@@ -153,36 +231,22 @@ ManhattanEstimate calibrate_from(const std::vector<Segment>& segments, InteriorO
     const int largest = *std::max_element(estimate.support.begin(), estimate.support.end());
     for (int k = 0; k < 3; ++k) {
       have[std::size_t(k)] = estimate.support[std::size_t(k)] >= std::max(4, largest / 4) &&
-                             free_point(obs, labels, k, r.col(k), model, io, points[std::size_t(k)]);
+                             free_point(obs, labels, k, r.col(k), model, points[std::size_t(k)]);
     }
-    double sum_w = 0, sum_wc2 = 0;
-    std::array<bool, 3> in_pair{};
-    for (int i = 0; i < 3; ++i) {
-      for (int j = i + 1; j < 3; ++j) {
-        if (!have[std::size_t(i)] || !have[std::size_t(j)]) continue;
-        const FreePoint &a = points[std::size_t(i)], &b = points[std::size_t(j)];
-        const Eigen::Vector2d da = a.p - io.principal_point, db = b.p - io.principal_point;
-        const double c2 = -da.dot(db);
-        // var c² = dbᵀ Σa db + daᵀ Σb da (the groups are independent)
-        const double var = db.dot(a.covariance * db) + da.dot(b.covariance * da);
-        if (!(c2 > 0) || !(var > 0) || !std::isfinite(var)) continue;
-        sum_w += 1 / var;
-        sum_wc2 += c2 / var;
-        in_pair[std::size_t(i)] = in_pair[std::size_t(j)] = true;
-      }
-    }
-    if (sum_w == 0) {
+    const DistanceFit fit = fit_principal_distance(points, have, r, io.principal_distance,
+                                                   std::sin(options.refinement.direction_sigma_deg * kDegree));
+    if (!fit.ok) {
       info.message = "fewer than two finite vanishing points of orthogonal directions: c cannot be estimated";
       break;
     }
-    const double c = std::sqrt(sum_wc2 / sum_w);
+    const double c = fit.value;
     if (!(c >= options.min_ratio * range && c <= options.max_ratio * range)) {
       info.message = "the vanishing points give an implausible c = " + std::to_string(c) + " px";
       break;
     }
     info.estimated = true;
-    info.vanishing_points = int(std::count(in_pair.begin(), in_pair.end(), true));
-    info.sigma = std::sqrt(1 / sum_w) / (2 * c);  // σ_c = σ_c² / (2c)
+    info.vanishing_points = fit.finite;
+    info.sigma = fit.sigma;
     info.message = "estimated from " + std::to_string(info.vanishing_points) + " vanishing points";
     if (std::abs(c - io.principal_distance) < options.tolerance * io.principal_distance) break;
     io.principal_distance = c;
