@@ -50,8 +50,10 @@ inline ManhattanEstimate estimate_by(Method method, const std::vector<Segment>& 
 
 /// Where the principal distance of a CameraEstimate came from (DESIGN.md
 /// names): given by the caller; the prior alone (the EXIF focal length, when
-/// the vanishing points cannot tell c); the vanishing points alone; both,
-/// fused; or the first guess kept, with a wide σ, when neither is there.
+/// the vanishing points cannot tell c); the vanishing points (without a
+/// prior, fused with the assumed c and telling more than it); both, fused;
+/// or the assumed c, a normal lens with a wide σ, when the vanishing points
+/// tell nothing or less than it.
 enum class DistanceSource { given, exif, vanishing_points, exif_and_vanishing_points, assumed };
 
 inline const char* to_string(DistanceSource s) {
@@ -99,9 +101,12 @@ struct CameraPrior {
 /// estimate_with_principal_distance also starts from 0.7 and 1.4 times it.
 constexpr double kInitialDistanceRatio = 1.0;
 
-/// The relative standard deviation of an assumed c (no prior, and the
-/// vanishing points cannot tell it): a "normal" lens, c = the larger side,
-/// stands for fields of view from about 40° to 75° across that side.
+/// The relative standard deviation of the assumed c (no prior): a "normal"
+/// lens, c = the larger side, stands for fields of view from about 40° to
+/// 75° across that side. It is fused with the vanishing points' c like a
+/// prior (without it, a c the vanishing points tell to 25 % was taken as
+/// is: on the YUD training half, LSD ≥ 20 px, c's 90th percentile error
+/// 11.4 % → 9.9 %, AA@10° 0.905 → 0.919).
 constexpr double kAssumedDistanceRelativeSigma = 0.3;
 
 /// A prior and the vanishing points' c whose difference exceeds this many
@@ -166,8 +171,9 @@ inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::
 /// prior.principal_distance (exact), else estimated from the vanishing points
 /// (from kInitialDistanceRatio × the larger image side; an estimate whose σ
 /// exceeds kAssumedDistanceRelativeSigma × c does not count) and fused with
-/// prior.distance_prior when there is one (see DistanceSource and
-/// kDistanceConsistencySigmas). The rotation's covariance includes c's
+/// prior.distance_prior, or without one with the assumed c (the larger
+/// side, σ kAssumedDistanceRelativeSigma: a weak prior of a normal lens);
+/// see DistanceSource and kDistanceConsistencySigmas. The rotation's covariance includes c's
 /// uncertainty (none for a c given as exact). Throws invalid_input when
 /// neither a principal point nor a size is given, for a size that is not
 /// positive, and for a bad principal point or distance. `calibration`
@@ -214,6 +220,7 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
   result.principal_distance_note = info.message;
+  const double scale = kInitialDistanceRatio * detail::image_scale(size, segments);
   if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
                           info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
     // The vanishing points tell c no better than the assumption would (e.g.
@@ -221,44 +228,47 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
     info.estimated = false;
     result.principal_distance_note = "the vanishing points give c " + detail::number_text(info.value) + " ± " +
                                      detail::number_text(info.sigma) + " px, no better than an assumed c";
-    result.io.principal_distance = kInitialDistanceRatio * detail::image_scale(size, segments);
   }
-  if (!info.estimated && p) {
-    result.io.principal_distance = p->value;
+  // Without a prior, the assumption (a normal lens) is one, only weaker.
+  const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
+  const DistancePrior& q = p ? *p : weak;
+  const DistanceSource prior_source = p ? DistanceSource::exif : DistanceSource::assumed;
+  auto use_prior = [&] {
+    result.io.principal_distance = q.value;
     result.estimate = estimator(segments, result.io);
-  }
+    result.principal_distance_source = prior_source;
+    result.principal_distance_sigma = q.sigma;
+  };
   if (!info.estimated) {
-    // The vanishing points cannot tell c: the prior, or the first guess.
-    result.principal_distance_source = p ? DistanceSource::exif : DistanceSource::assumed;
-    result.principal_distance_sigma = p ? p->sigma : kAssumedDistanceRelativeSigma * result.io.principal_distance;
-  } else if (!p) {
-    result.principal_distance_source = DistanceSource::vanishing_points;
-    result.principal_distance_sigma = info.sigma;
+    use_prior();  // the vanishing points cannot tell c
+  } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
+    // Consistent: the inverse-variance weighted mean. Without a prior the
+    // source says which of the two tells more.
+    const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
+    result.io.principal_distance = (wv * info.value + wp * q.value) / (wv + wp);
+    result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
+    result.principal_distance_source = p ? DistanceSource::exif_and_vanishing_points
+                                         : (wv >= wp ? DistanceSource::vanishing_points : DistanceSource::assumed);
+    if (!p) {
+      result.principal_distance_note += "; fused with the assumed c " + detail::number_text(weak.value) + " ± " +
+                                        detail::number_text(weak.sigma) + " px";
+    }
+    result.estimate = estimator(segments, result.io);
   } else {
-    const double difference = info.value - p->value;
-    const double spread = std::hypot(info.sigma, p->sigma);
-    if (std::abs(difference) <= kDistanceConsistencySigmas * spread) {
-      // Consistent: the inverse-variance weighted mean.
-      const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (p->sigma * p->sigma);
-      result.io.principal_distance = (wv * info.value + wp * p->value) / (wv + wp);
-      result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
-      result.principal_distance_source = DistanceSource::exif_and_vanishing_points;
-      result.estimate = estimator(segments, result.io);
+    const InteriorOrientation at_prior{result.io.principal_point, q.value};
+    ManhattanEstimate e = estimator(segments, at_prior);
+    if (detail::total_support(e) > detail::total_support(result.estimate)) {
+      result.estimate = std::move(e);
+      result.io = at_prior;
+      result.principal_distance_source = prior_source;
+      result.principal_distance_sigma = q.sigma;
+      result.principal_distance_note = "the vanishing points' c " + detail::number_text(info.value) + " px disagrees with the " +
+                                       (p ? "prior" : "assumed c") + " and explains fewer segments";
     } else {
-      const InteriorOrientation at_prior{result.io.principal_point, p->value};
-      ManhattanEstimate e = estimator(segments, at_prior);
-      if (detail::total_support(e) > detail::total_support(result.estimate)) {
-        result.estimate = std::move(e);
-        result.io = at_prior;
-        result.principal_distance_source = DistanceSource::exif;
-        result.principal_distance_sigma = p->sigma;
-        result.principal_distance_note = "the vanishing points' c " + detail::number_text(info.value) +
-                                         " px disagrees with the prior and explains fewer segments";
-      } else {
-        result.principal_distance_source = DistanceSource::vanishing_points;
-        result.principal_distance_sigma = info.sigma;
-        result.principal_distance_note += "; the prior " + detail::number_text(p->value) + " px disagrees";
-      }
+      result.principal_distance_source = DistanceSource::vanishing_points;
+      result.principal_distance_sigma = info.sigma;
+      result.principal_distance_note += std::string("; the ") + (p ? "prior " : "assumed c ") +
+                                        detail::number_text(q.value) + " px disagrees";
     }
   }
   detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
