@@ -14,7 +14,10 @@ rotkit_project_target(rotkit_catch_main)
 set_source_files_properties(support/catch_main.cpp PROPERTIES COMPILE_OPTIONS -O0)
 
 # rotkit_add_tests(<executable> SOURCES ... LIBRARIES ...): one Catch2 main per
-# executable, CTest registration through catch_discover_tests.
+# executable, CTest registration through catch_discover_tests. Each CTest
+# entry runs its test case by name; --warn NoTests makes an entry whose name
+# matches no test case fail instead of passing with nothing run (a ';' in a
+# test case's name splits it into two such entries: CMake's list separator).
 function(rotkit_add_tests name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -22,7 +25,7 @@ function(rotkit_add_tests name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE Catch2::Catch2 ${ARG_LIBRARIES})
   rotkit_project_target(${name})
-  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES ${ARG_PROPERTIES})
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES ${ARG_PROPERTIES})
 endfunction()
 
 rotkit_add_tests(rotkit_core_tests

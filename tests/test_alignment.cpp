@@ -144,7 +144,7 @@ TEST_CASE("the error grows with the noise", "[estimators][align][statistics]") {
   }
 }
 
-TEST_CASE("the paper's one-step Cayley solution is biased; re-linearised it is the optimum (erratum 4)",
+TEST_CASE("the paper's one-step Cayley solution is biased, re-linearised it is the optimum (erratum 4)",
           "[estimators][align][erratum]") {
   // Errors in A: the linear solution's error from the truth has a mean that
   // is not zero (its angle is attenuated), while the least-squares optimum's

@@ -36,7 +36,7 @@ TEMPLATE_TEST_CASE("compose_rodrigues and compose_cayley equal the product of ro
   }
 }
 
-TEST_CASE("eq. 14 as printed (v'v'' twice) is wrong; the corrected D is right", "[compose][erratum]") {
+TEST_CASE("eq. 14 as printed (v'v'' twice) is wrong, the corrected D is right", "[compose][erratum]") {
   const Eigen::Vector3d u1(0.1, 0.2, 0.3), u2(-0.2, 0.4, 0.5);
   const Eigen::Vector3d want = (rotkit::Rotationd::from_cayley(u1) * rotkit::Rotationd::from_cayley(u2)).as_cayley();
   CHECK_THAT(rotkit::compose_cayley(u1, u2), IsMatrixNear(want, 1e-15));

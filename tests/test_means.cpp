@@ -171,7 +171,7 @@ TEST_CASE("median_l1 resists 30 % outliers where the means do not", "[estimators
   CHECK(mean_chordal_error > 3 * worst_median / 2);
 }
 
-TEST_CASE("means reject empty input and bad weights; one rotation has no dispersion", "[estimators][means][errors]") {
+TEST_CASE("means reject empty input and bad weights, one rotation has no dispersion", "[estimators][means][errors]") {
   const std::vector<rotkit::Rotationd> none;
   CHECK_THROWS_WITH(rotkit::mean_chordal(none), Catch::Contains("no rotations"));
   CHECK_THROWS_AS(rotkit::mean_quaternion(none), rotkit::invalid_input);

@@ -334,7 +334,7 @@ TEST_CASE("on an image: the summary, the overlay of the image's size, and JSON L
   CHECK(mixed.err.find("does not exist") != std::string::npos);
 }
 
-TEST_CASE("a photograph's EXIF focal length is a prior of c; --no-exif ignores it; absurd ones are noted",
+TEST_CASE("a photograph's EXIF focal length is a prior of c, --no-exif ignores it, absurd ones are noted",
           "[cli][image][exif]") {
   // The demo camera: c = 608 px on 640 × 480, a 32.9 mm equivalent; EXIF says 33.
   const cv::Mat image = demo::render_demo_scene().image;
@@ -439,7 +439,7 @@ TEST_CASE("an image without lines: exit 1 with the status message", "[cli][hosti
   }
 }
 
-TEST_CASE("random segments: exit 1, status no_structure with the evidence; a scene's JSON has the evidence fields",
+TEST_CASE("random segments: exit 1, status no_structure with the evidence, a scene's JSON has the evidence fields",
           "[cli][segments]") {
   std::mt19937_64 rng(77);
   const rotkit_test::Scene noise = rotkit_test::make_structureless(rng, 200);

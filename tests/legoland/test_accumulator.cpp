@@ -301,7 +301,7 @@ TEST_CASE("both rasterizers: lines along an axis, a diagonal, a grid edge and th
   CHECK(voted == 2 * side - 1);
 }
 
-TEST_CASE("lines are clipped to the grid; outside lines vote nowhere", "[legoland][accumulator]") {
+TEST_CASE("lines are clipped to the grid, outside lines vote nowhere", "[legoland][accumulator]") {
   GnomonicAccumulator acc(32, 2);
   CHECK(acc.add_line(Eigen::Vector3d(2, 2, 2), Eigen::Vector3d(1, 0, 0)) == 0);
   CHECK(acc.add_segment(Eigen::Vector3d(0.6, 0, 0), Eigen::Vector3d(0.9, 0.1, 0)) == 0);

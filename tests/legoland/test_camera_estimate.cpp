@@ -176,7 +176,7 @@ TEST_CASE("one finite vanishing point tells no c: the prior stands in, else an a
   CHECK(from_prior.principal_distance_sigma == 30);
 }
 
-TEST_CASE("a prior is fused with the vanishing points; one that disagrees does not win on fewer segments",
+TEST_CASE("a prior is fused with the vanishing points, one that disagrees does not win on fewer segments",
           "[legoland][camera_estimate]") {
   std::mt19937_64 rng(5);
   int fused = 0, rejected = 0;
@@ -184,20 +184,40 @@ TEST_CASE("a prior is fused with the vanishing points; one that disagrees does n
     const InteriorOrientation io{kCentre, 700};
     const Eigen::Matrix3d r = rotkit_test::random_rotation(rng).as_matrix();
     const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
+    // the vanishing points' own c, as estimate_camera computes it (from
+    // the larger image side, default options)
+    InteriorOrientation start{kCentre, kInitialDistanceRatio * kWidth};
+    PrincipalDistanceEstimate vp;
+    estimate_with_principal_distance(
+        s, start, [](const std::vector<Segment>& x, const InteriorOrientation& i) { return estimate_by_grouping(x, i); },
+        vp);
+    if (!vp.estimated) continue;
+    // inverse-variance fusion of independent estimates: tighter than
+    // either, between the two
+    auto fuse = [&](double c, double sigma) {
+      const double wv = 1 / (vp.sigma * vp.sigma), wp = 1 / (sigma * sigma);
+      return DistancePrior{(wv * vp.value + wp * c) / (wv + wp), std::sqrt(1 / (wv + wp))};
+    };
+    // without a prior, the assumed c (the larger side, σ 30 %) is a weak one
     const CameraEstimate alone = estimate_camera(s, ImageSize{kWidth, kHeight});
     if (alone.principal_distance_source != DistanceSource::vanishing_points) continue;
+    const DistancePrior weak = fuse(kInitialDistanceRatio * kWidth, kAssumedDistanceRelativeSigma * kWidth);
+    CHECK(std::abs(alone.io.principal_distance - weak.value) < 1e-9);
+    CHECK(std::abs(alone.principal_distance_sigma - weak.sigma) < 1e-9);
+    CHECK(alone.principal_distance_sigma < vp.sigma);
     CameraPrior good;
     good.distance_prior = DistancePrior{710, 35};
     const CameraEstimate both = estimate_camera(s, ImageSize{kWidth, kHeight}, good);
+    INFO("the vanishing points' c " << vp.value << " ± " << vp.sigma << "; with the prior " << both.io.principal_distance
+                                    << " ± " << both.principal_distance_sigma << " (" << both.principal_distance_note << ")");
     if (both.principal_distance_source == DistanceSource::exif_and_vanishing_points) {
       ++fused;
-      // inverse-variance fusion of independent estimates: tighter than
-      // either, between the two
-      CHECK(both.principal_distance_sigma < std::min(alone.principal_distance_sigma, 35.0));
-      CHECK(both.io.principal_distance >= std::min(alone.io.principal_distance, 710.0) - 1e-9);
-      CHECK(both.io.principal_distance <= std::max(alone.io.principal_distance, 710.0) + 1e-9);
-      const double wv = 1 / std::pow(alone.principal_distance_sigma, 2), wp = 1 / (35.0 * 35.0);
-      CHECK(std::abs(both.io.principal_distance - (wv * alone.io.principal_distance + wp * 710) / (wv + wp)) < 1e-9);
+      const DistancePrior expected = fuse(710, 35);
+      CHECK(both.principal_distance_sigma < std::min(vp.sigma, 35.0));
+      CHECK(both.io.principal_distance >= std::min(vp.value, 710.0) - 1e-9);
+      CHECK(both.io.principal_distance <= std::max(vp.value, 710.0) + 1e-9);
+      CHECK(std::abs(both.io.principal_distance - expected.value) < 1e-9);
+      CHECK(std::abs(both.principal_distance_sigma - expected.sigma) < 1e-9);
     }
     CameraPrior wrong;
     wrong.distance_prior = DistancePrior{1400, 70};  // twice the truth, "σ 5 %"

@@ -106,7 +106,7 @@ TEST_CASE("structureless sets give no estimate: random segments, 50 / 200 / 1000
   }
 }
 
-TEST_CASE("no_structure withdraws the answer and says why; an estimate carries its evidence", "[legoland][false_alarms]") {
+TEST_CASE("no_structure withdraws the answer and says why, an estimate carries its evidence", "[legoland][false_alarms]") {
   std::mt19937_64 rng(602);
   const Scene noise = make_structureless(rng, 200);
   const ManhattanEstimate none = estimate_by_grouping(noise.segments, noise.io);

@@ -74,7 +74,7 @@ TEST_CASE("LSD finds the sides of a rectangle, in any channel layout and depth",
   CHECK(long_ones.size() < found.size());
 }
 
-TEST_CASE("detection of an image without edges is empty; malformed images are rejected", "[legoland][opencv]") {
+TEST_CASE("detection of an image without edges is empty, malformed images are rejected", "[legoland][opencv]") {
   CHECK(detect_segments(cv::Mat(100, 100, CV_8UC1, cv::Scalar(128))).empty());
   CHECK(detect_segments(cv::Mat(1, 1, CV_8UC3, cv::Scalar(1, 2, 3))).empty());
   CHECK_THROWS_AS(detect_segments(cv::Mat()), rotkit::invalid_input);
