@@ -140,7 +140,11 @@ struct DistanceFit {
 /// is ρ_k = T_kᵀ R e_k in the tangent basis T_k of p_k(c), with
 /// ∂ρ/∂δ = −T_kᵀ [R e_k]× and ∂ρ/∂t = −T_kᵀ ∂p_k/∂t, and the weight
 /// (T_kᵀ Σ_k(c) T_k + σ_d² I)⁻¹, Σ_k(c) the free direction's covariance
-/// carried through N(A ·). σ_c = c √[N⁻¹]_tt. Not ok when fewer than two
+/// carried through N(A ·). σ_c = c √(v [N⁻¹]_tt), v = max(1, Σ ρᵀWρ / (2m − 4))
+/// the variance factor of the m directions' misclosure when m = 3 (a
+/// scatter beyond the weights widens σ_c, a lucky fit does not narrow it;
+/// measured: on the YUD training half, LSD ≥ 30 px, the median
+/// |c error|/σ_c went from 1.02 to 0.86). Not ok when fewer than two
 /// directions, or when c is not observable (no two finite points: N's
 /// Schur complement for t vanishes).
 inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points, const std::array<bool, 3>& have,
@@ -156,9 +160,11 @@ inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points
   const double sd2 = direction_sigma * direction_sigma;
   double t = 0;  // ln(c / c0)
   Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  double misclosure = 0;  // Σ ρᵀ W ρ
   for (int it = 0; it < 20; ++it) {
     const double scale = std::exp(-t);  // s = c0 / c
     normal.setZero();
+    misclosure = 0;
     Eigen::Vector4d gradient = Eigen::Vector4d::Zero();
     for (std::size_t k = 0; k < 3; ++k) {
       if (!have[k]) continue;
@@ -182,6 +188,7 @@ inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points
       j.col(3) = -tangent.transpose() * d_t;
       normal.noalias() += j.transpose() * weight * j;
       gradient.noalias() += j.transpose() * weight * rho;
+      misclosure += rho.dot(weight * rho);
     }
     const Eigen::LDLT<Eigen::Matrix4d> ldlt(normal);
     if (ldlt.info() != Eigen::Success) return fit;
@@ -197,7 +204,9 @@ inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points
   const double information = normal(3, 3) - coupling.dot(rotation_block.ldlt().solve(coupling));
   if (!(information > LegolandTolerances::singular_relative() * normal(3, 3))) return fit;
   fit.value = c0 * std::exp(t);
-  fit.sigma = fit.value / std::sqrt(information);
+  const int redundancy = 2 * used - 4;
+  const double variance_factor = redundancy > 0 ? std::max(1.0, misclosure / redundancy) : 1.0;
+  fit.sigma = fit.value * std::sqrt(variance_factor / information);
   fit.ok = std::isfinite(fit.value) && std::isfinite(fit.sigma);
   return fit;
 }
