@@ -216,11 +216,17 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   // c from the vanishing points alone, from the same start with a prior or
   // without (so that a wrong prior cannot lead the iteration astray, and
   // the two are independent when fused).
-  result.io.principal_distance = kInitialDistanceRatio * detail::image_scale(size, segments);
+  const double scale = kInitialDistanceRatio * detail::image_scale(size, segments);
+  result.io.principal_distance = scale;
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
   result.principal_distance_note = info.message;
-  const double scale = kInitialDistanceRatio * detail::image_scale(size, segments);
+  // result.estimate is the one at result.io's c; another c needs its own
+  auto estimate_at = [&](double c) {
+    if (c == result.io.principal_distance) return;
+    result.io.principal_distance = c;
+    result.estimate = estimator(segments, result.io);
+  };
   if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
                           info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
     // The vanishing points tell c no better than the assumption would (e.g.
@@ -233,19 +239,17 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
   const DistancePrior& q = p ? *p : weak;
   const DistanceSource prior_source = p ? DistanceSource::exif : DistanceSource::assumed;
-  auto use_prior = [&] {
-    result.io.principal_distance = q.value;
-    result.estimate = estimator(segments, result.io);
+  if (!info.estimated) {
+    // The vanishing points cannot tell c: the prior, or the assumed c (the
+    // start, whose estimate is already there).
+    estimate_at(q.value);
     result.principal_distance_source = prior_source;
     result.principal_distance_sigma = q.sigma;
-  };
-  if (!info.estimated) {
-    use_prior();  // the vanishing points cannot tell c
   } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
     // Consistent: the inverse-variance weighted mean. Without a prior the
     // source says which of the two tells more.
     const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
-    result.io.principal_distance = (wv * info.value + wp * q.value) / (wv + wp);
+    estimate_at((wv * info.value + wp * q.value) / (wv + wp));
     result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
     result.principal_distance_source = p ? DistanceSource::exif_and_vanishing_points
                                          : (wv >= wp ? DistanceSource::vanishing_points : DistanceSource::assumed);
@@ -253,7 +257,6 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
       result.principal_distance_note += "; fused with the assumed c " + detail::number_text(weak.value) + " ± " +
                                         detail::number_text(weak.sigma) + " px";
     }
-    result.estimate = estimator(segments, result.io);
   } else {
     const InteriorOrientation at_prior{result.io.principal_point, q.value};
     ManhattanEstimate e = estimator(segments, at_prior);
