@@ -144,10 +144,13 @@ void draw_clutter(cv::Mat& image, Uniform&& u) {
   }
 }
 
-/// Sensor noise (σ 3 grey levels, OpenCV's random numbers) and a slight blur.
-inline cv::Mat with_sensor_noise(const cv::Mat& image) {
+/// Sensor noise (σ 3 grey levels) and a slight blur. The noise comes from a
+/// generator of the scene's own seed, not OpenCV's global one, so that the
+/// same seed renders the same image whatever the process drew before.
+inline cv::Mat with_sensor_noise(const cv::Mat& image, std::uint64_t seed) {
   cv::Mat noise(image.size(), CV_16SC3);
-  cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(3));
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(3));
   cv::Mat noisy, out;
   image.convertTo(noisy, CV_16SC3);
   noisy += noise;
@@ -184,7 +187,7 @@ inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint6
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(235, 215, 190));  // sky
   detail::draw_polygons(image, std::move(polygons), camera_from_world, eye, scene.io);
   detail::draw_clutter(image, u);
-  scene.image = detail::with_sensor_noise(image);
+  scene.image = detail::with_sensor_noise(image, seed);
   return scene;
 }
 
