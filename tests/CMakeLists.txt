@@ -46,6 +46,7 @@ rotkit_add_tests(rotkit_core_tests
 rotkit_add_tests(rotkit_legoland_tests
   SOURCES
     legoland/test_camera.cpp
+    legoland/test_noise_model.cpp
     legoland/test_vanishing_points.cpp
     legoland/test_refinement.cpp
     legoland/test_grouping.cpp

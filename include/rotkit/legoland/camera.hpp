@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "rotkit/detail/checks.hpp"
@@ -22,9 +23,16 @@ namespace rotkit {
 namespace legoland {
 
 /// A straight image line segment from `start` to `end`, in pixels.
+///
+/// `covariance`, when present, is the 2×2 covariance (pixels²) of the two
+/// endpoints' displacements across the segment, (e_start, e_end) along
+/// ν = (−t_y, t_x), t = N(end − start): what a line fit knows of the
+/// segment's offset and angle, correlated (line_refit.hpp fills it).
+/// Absent, the noise model's isotropic endpoint σ stands in.
 struct Segment {
   Eigen::Vector2d start;
   Eigen::Vector2d end;
+  std::optional<Eigen::Matrix2d> covariance{};
   double length() const { return (end - start).norm(); }
 };
 

@@ -93,6 +93,16 @@ struct RefinementOptions {
   /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
   /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
   double endpoint_sigma = 0.5;
+  /// The factor by which a segment's own covariance (Segment::covariance,
+  /// from the refit on the image gradient) is multiplied in the noise model:
+  /// the a-priori variance factor of the refit on real photographs, what a
+  /// line fit to one edge does not see (JPEG blocks, edges that are not
+  /// ideal steps). 2.4 is its maximum-likelihood estimate, jointly with the
+  /// model floor (0.225°, where 0.2° is kept), from the 11 953 inlier
+  /// residuals of the refitted LSD segments of the York Urban training
+  /// half, each about its direction re-estimated from its own group; 1 for
+  /// synthetic edges, where the refit's covariance is honest as it is.
+  double covariance_scale = 2.4;
   /// σ_model (degrees): the model-error floor of a residual's deviation
   /// (lens distortion, edges that are not quite straight).
   double model_sigma_deg = 0.2;

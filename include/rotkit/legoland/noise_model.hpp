@@ -11,6 +11,14 @@
 // which grows for short segments and for segments far from d's vanishing
 // point; σ_model is a floor for what the pinhole-and-Manhattan model misses
 // (lens distortion, not quite orthogonal buildings). z = r / √(var r).
+//
+// A segment with a covariance of its own (Segment::covariance: the endpoints'
+// displacements e = (e_s, e_e) across it, from a line fit) uses it instead:
+// only displacements across a segment move its plane (one along it leaves
+// the line as it is), so with ν the segment's image normal
+//   var r = k uᵀ C u / |m|²  +  σ_model²,   u = (ν·(b × d)_xy, ν·(d × a)_xy),
+// the isotropic formula's across part with σ² I replaced by k C (k the
+// refit's variance factor on real images, RefinementOptions::covariance_scale).
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
@@ -46,6 +54,11 @@ struct Observation {
   double inv_m2;      // 1 / |a × b|²
   double length;      // pixels
   int index;          // position in the input
+  /// The segment's own covariance (Segment::covariance) and its image
+  /// normal ν, when it has one; else the isotropic endpoint σ applies.
+  bool has_covariance = false;
+  Eigen::Vector2d nu = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d cross_covariance = Eigen::Matrix2d::Zero();
 };
 
 /// The usable segments (finite, at least `min_length` long), in input order.
@@ -76,6 +89,21 @@ inline std::vector<Observation> prepare(const std::vector<Segment>& segments, co
     o.inv_m2 = 1 / m2;
     o.length = length;
     o.index = int(i);
+    if (s.covariance) {
+      const Eigen::Matrix2d& c = *s.covariance;
+      // |c01|² ≤ c00 c11 up to the rounding of a covariance computed in double
+      constexpr double roundoff = 8 * std::numeric_limits<double>::epsilon();
+      if (!c.allFinite() || !(c(0, 0) >= 0) || !(c(1, 1) >= 0) || c(0, 1) != c(1, 0) ||
+          c(0, 1) * c(0, 1) > c(0, 0) * c(1, 1) * (1 + roundoff)) {
+        std::ostringstream out;
+        out << "segment " << i << " has a covariance that is not symmetric positive semi-definite";
+        rotkit::detail::fail(where, out.str());
+      }
+      const Eigen::Vector2d t = (s.end - s.start) / length;
+      o.has_covariance = true;
+      o.nu = Eigen::Vector2d(-t.y(), t.x());
+      o.cross_covariance = c;
+    }
     obs.push_back(o);
   }
   return obs;
@@ -84,6 +112,7 @@ inline std::vector<Observation> prepare(const std::vector<Segment>& segments, co
 /// The noise model in the units of r = n·d.
 struct NoiseModel {
   double sigma2;  // endpoint σ² (pixels²)
+  double covariance_scale;  // factor of a segment's own covariance
   double floor2;  // sin²(σ_model)
   double threshold2;
   /// E[z² | |z| ≤ t] for z ~ N(0, 1): the inliers are the residuals within
@@ -95,9 +124,19 @@ struct NoiseModel {
 
   explicit NoiseModel(const RefinementOptions& o)
       : sigma2(o.endpoint_sigma * o.endpoint_sigma),
+        covariance_scale(positive_scale(o.covariance_scale)),
         floor2(std::pow(std::sin(o.model_sigma_deg * kDegree), 2)),
         threshold2(o.inlier_threshold * o.inlier_threshold),
         truncation(truncated_second_moment(o.inlier_threshold)) {}
+
+  static double positive_scale(double k) {
+    if (!(k > 0) || !std::isfinite(k)) {
+      std::ostringstream out;
+      out << "RefinementOptions::covariance_scale must be finite and positive, got " << k;
+      rotkit::detail::fail("legoland::RefinementOptions", out.str());
+    }
+    return k;
+  }
 
   static double truncated_second_moment(double t) {
     if (!(t > 0)) return 1;
@@ -111,7 +150,13 @@ struct NoiseModel {
     r = o.n.dot(d);
     const double bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
     const double ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
-    var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
+    if (o.has_covariance) {
+      const double us = o.nu.x() * bx + o.nu.y() * by, ue = o.nu.x() * ax + o.nu.y() * ay;
+      const Eigen::Matrix2d& c = o.cross_covariance;
+      var = covariance_scale * (us * us * c(0, 0) + 2 * us * ue * c(0, 1) + ue * ue * c(1, 1)) * o.inv_m2 + floor2;
+    } else {
+      var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
+    }
   }
   double z2(const Observation& o, const Eigen::Vector3d& d) const {
     double r, var;
