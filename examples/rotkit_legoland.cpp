@@ -5,8 +5,10 @@
 //                   [--principal-distance C] [--principal-point X,Y]
 //                   [--method grouping|sphere] [--min-length PX] [--json]
 //                   [--overlay OUT.png] [--jobs N] [--no-exif] [--same-camera] [--demo]
+//                   [--detector lsd|edlines] [--no-refine] [--max-working-pixels N]
 //
-// Segments come from OpenCV's LSD on the image, or from --segments. Without
+// Segments come from OpenCV's LSD (or EDLines) on the image, refitted on its
+// gradient with a covariance each (line_refit.hpp), or from --segments. Without
 // --principal-distance it is estimated from the vanishing points
 // (self_calibration.hpp), fused with the EXIF focal length of the image as a
 // prior (exif_camera.hpp; --no-exif ignores it). Several images: one JSON object per line (JSON
@@ -69,7 +71,7 @@ struct Settings {
   std::optional<Eigen::Vector2d> principal_point;
   std::optional<double> principal_distance;
   Method method = Method::grouping;
-  double min_length = 20;  // LSD's minimum segment length, pixels
+  DetectorOptions detector;  // --detector, --min-length, --no-refine
   unsigned jobs = 1;       // images estimated at once
   bool json = false, demo = false;
   bool exif = true;  // use the images' EXIF focal length as a prior of c
@@ -79,7 +81,8 @@ struct Settings {
 /// The options that are checked or parsed before they become Settings, as
 /// CLI11 reads them (it fills the plain fields of Settings directly).
 struct OptionText {
-  std::string size, principal_point, method = "grouping";
+  std::string size, principal_point, method = "grouping", detector = "lsd";
+  bool no_refine = false;
   double principal_distance = 0;
   bool principal_distance_given = false;
   unsigned jobs = 0;  // 0: every core
@@ -239,15 +242,14 @@ void read_segments(const std::string& path, Job& job) {
   }
 }
 
-void detect(Job& job, double min_length) {
+void detect(Job& job, const DetectorOptions& detector) {
   const auto t0 = std::chrono::steady_clock::now();
-  LsdOptions lsd;
-  lsd.min_length = min_length;
-  job.segments = detect_segments(job.image, lsd);
+  job.segments = detect_segments(job.image, detector);
   job.detection_ms = milliseconds_since(t0);
   job.segments_read = job.segments.size();
   std::ostringstream source;
-  source << "LSD (at least " << lsd.min_length << " px)";
+  source << (detector.detector == Detector::lsd ? "LSD" : "EDLines") << " (at least " << detector.min_length << " px"
+         << (detector.refine ? ", refitted on the image gradient)" : ")");
   job.segments_source = source.str();
   if (job.segments.size() > kMaxSegments) {
     std::sort(job.segments.begin(), job.segments.end(),
@@ -362,6 +364,17 @@ json to_json(const Job& job, const Result& r, const Settings& settings) {
   json segs = json::array();
   for (const Segment& s : job.segments) segs.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
   out["segments"] = segs;
+  // Each segment's own covariance (its endpoints' displacements across it,
+  // pixels², as [c_ss, c_se, c_ee]), null where it has none.
+  json covariances = json::array();
+  for (const Segment& s : job.segments) {
+    if (s.covariance) {
+      covariances.push_back({(*s.covariance)(0, 0), (*s.covariance)(0, 1), (*s.covariance)(1, 1)});
+    } else {
+      covariances.push_back(nullptr);
+    }
+  }
+  out["segment_covariances"] = covariances;
   const auto counts = label_counts(e, job.segments.size());
   out["segment_counts"] = {{"used", job.segments.size()},   {"read", job.segments_read},
                            {"background", counts[0]},        {"direction_1", counts[1]},
@@ -476,7 +489,7 @@ int run_demo(const Settings& settings) {
   job.image = scene.image;
   job.width = scene.image.cols;
   job.height = scene.image.rows;
-  detect(job, settings.min_length);
+  detect(job, settings.detector);
   const Result r = estimate(job, settings);
   const bool ok = r.camera.estimate.ok();
   const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.camera.estimate.rotation, scene.rotation) / kDegree
@@ -558,7 +571,7 @@ void load(Job& job, const Settings& settings) {
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
   } else {
-    detect(job, settings.min_length);
+    detect(job, settings.detector);
   }
 }
 
@@ -712,9 +725,17 @@ int run(const Settings& settings) {
 
 /// Checks the options and completes the Settings CLI11 filled.
 void complete_settings(Settings& s, const OptionText& text) {
-  if (!std::isfinite(s.min_length) || s.min_length < 0) {
+  if (!std::isfinite(s.detector.min_length) || s.detector.min_length < 0) {
     throw UsageError("--min-length must be a non-negative number of pixels");
   }
+  if (text.detector != "lsd" && text.detector != "edlines") {
+    throw UsageError("unknown detector '" + text.detector + "': use lsd or edlines");
+  }
+  if (!std::isfinite(s.detector.max_working_pixels) || s.detector.max_working_pixels < 1024) {
+    throw UsageError("--max-working-pixels must be a number of pixels of at least 1024");
+  }
+  s.detector.detector = detector_from_string(text.detector);
+  s.detector.refine = !text.no_refine;
   if (text.method == "grouping") {
     s.method = Method::grouping;
   } else if (text.method == "sphere") {
@@ -752,7 +773,14 @@ int main(int argc, char** argv) {
                                   "principal distance in pixels (default: estimated from the vanishing points)");
   app.add_option("--principal-point", text.principal_point, "principal point X,Y in pixels (default: image centre)");
   app.add_option("--method", text.method, "grouping (default) or sphere");
-  app.add_option("--min-length", settings.min_length, "LSD's minimum segment length in pixels (default 20)");
+  app.add_option("--min-length", settings.detector.min_length, "the detector's minimum segment length in pixels (default 20)");
+  app.add_option("--detector", text.detector, "lsd (default) or edlines");
+  app.add_option("--max-working-pixels", settings.detector.max_working_pixels,
+                 "detect on the image reduced to at most this many pixels (default 500000); segments are reported in "
+                 "the image's own pixels");
+  app.add_flag("--no-refine", text.no_refine,
+               "take the detector's segments as they are (default: refit each on the image gradient, with its own "
+               "covariance)");
   app.add_flag("--json", settings.json, "print one JSON object per input");
   app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
   app.add_option("--jobs", text.jobs, "images estimated at once (default: every core); results stay in input order");

@@ -264,7 +264,7 @@ void print_row(const Row& r) {
 /// The command line.
 struct Settings {
   std::string root;
-  LsdOptions lsd;
+  DetectorOptions detector;
   GroupingOptions grouping;
   SphereOptions sphere;
   bool per_image = false;
@@ -357,10 +357,10 @@ void score(Row& row, const ManhattanEstimate& e, const Image& im, std::size_t se
   for (double a : axes) row.axes.push_back(a);
   if (per_image) {
     std::fprintf(stderr,
-                 "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, log10 NFA %.1f, %zu segments, %d of them "
+                 "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, sigma0 %.2f, log10 NFA %.1f, %zu segments, %d of them "
                  "labelled, %zu other directions\n",
                  im.name.c_str(), row.input.c_str(), row.method.c_str(), row.errors.back(), axes[0], axes[1], axes[2],
-                 e.ok() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.log10_nfa, segments,
+                 e.ok() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.sigma0, e.log10_nfa, segments,
                  e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
     if (!row.horizon_errors.empty()) {
       std::fprintf(stderr, "%s %s %s: horizon %.4f of the height\n", im.name.c_str(), row.input.c_str(),
@@ -392,7 +392,14 @@ std::vector<Row> evaluate(const std::string& input, const std::vector<Image>& im
     std::vector<Segment> segments = im.labelled;
     if (input == "lsd") {
       const auto t0 = std::chrono::steady_clock::now();
-      segments = detect_segments(im.image, settings.lsd);
+      const Detection found = detect_segments_counted(im.image, settings.detector);
+      segments = found.segments;
+      if (settings.per_image) {
+        std::fprintf(stderr, "%s detection: %d detected, %d refitted, %d pieces joined into %d lines, %d curve pieces "
+                             "dropped, %zu segments\n",
+                     im.name.c_str(), found.detected, found.refitted, found.joining.pieces_joined,
+                     found.joining.lines_joined, found.joining.curve_pieces, found.segments.size());
+      }
       lsd.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       lsd.segments += double(segments.size());
     }
@@ -422,8 +429,13 @@ int main(int argc, char** argv) {
   app.add_flag("--per-image", settings.per_image, "print each image's errors on stderr");
   app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
-  app.add_option("--lsd-scale", settings.lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
-  app.add_option("--lsd-sigma-scale", settings.lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
+  std::string detector = "lsd";
+  bool no_refine = false;
+  app.add_option("--detector", detector, "lsd (default) or edlines")->check(CLI::IsMember({"lsd", "edlines"}));
+  app.add_flag("--no-refine", no_refine, "the detector's segments as they are (default: refitted on the image gradient)");
+  app.add_flag("--join", settings.detector.join, "join the refitted pieces of one edge and drop curves");
+  app.add_option("--lsd-scale", settings.detector.lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
+  app.add_option("--lsd-sigma-scale", settings.detector.lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
   app.add_option("--only", settings.only, "labelled or lsd (default both)");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
       ->transform(CLI::CheckedTransformer(rasterizers()));
@@ -443,7 +455,9 @@ int main(int argc, char** argv) {
     if (direction_sigma >= 0) r->direction_sigma_deg = direction_sigma;
     if (threshold > 0) r->inlier_threshold = threshold;
   }
-  settings.lsd.min_length = min_length;
+  settings.detector.min_length = min_length;
+  settings.detector.detector = detector_from_string(detector);
+  settings.detector.refine = !no_refine;
 
   const InteriorOrientation io = read_camera(settings.root);
   const std::vector<Image> images = read_images(settings.root);
@@ -462,8 +476,11 @@ int main(int argc, char** argv) {
     if (r.self_calibrated && !r.exif && r.method == "grouping") print_joint_c(r, io.principal_distance);
   }
   if (lsd.segments > 0) {
-    std::printf("\nLSD (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times above).\n",
-                min_length, lsd.ms / double(images.size()), lsd.segments / double(images.size()));
+    std::printf("\n%s%s (segments ≥ %.0f px): %.1f ms and %.0f segments per image on average (not in the times "
+                "above).\n",
+                settings.detector.detector == Detector::lsd ? "LSD" : "EDLines",
+                settings.detector.refine ? " + refit" : "", min_length, lsd.ms / double(images.size()),
+                lsd.segments / double(images.size()));
   }
   return 0;
 }

@@ -59,7 +59,7 @@ rotkit_add_tests(rotkit_legoland_tests
 
 # --- OpenCV: detection and overlays; the command line as users run it -------
 if(ROTKIT_HAVE_OPENCV)
-  set(opencv_test_sources legoland/test_opencv.cpp)
+  set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp)
   set(opencv_test_libraries rotkit::opencv)
   if(TARGET rotkit-legoland)
     find_package(nlohmann_json 3 REQUIRED)

@@ -92,6 +92,7 @@ def estimate(
     principal_point: Optional[Sequence[float]] = None,
     method: str = "grouping",
     principal_distance_prior: Optional[Sequence[float]] = None,
+    segment_covariances: Any = None,
 ) -> Estimate:
     """The Manhattan estimate of segments (N, 4) of an image of image_size
     (width, height), as ``rotkit-legoland`` computes it.
@@ -101,14 +102,17 @@ def estimate(
     ``principal_distance_prior`` = (c, sigma) in pixels when given (e.g.
     from the photograph's EXIF focal length); ``principal_distance_source``
     says where c came from, and the covariance includes its uncertainty. ``method`` is
-    "grouping" (paper 4.2) or "sphere" (paper 4.3). Bad input is a
+    "grouping" (paper 4.2) or "sphere" (paper 4.3). ``segment_covariances``
+    (N, 2, 2), as ``detect_segments(..., return_covariance=True)`` gives
+    them, are the segments' own covariances (NaN: none; the noise model's
+    endpoint sigma stands in). Bad input is a
     ValueError; an image that holds no estimate is not an error: see
     ``status``.
     """
     size = None if image_size is None else _pair(image_size, "image_size")
     point = None if principal_point is None else _pair(principal_point, "principal_point")
     prior = None if principal_distance_prior is None else _pair(principal_distance_prior, "principal_distance_prior")
-    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, prior, method))
+    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances))
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:

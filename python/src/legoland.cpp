@@ -1,4 +1,4 @@
-// rotkit.legoland's native part: LSD on a numpy image, the estimate of one
+// rotkit.legoland's native part: segment detection (and refit) on a numpy image, the estimate of one
 // image (legoland::estimate_camera, as the command line computes it), image
 // reading, and the command line's demo scene.
 
@@ -86,17 +86,37 @@ NumpyArray segments_array(const std::vector<ll::Segment>& segments) {
   return out;
 }
 
-NumpyArray detect(nb::handle image, double min_length) {
+/// The segments' own covariances (N, 2, 2), NaN for a segment without one.
+NumpyArray covariances_array(const std::vector<ll::Segment>& segments) {
+  double* data = nullptr;
+  NumpyArray out = new_array(segments.size(), false, {2, 2}, data);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const Eigen::Matrix2d c =
+        segments[i].covariance ? *segments[i].covariance
+                               : Eigen::Matrix2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    data[4 * i + 0] = c(0, 0);
+    data[4 * i + 1] = c(0, 1);
+    data[4 * i + 2] = c(1, 0);
+    data[4 * i + 3] = c(1, 1);
+  }
+  return out;
+}
+
+nb::object detect(nb::handle image, double min_length, const std::string& detector, bool refine,
+                  bool return_covariance) {
   if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
-  const cv::Mat grey = grey_image(image);
-  ll::LsdOptions options;
+  ll::DetectorOptions options;
+  options.detector = ll::detector_from_string(detector);
   options.min_length = min_length;
+  options.refine = refine;
+  const cv::Mat grey = grey_image(image);
   std::vector<ll::Segment> segments;
   {
     nb::gil_scoped_release release;
     segments = ll::detect_segments(grey, options);
   }
-  return segments_array(segments);
+  if (!return_covariance) return nb::cast(segments_array(segments));
+  return nb::make_tuple(segments_array(segments), covariances_array(segments));
 }
 
 /// An RGB (H, W, 3) uint8 array of a cv::Mat BGR image.
@@ -129,13 +149,28 @@ nb::ndarray<nb::numpy, std::uint8_t> read_image(const std::string& path) {
   return rgb_array(image);
 }
 
-std::vector<ll::Segment> segments_of(nb::handle segments) {
+/// Segments (N, 4) and, when given, their covariances (N, 2, 2) (a NaN
+/// matrix: that segment has none).
+std::vector<ll::Segment> segments_of(nb::handle segments, nb::handle covariances) {
   const Batch b = to_batch(segments, "segments", {4});
   if (b.single) throw nb::value_error("segments must have shape (N, 4), got (4,)");
   std::vector<ll::Segment> out(b.count);
   for (std::size_t i = 0; i < b.count; ++i) {
     const double* p = b.item(i);
     out[i] = ll::Segment{Eigen::Vector2d(p[0], p[1]), Eigen::Vector2d(p[2], p[3])};
+  }
+  if (covariances.is_none()) return out;
+  const Batch c = to_batch(covariances, "segment_covariances", {2, 2});
+  if (c.single || c.count != b.count) {
+    throw nb::value_error(("segment_covariances must have shape (" + std::to_string(b.count) + ", 2, 2), one per segment")
+                              .c_str());
+  }
+  for (std::size_t i = 0; i < c.count; ++i) {
+    const double* q = c.item(i);
+    if (std::isnan(q[0]) && std::isnan(q[1]) && std::isnan(q[2]) && std::isnan(q[3])) continue;
+    Eigen::Matrix2d m;
+    m << q[0], q[1], q[2], q[3];
+    out[i].covariance = m;
   }
   return out;
 }
@@ -158,8 +193,9 @@ NumpyArray matrix_array(const Eigen::Matrix<double, R, C>& m) {
 
 nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
                   std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
-                  std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method) {
-  const std::vector<ll::Segment> s = segments_of(segments);
+                  std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method,
+                  nb::handle segment_covariances) {
+  const std::vector<ll::Segment> s = segments_of(segments, segment_covariances);
   std::optional<ll::ImageSize> size;
   if (image_size) {
     const auto [w, h] = *image_size;
@@ -266,15 +302,20 @@ void bind_legoland(nb::module_& m) {
   // Registered on the module itself (rotkit.legoland re-exports them), so
   // that one stub file describes the whole native module.
   nb::module_& ll_module = m;
-  ll_module.def("detect_segments", &detect, arg("image"), arg("min_length") = 20.0,
+  ll_module.def("detect_segments", &detect, arg("image"), arg("min_length") = 20.0, arg("detector") = "lsd",
+                arg("refine") = true, arg("return_covariance") = false,
                 "Straight segments (N, 4) as x1, y1, x2, y2 (pixels, origin at the top-left pixel's\n"
-                "centre) by OpenCV's LSD, at least min_length long, of a numpy image (H, W) or\n"
-                "(H, W, C), C = 1, 3 (RGB) or 4 (RGBA).");
+                "centre) of a numpy image (H, W) or (H, W, C), C = 1, 3 (RGB) or 4 (RGBA), at least\n"
+                "min_length long, by detector \"lsd\" (OpenCV's LSD) or \"edlines\" (EDLines). With\n"
+                "refine, each is refitted to sub-pixel precision on the image gradient. With\n"
+                "return_covariance, also their covariances (N, 2, 2): of the two endpoints'\n"
+                "displacements across the segment, in pixels^2, NaN where a segment has none.");
   ll_module.def("read_image", &read_image, arg("path"),
                 "The image at path as an RGB (H, W, 3) uint8 array (OpenCV decodes it and applies\n"
                 "its EXIF orientation).");
   ll_module.def("_legoland_estimate", &estimate, arg("segments"), arg("image_size").none(), arg("principal_distance").none(),
-                arg("principal_point").none(), arg("principal_distance_prior").none(), arg("method"));
+                arg("principal_point").none(), arg("principal_distance_prior").none(), arg("method"),
+                arg("segment_covariances").none());
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

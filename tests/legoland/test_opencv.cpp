@@ -1,17 +1,22 @@
-// rotkit::opencv: LSD detection on drawn pictures, the Vec4f conversions,
-// and the overlay (issue #6).
+// rotkit::opencv: detection (LSD and EDLines, refitted) on drawn pictures
+// and on the demo scene at several sizes, the Vec4f conversions, and the
+// overlay.
 
 #include <catch2/catch.hpp>
 
 #include <rotkit/errors.hpp>
+#include <rotkit/groups.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/opencv.hpp>
 
 #include <opencv2/imgproc.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <random>
 
+#include "demo_scene.hpp"
 #include "support/scene.hpp"
 
 using namespace rotkit::legoland;
@@ -52,7 +57,7 @@ TEST_CASE("LSD finds the sides of a rectangle, in any channel layout and depth",
   double total = 0;
   for (const Segment& s : found) {
     CHECK(on_a_side(s, 2.0));
-    CHECK(s.length() >= LsdOptions().min_length);
+    CHECK(s.length() >= DetectorOptions().min_length);
     total += s.length();
   }
   // The perimeter is 2 (200 + 120) = 640 px; LSD finds most of it (an edge
@@ -66,7 +71,7 @@ TEST_CASE("LSD finds the sides of a rectangle, in any channel layout and depth",
   gray.convertTo(grayf, CV_32F, 1.0 / 255.0);
   for (const cv::Mat& variant : {gray, bgra, gray16, grayf}) CHECK(detect_segments(variant).size() == found.size());
 
-  LsdOptions strict;
+  DetectorOptions strict;
   strict.min_length = 150;  // only the two long sides remain
   const std::vector<Segment> long_ones = detect_segments(colour, strict);
   REQUIRE(!long_ones.empty());
@@ -127,4 +132,90 @@ TEST_CASE("the overlay colours segments by label and keeps the picture's size", 
   CAPTURE(looked, grey_midpoints);
   REQUIRE(looked > 10);
   CHECK(grey_midpoints >= looked * 9 / 10);
+}
+
+namespace {
+
+/// The angle (degrees) between an estimate and the scene's truth, modulo
+/// the octahedral ambiguity, and its NEES.
+double error_deg(const ManhattanEstimate& e, const demo::DemoScene& scene) {
+  return rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / rotkit::kDegree;
+}
+
+}  // namespace
+
+TEST_CASE("both detectors, refitted, find the demo scene's rotation", "[legoland][opencv][detectors]") {
+  const demo::DemoScene scene = demo::render_demo_scene();
+  for (const Detector detector : {Detector::lsd, Detector::edlines}) {
+    DetectorOptions options;
+    options.detector = detector;
+    const Detection found = detect_segments_counted(scene.image, options);
+    CAPTURE(to_string(detector), found.detected, found.refitted, found.segments.size());
+    CHECK(found.scale == 1);
+    CHECK(found.detected > 100);
+    // most segments of a rendered scene lie on an edge the refit supports
+    CHECK(found.refitted > found.detected * 8 / 10);
+    int with_covariance = 0;
+    for (const Segment& s : found.segments) {
+      CHECK(s.length() >= options.min_length);
+      with_covariance += s.covariance ? 1 : 0;
+    }
+    // a refitted segment is dropped when its supported extent is shorter
+    // than min_length; every other one keeps its covariance
+    CHECK(with_covariance <= found.refitted);
+    CHECK(int(found.segments.size()) - with_covariance == found.detected - found.refitted);
+    const ManhattanEstimate e = estimate_by_grouping(found.segments, scene.io);
+    REQUIRE(e.ok());
+    CHECK(error_deg(e, scene) < 0.5);
+  }
+  CHECK(detector_from_string("edlines") == Detector::edlines);
+  CHECK_THROWS_WITH(detector_from_string("canny"), Catch::Contains("unknown detector 'canny'"));
+  DetectorOptions unrefined;
+  unrefined.refine = false;
+  for (const Segment& s : detect_segments(scene.image, unrefined)) CHECK(!s.covariance);
+}
+
+TEST_CASE("the same scene at 0.3 to 7.7 megapixels, sharp or blurred, gives the same rotation within its sigma",
+          "[legoland][opencv][scale]") {
+  struct Size {
+    int width;
+    double blur;  // Gaussian σ in the picture's pixels, as an upscaled or soft photograph
+  };
+  for (const Size size : {Size{640, 0}, Size{1600, 0}, Size{1600, 2.5}, Size{3200, 0}, Size{3200, 5}}) {
+    demo::DemoScene scene = demo::render_demo_scene(size.width, size.width * 3 / 4);
+    if (size.blur > 0) cv::GaussianBlur(scene.image, scene.image, cv::Size(0, 0), size.blur);
+    const Detection found = detect_segments_counted(scene.image);
+    const double pixels = double(scene.image.cols) * scene.image.rows;
+    CAPTURE(size.width, size.blur, found.scale, found.segments.size());
+    CHECK_THAT(found.scale, Catch::Matchers::WithinRel(std::min(1.0, std::sqrt(DetectorOptions().max_working_pixels / pixels)), 1e-12));
+    for (const Segment& s : found.segments) {
+      // in the input's pixels
+      CHECK(s.start.x() >= -1);
+      CHECK(s.start.x() <= scene.image.cols);
+    }
+    const ManhattanEstimate e = estimate_by_grouping(found.segments, scene.io);
+    REQUIRE(e.ok());
+    const double error = error_deg(e, scene);
+    // the covariance's σ of the largest axis, in degrees
+    const double sigma = std::sqrt(e.covariance.eigenvalues().real().maxCoeff()) / rotkit::kDegree;
+    CAPTURE(error, sigma);
+    CHECK(error < 0.5);
+    CHECK(error < 4 * sigma);
+  }
+}
+
+TEST_CASE("detector options out of range are rejected", "[legoland][opencv]") {
+  const cv::Mat image = rectangle_picture();
+  DetectorOptions bad;
+  bad.min_length = -1;
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("min_length"));
+  bad = DetectorOptions();
+  bad.max_working_pixels = 10;
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("max_working_pixels"));
+  bad = DetectorOptions();
+  bad.gradient_sigma = std::nan("");
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("gradient_sigma"));
+  bad = DetectorOptions();
+  bad.refit.min_points = 1;
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("min_points"));
 }

@@ -33,12 +33,32 @@ def test_the_demo_scene_gives_its_rotation_with_a_true_covariance(scene):
 
 
 def test_without_a_principal_distance_it_is_estimated(scene):
-    segments = legoland.detect_segments(scene["image"])
-    e = legoland.estimate(segments, (640, 480))
+    # as the command line does: the refitted segments with their covariances
+    segments, covariances = legoland.detect_segments(scene["image"], return_covariance=True)
+    e = legoland.estimate(segments, (640, 480), segment_covariances=covariances)
     assert e.ok and e.principal_distance_source == "vanishing_points"
     assert abs(e.principal_distance / scene["principal_distance"] - 1) < 0.03
     assert 0 < e.principal_distance_sigma < 0.1 * e.principal_distance
     assert rotkit.octahedral().distance(e.rotation, scene["rotation"]) < 1 * DEGREE
+
+
+@pytest.mark.parametrize("detector", ["lsd", "edlines"])
+def test_segments_refitted_with_their_covariances(scene, detector):
+    segments, covariances = legoland.detect_segments(scene["image"], detector=detector, return_covariance=True)
+    assert covariances.shape == (len(segments), 2, 2) and len(segments) > 50
+    known = ~np.isnan(covariances).any(axis=(1, 2))
+    assert known.mean() > 0.8
+    assert np.allclose(covariances[known], covariances[known].transpose(0, 2, 1))
+    assert (np.linalg.eigvalsh(covariances[known]) >= 0).all()
+    plain = legoland.detect_segments(scene["image"], detector=detector, refine=False)
+    assert not np.array_equal(plain, segments)
+    e = legoland.estimate(segments, (640, 480), principal_distance=scene["principal_distance"],
+                          segment_covariances=covariances)
+    assert e.ok and rotkit.octahedral().distance(e.rotation, scene["rotation"]) < 0.5 * DEGREE
+    with pytest.raises(ValueError, match="segment_covariances"):
+        legoland.estimate(segments, (640, 480), segment_covariances=covariances[:-1])
+    with pytest.raises(ValueError, match="unknown detector"):
+        legoland.detect_segments(scene["image"], detector="hough")
 
 
 def test_grey_and_float_images_and_a_given_principal_point(scene):

@@ -1,10 +1,14 @@
 #pragma once
-// rotkit::legoland — the OpenCV adapter: segment detection with OpenCV's LSD,
-// conversion from cv::Vec4f, and an overlay picture of an estimate. This is
-// the only rotkit header that needs OpenCV (target rotkit::opencv).
+// rotkit::legoland — the OpenCV adapter: segment detection (OpenCV's LSD, or
+// EDLines from OpenCV contrib's EdgeDrawing), the sub-pixel refit of the
+// segments on the image gradient (line_refit.hpp) with each segment's own
+// covariance, conversion from cv::Vec4f, and an overlay picture of an
+// estimate. This is the only rotkit header that needs OpenCV (target
+// rotkit::opencv).
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/edge_drawing.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -16,15 +20,15 @@
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/horizon.hpp"
+#include "rotkit/legoland/line_refit.hpp"
 #include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/segment_joining.hpp"
 
 namespace rotkit {
 namespace legoland {
 
-/// Options of detect_segments: OpenCV's LSD parameters (their defaults are
-/// LSD's) and a minimum length.
+/// OpenCV's LSD parameters (their defaults are LSD's).
 struct LsdOptions {
-  double min_length = 20.0;  ///< pixels; shorter segments are dropped
   double scale = 0.8;        ///< image scale for the Gaussian pyramid
   double sigma_scale = 0.6;  ///< Gaussian σ = sigma_scale / scale
   double quant = 2.0;        ///< bound on the quantisation error of the gradient norm
@@ -32,6 +36,72 @@ struct LsdOptions {
   double log_eps = 0.0;      ///< detection threshold −log10(NFA)
   double density_threshold = 0.7;
   int bins = 1024;
+};
+
+/// The segment detectors: OpenCV's Line Segment Detector (von Gioi et al.
+/// 2010) or EDLines (Akinlar & Topal 2011, OpenCV contrib's EdgeDrawing).
+enum class Detector { lsd, edlines };
+
+inline const char* to_string(Detector d) { return d == Detector::lsd ? "lsd" : "edlines"; }
+
+/// "lsd" or "edlines"; throws invalid_input for anything else.
+inline Detector detector_from_string(const std::string& name) {
+  if (name == "lsd") return Detector::lsd;
+  if (name == "edlines") return Detector::edlines;
+  rotkit::detail::fail("legoland::detector_from_string", "unknown detector '" + name + "' (lsd or edlines)");
+}
+
+/// Options of detect_segments.
+struct DetectorOptions {
+  Detector detector = Detector::lsd;
+  /// Pixels of the working image (below); shorter segments are dropped
+  /// (before and after the refit).
+  double min_length = 20.0;
+  /// The largest image (width × height, pixels) detection and refit run on:
+  /// a larger one is reduced by area averaging to a working image of this
+  /// many pixels, and the segments and their covariances are returned in
+  /// the input's pixels. So a photograph gives the same segments at any
+  /// resolution, in bounded time and memory. 0.5 MP: the resolution the
+  /// noise model was measured at (the York Urban images, 640 × 480 =
+  /// 0.31 MP) with room for sharper images.
+  double max_working_pixels = 0.5e6;
+  /// Refit every segment to sub-pixel precision on the image gradient and
+  /// give it its own covariance (line_refit.hpp); a segment the edge does
+  /// not support keeps its detector's position and no covariance.
+  bool refine = true;
+  /// σ (pixels) of the Gaussian that smooths the image before its gradient
+  /// is taken for the refit: about one pixel keeps a sharp edge's derivative
+  /// peak three pixels wide, which the parabola of the refit needs.
+  double gradient_sigma = 1.0;
+  /// With refine: join the refitted pieces of one edge into one line and
+  /// drop curves (segment_joining.hpp). Off by default: on the training
+  /// half of the York Urban Database it changed the median rotation error
+  /// by +0.06° (LSD ≥ 20 px) and −0.01° (≥ 30 px), within the noise of 51
+  /// images, and the median NEES from 2.38 to 2.70 and 2.58 to 2.64.
+  bool join = false;
+  LsdOptions lsd;
+  RefitOptions refit;
+  JoinOptions join_options;
+
+  /// Throws invalid_input for an option outside its range.
+  void validate(const char* where) const {
+    if (!(min_length >= 0) || !std::isfinite(min_length)) {
+      rotkit::detail::fail(where, "DetectorOptions::min_length must be finite and ≥ 0, got " + std::to_string(min_length));
+    }
+    if (!(gradient_sigma > 0) || !std::isfinite(gradient_sigma)) {
+      rotkit::detail::fail(where, "DetectorOptions::gradient_sigma must be finite and positive, got " +
+                                      std::to_string(gradient_sigma));
+    }
+    if (!(max_working_pixels >= 1024) || !std::isfinite(max_working_pixels)) {
+      rotkit::detail::fail(where, "DetectorOptions::max_working_pixels must be finite and at least 1024, got " +
+                                      std::to_string(max_working_pixels));
+    }
+    if (detector != Detector::lsd && detector != Detector::edlines) {
+      rotkit::detail::fail(where, "DetectorOptions::detector is neither lsd nor edlines");
+    }
+    refit.validate(where);
+    join_options.validate(where);
+  }
 };
 
 /// The segment of a cv::Vec4f (x1, y1, x2, y2), as LSD returns them.
@@ -46,38 +116,244 @@ inline std::vector<Segment> segments_from(const std::vector<cv::Vec4f>& lines) {
   return out;
 }
 
-/// Straight segments of an image (1, 3 or 4 channels, 8 or 16 bit or float)
-/// by OpenCV's Line Segment Detector, at least `min_length` long. Throws
-/// invalid_input for an empty image or an unsupported depth.
-inline std::vector<Segment> detect_segments(const cv::Mat& image, const LsdOptions& options = LsdOptions()) {
-  const char* where = "legoland::detect_segments";
+namespace detail {
+
+/// The 8-bit grey image of an image with 1, 3 or 4 channels of any depth:
+/// 8-bit is taken as it is; other depths are stretched from their minimum
+/// to their maximum onto 0–255.
+inline cv::Mat grey_8bit(const cv::Mat& image, const char* where) {
   if (image.empty()) rotkit::detail::fail(where, "the image is empty");
   if (image.channels() != 1 && image.channels() != 3 && image.channels() != 4) {
     rotkit::detail::fail(where, "the image must have 1, 3 or 4 channels, got " + std::to_string(image.channels()));
   }
-  cv::Mat gray = image;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  if (image.channels() == 4) cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
-  if (gray.depth() != CV_8U) {
+  cv::Mat grey = image;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  if (grey.depth() != CV_8U) {
     double lo = 0, hi = 0;
-    cv::minMaxLoc(gray, &lo, &hi);
+    cv::minMaxLoc(grey, &lo, &hi);
+    if (!std::isfinite(lo) || !std::isfinite(hi)) rotkit::detail::fail(where, "the image has non-finite values");
     cv::Mat scaled;
-    gray.convertTo(scaled, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
-    gray = scaled;
+    grey.convertTo(scaled, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
+    grey = scaled;
   }
-  const cv::Ptr<cv::LineSegmentDetector> lsd =
-      cv::createLineSegmentDetector(cv::LSD_REFINE_STD, options.scale, options.sigma_scale, options.quant,
-                                    options.angle_threshold_deg, options.log_eps, options.density_threshold,
-                                    options.bins);
-  std::vector<cv::Vec4f> lines;
-  lsd->detect(gray, lines);
+  return grey;
+}
+
+/// The σ of an image's noise (grey levels), after Immerkær (1996): the
+/// Laplacian-difference mask M = [1 −2 1; −2 4 −2; 1 −2 1] cancels every
+/// locally linear intensity, so M * I is noise of σ 6 σ_n (Σ M² = 36) except
+/// at edges and texture, which the median ignores as long as they cover
+/// less than half the image: σ_n = median |M * I| / (0.6745 · 6). Read at
+/// every other pixel of every other row (a median of a quarter of the
+/// pixels is as good, in a quarter of the time), in integers. Never below
+/// the quantisation noise of 8 bits, 1/√12. `grey` is 8-bit.
+inline double image_noise_sigma(const cv::Mat& grey) {
+  constexpr double quantisation = 0.28867513459481287;  // 1/√12: a uniform error of one grey level
+  if (grey.rows < 3 || grey.cols < 3) return quantisation;
+  std::vector<long long> histogram(16 * 255 + 1, 0);  // |M * I| ≤ 16 · 255
+  long long count = 0;
+  for (int y = 1; y + 1 < grey.rows; y += 2) {
+    const unsigned char* up = grey.ptr<unsigned char>(y - 1);
+    const unsigned char* row = grey.ptr<unsigned char>(y);
+    const unsigned char* down = grey.ptr<unsigned char>(y + 1);
+    for (int x = 1; x + 1 < grey.cols; x += 2) {
+      const int v = up[x - 1] - 2 * up[x] + up[x + 1] - 2 * row[x - 1] + 4 * row[x] - 2 * row[x + 1] + down[x - 1] -
+                    2 * down[x] + down[x + 1];
+      ++histogram[std::size_t(v < 0 ? -v : v)];
+      ++count;
+    }
+  }
+  long long seen = 0;
+  int median = 0;
+  while (median < int(histogram.size()) && 2 * (seen + histogram[std::size_t(median)]) < count) {
+    seen += histogram[std::size_t(median++)];
+  }
+  constexpr double mad_of_unit_normal = 0.6744897501960817;  // median |z| of z ~ N(0, 1)
+  return std::max(median / (mad_of_unit_normal * 6), quantisation);
+}
+
+/// The image's gradient for the refit: the x and y derivatives of its
+/// Gaussian smoothing of σ, each one separable filter (the derivative of a
+/// Gaussian along its axis, the Gaussian across; in grey levels per pixel),
+/// and the σ of one derivative sample caused by the image noise: σ_n times
+/// the norm of the filter.
+struct GradientField {
+  cv::Mat gx, gy;  // CV_32F
+  double noise_sigma = 0;
+
+  GradientView<float> view() const {
+    return GradientView<float>{gx.ptr<float>(), gy.ptr<float>(), gx.cols, gx.rows,
+                               std::ptrdiff_t(gx.step1()), noise_sigma};
+  }
+};
+
+inline GradientField gradient_field(const cv::Mat& grey, double sigma) {
+  // Kernels to 3σ (and one more tap): g(k) ∝ exp(−k²/2σ²) with Σ g = 1, and
+  // its derivative d(k) = k g(k) / Σ k² g(k), so that a unit ramp has
+  // derivative 1 (OpenCV's filters correlate: out(x) = Σ_k d(k) I(x + k)).
+  const int radius = int(std::ceil(3 * sigma)) + 1;
+  cv::Mat smooth(2 * radius + 1, 1, CV_32F), derivative(2 * radius + 1, 1, CV_32F);
+  double sum = 0, moment = 0;
+  for (int k = -radius; k <= radius; ++k) {
+    const double g = std::exp(-0.5 * k * k / (sigma * sigma));
+    sum += g;
+    moment += k * k * g;
+  }
+  double norm2_smooth = 0, norm2_derivative = 0;
+  for (int k = -radius; k <= radius; ++k) {
+    const double g = std::exp(-0.5 * k * k / (sigma * sigma));
+    smooth.at<float>(k + radius) = float(g / sum);
+    derivative.at<float>(k + radius) = float(k * g / moment);
+    norm2_smooth += (g / sum) * (g / sum);
+    norm2_derivative += (k * g / moment) * (k * g / moment);
+  }
+  GradientField g;
+  cv::sepFilter2D(grey, g.gx, CV_32F, derivative, smooth, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  cv::sepFilter2D(grey, g.gy, CV_32F, smooth, derivative, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  // white noise of σ_n through a separable filter: σ_n ‖d‖ ‖g‖
+  g.noise_sigma = image_noise_sigma(grey) * std::sqrt(norm2_smooth * norm2_derivative);
+  return g;
+}
+
+/// Each segment refitted on the gradient of `grey` (one the edge does not
+/// support is kept as it was, without a covariance, if `keep_unrefitted`),
+/// then, with `join`, the pieces of one edge joined and curves dropped
+/// (segment_joining.hpp); a refitted one shorter than `min_length` is
+/// dropped. Counts the refitted segments, and what joining did.
+inline std::vector<Segment> refit_all(const cv::Mat& grey, const std::vector<Segment>& segments,
+                                      const RefitOptions& options, double gradient_sigma, double min_length,
+                                      const JoinOptions* join, int& refitted, JoinedSegments& joining,
+                                      bool keep_unrefitted) {
+  const GradientField field = gradient_field(grey, gradient_sigma);
+  const GradientView<float> view = field.view();
   std::vector<Segment> out;
-  out.reserve(lines.size());
+  std::vector<EdgePiece> pieces;
+  out.reserve(segments.size());
+  refitted = 0;
+  for (const Segment& s : segments) {
+    const LineFit fit = refit_segment(view, s, options);
+    if (!fit.segment) {
+      if (keep_unrefitted) out.push_back(Segment{s.start, s.end});
+      continue;
+    }
+    ++refitted;
+    if (join) {
+      pieces.push_back(EdgePiece::of(fit));
+    } else {
+      out.push_back(*fit.segment);
+    }
+  }
+  if (join) {
+    joining = join_segments(view, pieces, options, *join);
+    for (Segment& s : joining.segments) out.push_back(std::move(s));
+    joining.segments.clear();
+  }
+  out.erase(std::remove_if(out.begin(), out.end(), [&](const Segment& s) { return !(s.length() >= min_length); }),
+            out.end());
+  return out;
+}
+
+}  // namespace detail
+
+/// Refits segments to sub-pixel precision on an image's gradient
+/// (line_refit.hpp), each with its own covariance; a segment the image does
+/// not support as a straight edge is returned as it was, without one. The
+/// image as for detect_segments; `gradient_sigma` as in DetectorOptions.
+inline std::vector<Segment> refine_segments(const cv::Mat& image, const std::vector<Segment>& segments,
+                                            const RefitOptions& options = RefitOptions(),
+                                            double gradient_sigma = DetectorOptions().gradient_sigma) {
+  const char* where = "legoland::refine_segments";
+  options.validate(where);
+  if (!(gradient_sigma > 0) || !std::isfinite(gradient_sigma)) {
+    rotkit::detail::fail(where, "gradient_sigma must be finite and positive, got " + std::to_string(gradient_sigma));
+  }
+  int refitted = 0;
+  JoinedSegments unused;
+  return detail::refit_all(detail::grey_8bit(image, where), segments, options, gradient_sigma, 0, nullptr, refitted,
+                           unused, true);
+}
+
+/// What detect_segments found, and how many of them at each step.
+struct Detection {
+  std::vector<Segment> segments;  ///< in the input's pixels
+  double scale = 1;               ///< working image / input (≤ 1)
+  int detected = 0;               ///< the detector's segments at least as long as the pieces kept
+  int refitted = 0;               ///< of them, refitted on the gradient
+  JoinedSegments joining;         ///< with DetectorOptions::join: what joining made of them (its segments moved out)
+};
+
+/// detect_segments, with the counts of each step.
+inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOptions& options = DetectorOptions()) {
+  const char* where = "legoland::detect_segments";
+  options.validate(where);
+  if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  Detection result;
+  // The working image: reduced (before its grey conversion, which then
+  // touches few pixels) when the input is larger than max_working_pixels.
+  const double pixels = double(image.cols) * double(image.rows);
+  cv::Mat working = image;
+  if (pixels > options.max_working_pixels) {
+    result.scale = std::sqrt(options.max_working_pixels / pixels);
+    const cv::Size size(std::max(1, int(std::lround(image.cols * result.scale))),
+                        std::max(1, int(std::lround(image.rows * result.scale))));
+    cv::resize(image, working, size, 0, 0, cv::INTER_AREA);
+  }
+  const cv::Mat grey = detail::grey_8bit(working, where);
+  std::vector<cv::Vec4f> lines;
+  if (options.detector == Detector::lsd) {
+    const LsdOptions& l = options.lsd;
+    const cv::Ptr<cv::LineSegmentDetector> lsd = cv::createLineSegmentDetector(
+        cv::LSD_REFINE_STD, l.scale, l.sigma_scale, l.quant, l.angle_threshold_deg, l.log_eps, l.density_threshold,
+        l.bins);
+    lsd->detect(grey, lines);
+  } else {
+    const cv::Ptr<cv::ximgproc::EdgeDrawing> ed = cv::ximgproc::createEdgeDrawing();
+    // EDLines' own minimum is in pixels of the edge chain; the length test
+    // below is the one that counts.
+    ed->params.MinLineLength = std::max(10, int(std::floor(options.min_length)));
+    ed->detectEdges(grey);
+    ed->detectLines(lines);
+  }
+  // Pieces shorter than min_length may still join into a line long enough.
+  const bool join = options.refine && options.join;
+  const double keep = join ? std::min(options.min_length, options.join_options.min_piece_length) : options.min_length;
+  std::vector<Segment> found;
+  found.reserve(lines.size());
   for (const cv::Vec4f& v : lines) {
     const Segment s = segment_from(v);
-    if (s.length() >= options.min_length) out.push_back(s);
+    if (s.length() >= keep) found.push_back(s);
   }
-  return out;
+  result.detected = int(found.size());
+  if (options.refine) {
+    found = detail::refit_all(grey, found, options.refit, options.gradient_sigma, options.min_length,
+                              join ? &options.join_options : nullptr, result.refitted, result.joining,
+                              /*keep_unrefitted=*/result.scale == 1);
+  }
+  if (result.scale < 1) {
+    // Back to the input's pixels: a working pixel centre x_w is the input's
+    // (x_w + ½)/s − ½ (pixel centres at integers); a covariance in pixels²
+    // grows by 1/s².
+    const double s = result.scale;
+    for (Segment& seg : found) {
+      seg.start = (seg.start.array() + 0.5) / s - 0.5;
+      seg.end = (seg.end.array() + 0.5) / s - 0.5;
+      if (seg.covariance) *seg.covariance /= s * s;
+    }
+  }
+  result.segments = std::move(found);
+  return result;
+}
+
+/// Straight segments of an image (1, 3 or 4 channels, 8 or 16 bit or float)
+/// by the chosen detector, at least `min_length` long, refitted on the image
+/// gradient unless `refine` is false, in the input's pixels (detected on a
+/// reduced working image when the input has more than max_working_pixels;
+/// a segment the refit does not support is then dropped, since its
+/// position error is no longer the noise model's). Throws invalid_input for
+/// an empty image, an unsupported channel count or an option out of range.
+inline std::vector<Segment> detect_segments(const cv::Mat& image, const DetectorOptions& options = DetectorOptions()) {
+  return detect_segments_counted(image, options).segments;
 }
 
 namespace detail {

@@ -1,0 +1,381 @@
+#pragma once
+// rotkit::legoland — the pieces of one edge joined into one line, and chains
+// of pieces that turn steadily (curves) told apart from lines.
+//
+// A detector breaks one physical edge where its gradient dips (a joint, a
+// shadow, a pixel of noise) and returns the pieces as separate segments.
+// They share one error, the edge's, but an estimator would count them as
+// independent observations; and a curved edge (a path, an arch) comes as a
+// chain of nearly straight pieces, each of which passes the inlier test of
+// some direction. Both are seen best in the image, with the refit's
+// covariances (line_refit.hpp):
+//
+// - Two refitted pieces are candidates for one line when their edges have
+//   the same polarity and nearly the same direction, the gap between their
+//   nearest ends is at most `max_gap`, and the displacements (e₁, e₂) of one
+//   piece's endpoints from the other's line are within their joint
+//   uncertainty: eᵀ (C_j + A C_i Aᵀ)⁻¹ e ≤ χ²₂(99 %), A interpolating the
+//   other's endpoint covariance C_i to the positions of these endpoints.
+// - Candidates are grouped transitively, and each group is refitted as one
+//   segment over its whole extent. The group is one line only when that
+//   line fits the edge points about as well as the pieces' own lines do
+//   (an F test of the extra residual against the pooled one, its 99 %
+//   quantile widened by the union's residual correlation, as in the
+//   refit's covariance); else its pieces stay apart.
+// - A curve: three or more pieces end to end (gaps ≤ `max_gap`, or
+//   overlaps up to the refit's extension at both ends), each
+//   turning from the one before by more than three times the σ of their
+//   directions and less than `max_turn_deg`, and all in the same sense. Its
+//   pieces are dropped: no direction of a Manhattan or Atlanta world has
+//   them.
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rotkit/constants.hpp"
+#include "rotkit/detail/checks.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/line_refit.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Options of join_segments (segment_joining.hpp's header comment).
+struct JoinOptions {
+  /// Pixels between the nearest refitted ends of two pieces of one edge: a
+  /// detector breaks an edge where it dips for a pixel or two, and the
+  /// refit's smoothing (σ 1 px: about 2 px each side) widens that gap.
+  double max_gap = 6.0;
+  /// Degrees: pieces further apart in direction are not compared at all (a
+  /// cheap gate; the χ² test decides).
+  double max_angle_deg = 3.0;
+  /// Degrees: the largest turn between consecutive pieces of a curve; more
+  /// is a corner of two lines.
+  double max_turn_deg = 20.0;
+  /// Pieces of a chain that make it a curve (two pieces that turn are as
+  /// often a slightly bent straight edge).
+  int min_curve_pieces = 3;
+  /// Drop the pieces of curves.
+  bool drop_curves = true;
+  /// Pixels: detections this long are refitted and may join even when
+  /// shorter than the detector's min_length (the joined line must reach it).
+  double min_piece_length = 8.0;
+
+  /// Throws invalid_input for an option outside its range.
+  void validate(const char* where) const {
+    if (!(max_gap >= 0) || !std::isfinite(max_gap)) {
+      rotkit::detail::fail(where, "JoinOptions::max_gap must be finite and ≥ 0, got " + std::to_string(max_gap));
+    }
+    if (!(max_angle_deg > 0 && max_angle_deg < 90)) {
+      rotkit::detail::fail(where, "JoinOptions::max_angle_deg must be in (0, 90), got " + std::to_string(max_angle_deg));
+    }
+    if (!(max_turn_deg > 0 && max_turn_deg < 90)) {
+      rotkit::detail::fail(where, "JoinOptions::max_turn_deg must be in (0, 90), got " + std::to_string(max_turn_deg));
+    }
+    if (!(min_piece_length >= 0) || !std::isfinite(min_piece_length)) {
+      rotkit::detail::fail(where, "JoinOptions::min_piece_length must be finite and ≥ 0, got " + std::to_string(min_piece_length));
+    }
+    if (min_curve_pieces < 3) {
+      rotkit::detail::fail(where, "JoinOptions::min_curve_pieces must be at least 3, got " + std::to_string(min_curve_pieces));
+    }
+  }
+};
+
+/// A refitted segment, the polarity of its edge and its fit's residuals
+/// (LineFit's fields of the same names).
+struct EdgePiece {
+  Segment segment;
+  double polarity = 1;
+  double sigma0 = 0;
+  int points = 0;
+
+  /// The piece of a successful refit.
+  static EdgePiece of(const LineFit& fit) { return EdgePiece{*fit.segment, fit.polarity, fit.sigma0, fit.points}; }
+};
+
+/// What join_segments made of its pieces.
+struct JoinedSegments {
+  std::vector<Segment> segments;  ///< the joined lines, then the pieces left as they were
+  int pieces_joined = 0;          ///< input pieces that went into joined lines
+  int lines_joined = 0;           ///< joined lines made of them
+  int curve_pieces = 0;           ///< input pieces dropped as parts of curves
+};
+
+namespace detail {
+
+/// The upper p-quantile of χ²_k by Wilson and Hilferty's cube-root normal
+/// approximation (within 1 % for k ≥ 2 at the 99 % point); z is the normal
+/// quantile.
+inline double chi2_quantile(double k, double z) {
+  const double h = 2 / (9 * k);
+  return k * std::pow(1 - h + z * std::sqrt(h), 3);
+}
+constexpr double kNormalQuantile99 = 2.3263478740408408;
+
+/// The piece's unit direction, and its unit normal signed by the edge's
+/// polarity (the gradient's direction).
+struct PieceFrame {
+  Eigen::Vector2d t, gradient_normal;
+  double length;
+};
+
+inline PieceFrame frame_of(const EdgePiece& p) {
+  const Eigen::Vector2d d = p.segment.end - p.segment.start;
+  PieceFrame f;
+  f.length = d.norm();
+  f.t = d / f.length;
+  f.gradient_normal = p.polarity * Eigen::Vector2d(-f.t.y(), f.t.x());
+  return f;
+}
+
+/// Whether piece j lies on piece i's line within their joint uncertainty
+/// and within max_gap of its extent (the first test of the header comment).
+inline bool on_one_line(const EdgePiece& pi, const PieceFrame& fi, const EdgePiece& pj, double max_gap,
+                        double chi2_limit) {
+  const Eigen::Vector2d nu(-fi.t.y(), fi.t.x());
+  const Eigen::Vector2d rel1 = pj.segment.start - pi.segment.start, rel2 = pj.segment.end - pi.segment.start;
+  const double s1 = rel1.dot(fi.t), s2 = rel2.dot(fi.t);
+  const double gap = std::max(std::min(s1, s2) - fi.length, -std::max(s1, s2));
+  if (gap > max_gap) return false;
+  const Eigen::Vector2d e(rel1.dot(nu), rel2.dot(nu));
+  // i's line at arc length s moves by (1 − λ) e_start + λ e_end, λ = s / L
+  const double l1 = s1 / fi.length, l2 = s2 / fi.length;
+  Eigen::Matrix2d a;
+  a << 1 - l1, l1, 1 - l2, l2;
+  const Eigen::Matrix2d sigma = *pj.segment.covariance + a * *pi.segment.covariance * a.transpose();
+  const double det = sigma.determinant();
+  if (!(det > 0)) return false;
+  return e.dot(sigma.inverse() * e) <= chi2_limit;
+}
+
+inline int find_root(std::vector<int>& parent, int i) {
+  while (parent[std::size_t(i)] != i) {
+    parent[std::size_t(i)] = parent[std::size_t(parent[std::size_t(i)])];
+    i = parent[std::size_t(i)];
+  }
+  return i;
+}
+
+/// The σ² of a piece's direction (radians²) from its endpoint covariance.
+inline double direction_variance(const EdgePiece& p, double length) {
+  const Eigen::Matrix2d& c = *p.segment.covariance;
+  return (c(0, 0) + c(1, 1) - 2 * c(0, 1)) / (length * length);
+}
+
+}  // namespace detail
+
+/// Joins the refitted pieces of one edge and drops curves (the header
+/// comment); `fits` are the refit's outcomes of `pieces` (pieces without a
+/// covariance are passed through untouched), `g` the gradient they were
+/// refitted on.
+template <typename T>
+JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePiece>& pieces,
+                             const RefitOptions& refit, const JoinOptions& options) {
+  const char* where = "legoland::join_segments";
+  options.validate(where);
+  refit.validate(where);
+  const std::size_t n = pieces.size();
+  std::vector<detail::PieceFrame> frames(n);
+  std::vector<char> usable(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    usable[i] = pieces[i].segment.covariance.has_value() && pieces[i].segment.length() > 0;
+    if (usable[i]) frames[i] = detail::frame_of(pieces[i]);
+  }
+
+  // Candidate pairs, compared within bins of the gradient's direction.
+  const double cos_gate = std::cos(options.max_angle_deg * kDegree);
+  const double chi2_2 = detail::chi2_quantile(2, detail::kNormalQuantile99);
+  const int bins = std::max(1, int(std::floor(360 / options.max_angle_deg)));
+  std::vector<std::vector<int>> by_angle{std::size_t(bins)};
+  auto bin_of = [&](std::size_t i) {
+    const Eigen::Vector2d& gn = frames[i].gradient_normal;
+    const double angle = std::atan2(gn.y(), gn.x()) + kPi;  // [0, 2π]
+    return std::min(bins - 1, int(angle / (2 * kPi) * bins));
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (usable[i]) by_angle[std::size_t(bin_of(i))].push_back(int(i));
+  }
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i]) continue;
+    const int b = bin_of(i);
+    for (int db = -1; db <= 1; ++db) {
+      for (int j : by_angle[std::size_t((b + db + bins) % bins)]) {
+        if (j <= int(i)) continue;
+        const std::size_t uj = std::size_t(j);
+        if (frames[i].gradient_normal.dot(frames[uj].gradient_normal) < cos_gate) continue;
+        if (detail::on_one_line(pieces[i], frames[i], pieces[uj], options.max_gap, chi2_2) &&
+            detail::on_one_line(pieces[uj], frames[uj], pieces[i], options.max_gap, chi2_2)) {
+          parent[std::size_t(detail::find_root(parent, int(i)))] = detail::find_root(parent, j);
+        }
+      }
+    }
+  }
+
+  JoinedSegments out;
+  std::vector<std::vector<int>> groups(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (usable[i]) groups[std::size_t(detail::find_root(parent, int(i)))].push_back(int(i));
+  }
+  std::vector<char> consumed(n, 0);
+  for (const std::vector<int>& group : groups) {
+    if (group.size() < 2) continue;
+    // The union along the longest piece's direction, over the group's extent.
+    int longest = group[0];
+    for (int i : group) {
+      if (frames[std::size_t(i)].length > frames[std::size_t(longest)].length) longest = i;
+    }
+    const EdgePiece& base = pieces[std::size_t(longest)];
+    const Eigen::Vector2d t = frames[std::size_t(longest)].t;
+    double lo = 0, hi = 0;
+    double rss = 0, dof = 0;
+    for (int i : group) {
+      const EdgePiece& p = pieces[std::size_t(i)];
+      for (const Eigen::Vector2d& q : {p.segment.start, p.segment.end}) {
+        const double s = (q - base.segment.start).dot(t);
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+    }
+    const Segment span{base.segment.start + lo * t, base.segment.start + hi * t};
+    const LineFit joined = refit_segment(g, span, refit);
+    if (!joined.segment) continue;
+    for (int i : group) {
+      const EdgePiece& p = pieces[std::size_t(i)];
+      rss += p.sigma0 * p.sigma0 * (p.points - 2);
+      dof += p.points - 2;
+    }
+    if (!(dof > 0)) continue;
+    const double rss_joined = joined.sigma0 * joined.sigma0 * (joined.points - 2);
+    const double extra_dof = 2.0 * double(group.size() - 1);
+    const double pooled = rss / dof;
+    const double f = pooled > 0 ? std::max(0.0, rss_joined - rss) / extra_dof / pooled : 0;
+    const double widening = (1 + joined.rho) / (1 - joined.rho);
+    if (f > widening * detail::chi2_quantile(extra_dof, detail::kNormalQuantile99) / extra_dof) continue;
+    out.segments.push_back(*joined.segment);
+    out.pieces_joined += int(group.size());
+    ++out.lines_joined;
+    for (int i : group) consumed[std::size_t(i)] = 1;
+  }
+
+  // Curves among the pieces left: link each piece's end to the nearest end
+  // of another within max_gap, when their edges have the same polarity.
+  std::vector<char> curve(n, 0);
+  const double cos_turn = std::cos(options.max_turn_deg * kDegree);
+  // neighbour[2i + k]: the piece linked at end k (0 start, 1 end) of piece i, or −1
+  std::vector<int> neighbour(2 * n, -1);
+  // The refit extends each piece up to `extension` beyond its detected end
+  // while the edge goes on, so the refitted pieces of a chain overlap by up
+  // to twice that: ends are linked within max_gap plus it.
+  const double reach = options.max_gap + 2 * refit.extension;
+  // The ends in a grid of cells `reach` wide: an end's links are in its
+  // cell and the eight around it.
+  const double cell = std::max(reach, 1.0);
+  auto cell_of = [&](const Eigen::Vector2d& q) {
+    return std::make_pair(long(std::floor(q.x() / cell)), long(std::floor(q.y() / cell)));
+  };
+  std::vector<std::pair<std::pair<long, long>, int>> ends;  // (cell, 2 piece + end)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i] || consumed[i]) continue;
+    ends.push_back({cell_of(pieces[i].segment.start), int(2 * i)});
+    ends.push_back({cell_of(pieces[i].segment.end), int(2 * i + 1)});
+  }
+  std::sort(ends.begin(), ends.end());
+  auto end_point = [&](int e) {
+    const Segment& s = pieces[std::size_t(e / 2)].segment;
+    return e % 2 == 0 ? s.start : s.end;
+  };
+  for (const auto& [c, e] : ends) {
+    const std::size_t i = std::size_t(e / 2);
+    const Eigen::Vector2d end_i = end_point(e);
+    double best = reach;
+    for (long dx = -1; dx <= 1; ++dx) {
+      for (long dy = -1; dy <= 1; ++dy) {
+        const std::pair<long, long> key{c.first + dx, c.second + dy};
+        auto it = std::lower_bound(ends.begin(), ends.end(), std::make_pair(key, -1));
+        for (; it != ends.end() && it->first == key; ++it) {
+          const std::size_t j = std::size_t(it->second / 2);
+          if (j == i || frames[i].gradient_normal.dot(frames[j].gradient_normal) < cos_turn) continue;
+          const double d = (end_point(it->second) - end_i).norm();
+          if (d <= best) {
+            best = d;
+            neighbour[std::size_t(e)] = int(j);
+          }
+        }
+      }
+    }
+  }
+  // Walk each chain from one of its ends; a piece is in at most one chain.
+  std::vector<char> walked(n, 0);
+  auto linked = [&](std::size_t a, int b) {
+    return neighbour[2 * a] == b || neighbour[2 * a + 1] == b;
+  };
+  for (std::size_t first = 0; first < n; ++first) {
+    if (!usable[first] || consumed[first] || walked[first]) continue;
+    // an end of a chain: at most one mutual link
+    int links = 0;
+    for (int k = 0; k < 2; ++k) {
+      const int j = neighbour[2 * first + std::size_t(k)];
+      links += j >= 0 && linked(std::size_t(j), int(first)) ? 1 : 0;
+    }
+    if (links == 2) continue;
+    std::vector<int> chain{int(first)};
+    walked[first] = 1;
+    for (;;) {
+      const std::size_t last = std::size_t(chain.back());
+      int next = -1;
+      for (int k = 0; k < 2; ++k) {
+        const int j = neighbour[2 * last + std::size_t(k)];
+        if (j >= 0 && !walked[std::size_t(j)] && linked(std::size_t(j), int(last))) next = j;
+      }
+      if (next < 0) break;
+      walked[std::size_t(next)] = 1;
+      chain.push_back(next);
+    }
+    if (int(chain.size()) < options.min_curve_pieces) continue;
+    // Orient the pieces along the chain and measure the turns between them.
+    int sense = 0;
+    bool steady = true;
+    Eigen::Vector2d previous_t = Eigen::Vector2d::Zero();
+    for (std::size_t c = 0; c < chain.size() && steady; ++c) {
+      const std::size_t i = std::size_t(chain[c]);
+      // towards the next piece's midpoint; the last piece along the one before
+      const Eigen::Vector2d towards =
+          c + 1 < chain.size() ? Eigen::Vector2d(pieces[std::size_t(chain[c + 1])].segment.start +
+                                                 pieces[std::size_t(chain[c + 1])].segment.end) / 2 -
+                                     (pieces[i].segment.start + pieces[i].segment.end) / 2
+                               : previous_t;
+      const Eigen::Vector2d ti = frames[i].t.dot(towards) < 0 ? Eigen::Vector2d(-frames[i].t) : frames[i].t;
+      if (c > 0) {
+        const std::size_t p = std::size_t(chain[c - 1]);
+        const double turn = std::atan2(previous_t.x() * ti.y() - previous_t.y() * ti.x(), previous_t.dot(ti));
+        const double sigma = std::sqrt(detail::direction_variance(pieces[p], frames[p].length) +
+                                       detail::direction_variance(pieces[i], frames[i].length));
+        const int s = turn > 0 ? 1 : -1;
+        if (!(std::abs(turn) > 3 * sigma) || (sense != 0 && s != sense)) steady = false;
+        sense = s;
+      }
+      previous_t = ti;
+    }
+    if (!steady) continue;
+    for (int i : chain) curve[std::size_t(i)] = 1;
+    out.curve_pieces += int(chain.size());
+  }
+
+  for (std::size_t i = 0; i < n; ++i) {
+    if (consumed[i] || (options.drop_curves && curve[i])) continue;
+    out.segments.push_back(pieces[i].segment);
+  }
+  return out;
+}
+
+}  // namespace legoland
+}  // namespace rotkit
