@@ -47,5 +47,14 @@ void require_finite(const Eigen::DenseBase<Derived>& m, const char* where, const
   }
 }
 
+/// An option's check: throws "<name> must be <requirement>, got <value>"
+/// unless `ok`.
+inline void require_option(bool ok, const char* where, const char* name, double value, const char* requirement) {
+  if (ok) return;
+  std::ostringstream out;
+  out << name << " must be " << requirement << ", got " << value;
+  fail(where, out.str());
+}
+
 }  // namespace detail
 }  // namespace rotkit

@@ -83,26 +83,19 @@ struct RefitOptions {
 
   /// Throws invalid_input for an option outside its range.
   void validate(const char* where) const {
-    auto positive = [&](double v, const char* name) {
-      if (!(v > 0) || !std::isfinite(v)) {
-        rotkit::detail::fail(where, std::string(name) + " must be finite and positive, got " + std::to_string(v));
-      }
-    };
-    positive(search_halfwidth, "RefitOptions::search_halfwidth");
-    positive(min_peak_snr, "RefitOptions::min_peak_snr");
-    positive(outlier_threshold, "RefitOptions::outlier_threshold");
-    if (!(extension >= 0) || !std::isfinite(extension)) {
-      rotkit::detail::fail(where, "RefitOptions::extension must be finite and ≥ 0, got " + std::to_string(extension));
-    }
-    if (!(max_angle_deg > 0 && max_angle_deg < 90)) {
-      rotkit::detail::fail(where, "RefitOptions::max_angle_deg must be in (0, 90), got " + std::to_string(max_angle_deg));
-    }
-    if (!(min_support >= 0 && min_support <= 1)) {
-      rotkit::detail::fail(where, "RefitOptions::min_support must be in [0, 1], got " + std::to_string(min_support));
-    }
-    if (min_points < 3) {
-      rotkit::detail::fail(where, "RefitOptions::min_points must be at least 3, got " + std::to_string(min_points));
-    }
+    using rotkit::detail::require_option;
+    auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+    require_option(positive(search_halfwidth), where, "RefitOptions::search_halfwidth", search_halfwidth,
+                   "finite and positive");
+    require_option(positive(min_peak_snr), where, "RefitOptions::min_peak_snr", min_peak_snr, "finite and positive");
+    require_option(positive(outlier_threshold), where, "RefitOptions::outlier_threshold", outlier_threshold,
+                   "finite and positive");
+    require_option(extension >= 0 && std::isfinite(extension), where, "RefitOptions::extension", extension,
+                   "finite and ≥ 0");
+    require_option(max_angle_deg > 0 && max_angle_deg < 90, where, "RefitOptions::max_angle_deg", max_angle_deg,
+                   "in (0, 90)");
+    require_option(min_support >= 0 && min_support <= 1, where, "RefitOptions::min_support", min_support, "in [0, 1]");
+    require_option(min_points >= 3, where, "RefitOptions::min_points", min_points, "at least 3");
   }
 };
 

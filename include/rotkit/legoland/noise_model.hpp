@@ -130,11 +130,8 @@ struct NoiseModel {
         truncation(truncated_second_moment(o.inlier_threshold)) {}
 
   static double positive_scale(double k) {
-    if (!(k > 0) || !std::isfinite(k)) {
-      std::ostringstream out;
-      out << "RefinementOptions::covariance_scale must be finite and positive, got " << k;
-      rotkit::detail::fail("legoland::RefinementOptions", out.str());
-    }
+    rotkit::detail::require_option(k > 0 && std::isfinite(k), "legoland::RefinementOptions",
+                                   "RefinementOptions::covariance_scale", k, "finite and positive");
     return k;
   }
 

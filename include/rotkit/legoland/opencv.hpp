@@ -60,11 +60,13 @@ struct DetectorOptions {
   /// The largest image (width × height, pixels) detection and refit run on:
   /// a larger one is reduced by area averaging to a working image of this
   /// many pixels, and the segments and their covariances are returned in
-  /// the input's pixels. So a photograph gives the same segments at any
-  /// resolution, in bounded time and memory. 0.5 MP: the resolution the
-  /// noise model was measured at (the York Urban images, 640 × 480 =
-  /// 0.31 MP) with room for sharper images.
-  double max_working_pixels = 0.5e6;
+  /// the input's pixels. So a photograph gives about the same segments at
+  /// any resolution, in bounded time and memory. 1 MP keeps the images
+  /// the defaults were measured on as they are (York Urban 0.31 MP, the
+  /// Eurasian Cities 0.88 MP: at 0.5 MP their horizon AUC fell from 0.88
+  /// to 0.82) and a phone photograph's rotation within 0.55° of its
+  /// 640 × 480 version's (six York Urban images upscaled to 12 and 48 MP).
+  double max_working_pixels = 1e6;
   /// Refit every segment to sub-pixel precision on the image gradient and
   /// give it its own covariance (line_refit.hpp); a segment the edge does
   /// not support keeps its detector's position and no covariance.
@@ -85,17 +87,13 @@ struct DetectorOptions {
 
   /// Throws invalid_input for an option outside its range.
   void validate(const char* where) const {
-    if (!(min_length >= 0) || !std::isfinite(min_length)) {
-      rotkit::detail::fail(where, "DetectorOptions::min_length must be finite and ≥ 0, got " + std::to_string(min_length));
-    }
-    if (!(gradient_sigma > 0) || !std::isfinite(gradient_sigma)) {
-      rotkit::detail::fail(where, "DetectorOptions::gradient_sigma must be finite and positive, got " +
-                                      std::to_string(gradient_sigma));
-    }
-    if (!(max_working_pixels >= 1024) || !std::isfinite(max_working_pixels)) {
-      rotkit::detail::fail(where, "DetectorOptions::max_working_pixels must be finite and at least 1024, got " +
-                                      std::to_string(max_working_pixels));
-    }
+    using rotkit::detail::require_option;
+    require_option(min_length >= 0 && std::isfinite(min_length), where, "DetectorOptions::min_length", min_length,
+                   "finite and ≥ 0");
+    require_option(gradient_sigma > 0 && std::isfinite(gradient_sigma), where, "DetectorOptions::gradient_sigma",
+                   gradient_sigma, "finite and positive");
+    require_option(max_working_pixels >= 1024 && std::isfinite(max_working_pixels), where,
+                   "DetectorOptions::max_working_pixels", max_working_pixels, "finite and at least 1024");
     if (detector != Detector::lsd && detector != Detector::edlines) {
       rotkit::detail::fail(where, "DetectorOptions::detector is neither lsd nor edlines");
     }
@@ -265,9 +263,8 @@ inline std::vector<Segment> refine_segments(const cv::Mat& image, const std::vec
                                             double gradient_sigma = DetectorOptions().gradient_sigma) {
   const char* where = "legoland::refine_segments";
   options.validate(where);
-  if (!(gradient_sigma > 0) || !std::isfinite(gradient_sigma)) {
-    rotkit::detail::fail(where, "gradient_sigma must be finite and positive, got " + std::to_string(gradient_sigma));
-  }
+  rotkit::detail::require_option(gradient_sigma > 0 && std::isfinite(gradient_sigma), where, "gradient_sigma",
+                                 gradient_sigma, "finite and positive");
   int refitted = 0;
   JoinedSegments unused;
   return detail::refit_all(detail::grey_8bit(image, where), segments, options, gradient_sigma, 0, nullptr, refitted,

@@ -70,21 +70,15 @@ struct JoinOptions {
 
   /// Throws invalid_input for an option outside its range.
   void validate(const char* where) const {
-    if (!(max_gap >= 0) || !std::isfinite(max_gap)) {
-      rotkit::detail::fail(where, "JoinOptions::max_gap must be finite and ≥ 0, got " + std::to_string(max_gap));
-    }
-    if (!(max_angle_deg > 0 && max_angle_deg < 90)) {
-      rotkit::detail::fail(where, "JoinOptions::max_angle_deg must be in (0, 90), got " + std::to_string(max_angle_deg));
-    }
-    if (!(max_turn_deg > 0 && max_turn_deg < 90)) {
-      rotkit::detail::fail(where, "JoinOptions::max_turn_deg must be in (0, 90), got " + std::to_string(max_turn_deg));
-    }
-    if (!(min_piece_length >= 0) || !std::isfinite(min_piece_length)) {
-      rotkit::detail::fail(where, "JoinOptions::min_piece_length must be finite and ≥ 0, got " + std::to_string(min_piece_length));
-    }
-    if (min_curve_pieces < 3) {
-      rotkit::detail::fail(where, "JoinOptions::min_curve_pieces must be at least 3, got " + std::to_string(min_curve_pieces));
-    }
+    using rotkit::detail::require_option;
+    require_option(max_gap >= 0 && std::isfinite(max_gap), where, "JoinOptions::max_gap", max_gap, "finite and ≥ 0");
+    require_option(max_angle_deg > 0 && max_angle_deg < 90, where, "JoinOptions::max_angle_deg", max_angle_deg,
+                   "in (0, 90)");
+    require_option(max_turn_deg > 0 && max_turn_deg < 90, where, "JoinOptions::max_turn_deg", max_turn_deg,
+                   "in (0, 90)");
+    require_option(min_piece_length >= 0 && std::isfinite(min_piece_length), where, "JoinOptions::min_piece_length",
+                   min_piece_length, "finite and ≥ 0");
+    require_option(min_curve_pieces >= 3, where, "JoinOptions::min_curve_pieces", min_curve_pieces, "at least 3");
   }
 };
 
