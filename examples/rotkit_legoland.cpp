@@ -776,7 +776,7 @@ int main(int argc, char** argv) {
   app.add_option("--min-length", settings.detector.min_length, "the detector's minimum segment length in pixels (default 20)");
   app.add_option("--detector", text.detector, "lsd (default) or edlines");
   app.add_option("--max-working-pixels", settings.detector.max_working_pixels,
-                 "detect on the image reduced to at most this many pixels (default 500000); segments are reported in "
+                 "detect on the image reduced to at most this many pixels (default 1000000); segments are reported in "
                  "the image's own pixels");
   app.add_flag("--no-refine", text.no_refine,
                "take the detector's segments as they are (default: refit each on the image gradient, with its own "

@@ -272,6 +272,7 @@ struct Settings {
   double c_ratio = 0; // > 0: self-calibrate from this multiple of the image width
   bool self_calibrate = false;  // as rotkit-legoland does, without and with EXIF
   bool centre_principal_point = false;  // self-calibrated: the image centre, not the dataset's principal point
+  bool refit_labelled = false;  // the labelled segments refitted on the image, with their covariances
 };
 
 /// The horizon error of the header comment: the largest vertical distance
@@ -389,7 +390,8 @@ std::vector<Row> evaluate(const std::string& input, const std::vector<Image>& im
     }
   }
   for (const Image& im : images) {
-    std::vector<Segment> segments = im.labelled;
+    std::vector<Segment> segments =
+        settings.refit_labelled ? refine_segments(im.image, im.labelled, settings.detector.refit) : im.labelled;
     if (input == "lsd") {
       const auto t0 = std::chrono::steady_clock::now();
       const Detection found = detect_segments_counted(im.image, settings.detector);
@@ -434,6 +436,8 @@ int main(int argc, char** argv) {
   app.add_option("--detector", detector, "lsd (default) or edlines")->check(CLI::IsMember({"lsd", "edlines"}));
   app.add_flag("--no-refine", no_refine, "the detector's segments as they are (default: refitted on the image gradient)");
   app.add_flag("--join", settings.detector.join, "join the refitted pieces of one edge and drop curves");
+  app.add_flag("--refit-labelled", settings.refit_labelled,
+               "refit the hand-labelled segments on the image too (the ground truth is made from them as clicked)");
   app.add_option("--lsd-scale", settings.detector.lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
   app.add_option("--lsd-sigma-scale", settings.detector.lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
   app.add_option("--only", settings.only, "labelled or lsd (default both)");

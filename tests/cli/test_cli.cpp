@@ -7,6 +7,7 @@
 #include <rotkit/constants.hpp>
 #include <rotkit/groups.hpp>
 #include <rotkit/legoland/camera.hpp>
+#include <rotkit/orthonormalize.hpp>
 #include <rotkit/rotation.hpp>
 
 #include <nlohmann/json.hpp>
@@ -467,6 +468,47 @@ TEST_CASE("random segments: exit 1, status no_structure with the evidence, a sce
   CHECK(support == j.at("segment_counts").at("direction_1").get<int>() + j.at("segment_counts").at("direction_2").get<int>() +
                        j.at("segment_counts").at("direction_3").get<int>());
   CHECK(j.at("other_directions").is_array());
+}
+
+TEST_CASE("--detector, --no-refine and --max-working-pixels choose the segments, the JSON has their covariances",
+          "[cli][image]") {
+  const std::string image = demo_image();
+  const Outcome refit = run_cli(quoted(image) + " --json");
+  const Outcome raw = run_cli(quoted(image) + " --json --no-refine");
+  const Outcome ed = run_cli(quoted(image) + " --json --detector edlines");
+  const Outcome small = run_cli(quoted(image) + " --json --max-working-pixels 153600");  // half of 640 × 480
+  for (const Outcome* o : {&refit, &raw, &ed, &small}) REQUIRE(o->code == 0);
+  const json a = json::parse(refit.out), b = json::parse(raw.out), c = json::parse(ed.out), d = json::parse(small.out);
+  // one covariance (or null) per segment, [c_ss, c_se, c_ee], positive semi-definite
+  for (const json* j : {&a, &b, &c, &d}) REQUIRE(j->at("segment_covariances").size() == j->at("segments").size());
+  int with = 0;
+  for (const json& cov : a.at("segment_covariances")) {
+    if (cov.is_null()) continue;
+    ++with;
+    CHECK(cov[0].get<double>() > 0);
+    CHECK(cov[1].get<double>() * cov[1].get<double>() <= cov[0].get<double>() * cov[2].get<double>());
+  }
+  CHECK(with > int(a.at("segments").size()) * 8 / 10);
+  for (const json& cov : b.at("segment_covariances")) CHECK(cov.is_null());
+  CHECK(a.at("segments_source").get<std::string>().find("refitted") != std::string::npos);
+  CHECK(b.at("segments_source").get<std::string>().find("refitted") == std::string::npos);
+  CHECK(c.at("segments_source").get<std::string>().find("EDLines") != std::string::npos);
+  // at half the pixels the segments are still in the image's own
+  // pixels, and the rotation is the same within a degree
+  double max_x = 0;
+  for (const json& s : d.at("segments")) max_x = std::max({max_x, s[0].get<double>(), s[2].get<double>()});
+  CHECK(max_x > 400);
+  CHECK(max_x < 640);
+  const auto rotation = [](const json& j) {
+    Eigen::Matrix3d m;
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) m(r, k) = j.at("rotation")[std::size_t(r)][std::size_t(k)].get<double>();
+    }
+    return rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(m).as_matrix());
+  };
+  CHECK(rotkit::FiniteGroup<double>::octahedral().distance(rotation(a), rotation(d)) < rotkit::kDegree);
+  require_usage_error(run_cli(quoted(image) + " --detector hough"), "unknown detector 'hough'");
+  require_usage_error(run_cli(quoted(image) + " --max-working-pixels 10"), "--max-working-pixels");
 }
 
 TEST_CASE("LSD's minimum segment length is set by --min-length", "[cli][image]") {
