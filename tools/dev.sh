@@ -90,7 +90,9 @@ case "$cmd" in
     configure_sanitize
     cmake --build "$root/build/sanitize" -j "$jobs"
     # The packaging tests build consumers without sanitizers; they ran in `test`.
+    # tests/lsan.supp: a leak inside OpenCV's EdgeDrawing, and nothing of rotkit's
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" \
       ctest --test-dir "$root/build/sanitize" --output-on-failure -j "$jobs" -LE packaging
     ;;
   bench | bench-smoke)
