@@ -470,7 +470,7 @@ TEST_CASE("random segments: exit 1, status no_structure with the evidence, a sce
   CHECK(j.at("other_directions").is_array());
 }
 
-TEST_CASE("--detector, --no-refine and --max-working-pixels choose the segments, the JSON has their covariances",
+TEST_CASE("the command line chooses the detector, the refit and the working size, its JSON has the covariances",
           "[cli][image]") {
   const std::string image = demo_image();
   const Outcome refit = run_cli(quoted(image) + " --json");
