@@ -21,21 +21,32 @@ using namespace rotkit::legoland;
 namespace {
 
 /// A straight step edge through `centre` along angle `theta`, dark (60) to
-/// bright (180), rendered by area averaging over 8 × 8 samples per pixel,
-/// then blurred by a Gaussian of σ `blur` and given noise of σ `noise` grey
-/// levels (8 bit, pixel centres at integers).
+/// bright (180), rendered by area averaging over 8 × 8 samples per pixel
+/// (only where the edge crosses the pixel: one whose centre is more than
+/// 0.75 px from it lies wholly on one side), then blurred by a Gaussian of
+/// σ `blur` and given noise of σ `noise` grey levels (8 bit, pixel centres
+/// at integers).
 cv::Mat render_edge(const Eigen::Vector2d& centre, double theta, double blur, double noise, std::mt19937_64& rng) {
   constexpr int width = 160, height = 120, samples = 8;
   const Eigen::Vector2d nu(-std::sin(theta), std::cos(theta));
-  cv::Mat fine(height * samples, width * samples, CV_32F);
-  for (int y = 0; y < fine.rows; ++y) {
-    for (int x = 0; x < fine.cols; ++x) {
-      const Eigen::Vector2d p((x + 0.5) / samples - 0.5, (y + 0.5) / samples - 0.5);
-      fine.at<float>(y, x) = (p - centre).dot(nu) > 0 ? 180.0f : 60.0f;
+  cv::Mat image(height, width, CV_32F);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const double distance = (Eigen::Vector2d(x, y) - centre).dot(nu);
+      if (std::abs(distance) > 0.75) {
+        image.at<float>(y, x) = distance > 0 ? 180.0f : 60.0f;
+        continue;
+      }
+      int bright = 0;
+      for (int j = 0; j < samples; ++j) {
+        for (int i = 0; i < samples; ++i) {
+          const Eigen::Vector2d p(x + (i + 0.5) / samples - 0.5, y + (j + 0.5) / samples - 0.5);
+          bright += (p - centre).dot(nu) > 0 ? 1 : 0;
+        }
+      }
+      image.at<float>(y, x) = float(60 + 120.0 * bright / (samples * samples));
     }
   }
-  cv::Mat image;
-  cv::resize(fine, image, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   if (blur > 0) cv::GaussianBlur(image, image, cv::Size(0, 0), blur);
   std::normal_distribution<double> draw(0, noise);
   for (int y = 0; y < height; ++y) {
