@@ -78,8 +78,8 @@ struct DetectorOptions {
   /// With refine: join the refitted pieces of one edge into one line and
   /// drop curves (segment_joining.hpp). Off by default: on the training
   /// half of the York Urban Database it changed the median rotation error
-  /// by +0.06° (LSD ≥ 20 px) and −0.01° (≥ 30 px), within the noise of 51
-  /// images, and the median NEES from 2.38 to 2.70 and 2.58 to 2.64.
+  /// by +0.02° (LSD ≥ 20 px) and +0.06° (≥ 30 px), within the noise of 51
+  /// images, and the median NEES from 2.55 to 2.62 and 2.12 to 2.50.
   bool join = false;
   LsdOptions lsd;
   RefitOptions refit;
@@ -100,6 +100,15 @@ struct DetectorOptions {
     refit.validate(where);
     join_options.validate(where);
   }
+};
+
+/// What detect_segments found, and how many of them at each step.
+struct Detection {
+  std::vector<Segment> segments;  ///< in the input's pixels
+  double scale = 1;               ///< working image / input (≤ 1)
+  int detected = 0;               ///< the detector's segments at least as long as the pieces kept
+  int refitted = 0;               ///< of them, refitted on the gradient
+  JoinedSegments joining;         ///< with DetectorOptions::join: what joining made of them (its segments moved out)
 };
 
 /// The segment of a cv::Vec4f (x1, y1, x2, y2), as LSD returns them.
@@ -191,20 +200,22 @@ inline GradientField gradient_field(const cv::Mat& grey, double sigma) {
   // its derivative d(k) = k g(k) / Σ k² g(k), so that a unit ramp has
   // derivative 1 (OpenCV's filters correlate: out(x) = Σ_k d(k) I(x + k)).
   const int radius = int(std::ceil(3 * sigma)) + 1;
-  cv::Mat smooth(2 * radius + 1, 1, CV_32F), derivative(2 * radius + 1, 1, CV_32F);
+  std::vector<double> gauss(std::size_t(2 * radius + 1));
   double sum = 0, moment = 0;
   for (int k = -radius; k <= radius; ++k) {
     const double g = std::exp(-0.5 * k * k / (sigma * sigma));
+    gauss[std::size_t(k + radius)] = g;
     sum += g;
     moment += k * k * g;
   }
+  cv::Mat smooth(2 * radius + 1, 1, CV_32F), derivative(2 * radius + 1, 1, CV_32F);
   double norm2_smooth = 0, norm2_derivative = 0;
   for (int k = -radius; k <= radius; ++k) {
-    const double g = std::exp(-0.5 * k * k / (sigma * sigma));
-    smooth.at<float>(k + radius) = float(g / sum);
-    derivative.at<float>(k + radius) = float(k * g / moment);
-    norm2_smooth += (g / sum) * (g / sum);
-    norm2_derivative += (k * g / moment) * (k * g / moment);
+    const double g = gauss[std::size_t(k + radius)] / sum, d = k * gauss[std::size_t(k + radius)] / moment;
+    smooth.at<float>(k + radius) = float(g);
+    derivative.at<float>(k + radius) = float(d);
+    norm2_smooth += g * g;
+    norm2_derivative += d * d;
   }
   GradientField g;
   cv::sepFilter2D(grey, g.gx, CV_32F, derivative, smooth, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
@@ -218,37 +229,36 @@ inline GradientField gradient_field(const cv::Mat& grey, double sigma) {
 /// support is kept as it was, without a covariance, if `keep_unrefitted`),
 /// then, with `join`, the pieces of one edge joined and curves dropped
 /// (segment_joining.hpp); a refitted one shorter than `min_length` is
-/// dropped. Counts the refitted segments, and what joining did.
-inline std::vector<Segment> refit_all(const cv::Mat& grey, const std::vector<Segment>& segments,
-                                      const RefitOptions& options, double gradient_sigma, double min_length,
-                                      const JoinOptions* join, int& refitted, JoinedSegments& joining,
-                                      bool keep_unrefitted) {
+/// dropped. The counts of refitted segments and of joining come with them.
+inline Detection refit_all(const cv::Mat& grey, const std::vector<Segment>& segments, const RefitOptions& options,
+                           double gradient_sigma, double min_length, const JoinOptions* join, bool keep_unrefitted) {
   const GradientField field = gradient_field(grey, gradient_sigma);
   const GradientView<float> view = field.view();
-  std::vector<Segment> out;
+  Detection out;
+  out.detected = int(segments.size());
+  out.segments.reserve(segments.size());
   std::vector<EdgePiece> pieces;
-  out.reserve(segments.size());
-  refitted = 0;
   for (const Segment& s : segments) {
     const LineFit fit = refit_segment(view, s, options);
     if (!fit.segment) {
-      if (keep_unrefitted) out.push_back(Segment{s.start, s.end});
+      if (keep_unrefitted) out.segments.push_back(Segment{s.start, s.end});
       continue;
     }
-    ++refitted;
+    ++out.refitted;
     if (join) {
       pieces.push_back(EdgePiece::of(fit));
     } else {
-      out.push_back(*fit.segment);
+      out.segments.push_back(*fit.segment);
     }
   }
   if (join) {
-    joining = join_segments(view, pieces, options, *join);
-    for (Segment& s : joining.segments) out.push_back(std::move(s));
-    joining.segments.clear();
+    out.joining = join_segments(view, pieces, options, *join);
+    for (Segment& s : out.joining.segments) out.segments.push_back(std::move(s));
+    out.joining.segments.clear();
   }
-  out.erase(std::remove_if(out.begin(), out.end(), [&](const Segment& s) { return !(s.length() >= min_length); }),
-            out.end());
+  std::vector<Segment>& kept = out.segments;
+  kept.erase(std::remove_if(kept.begin(), kept.end(), [&](const Segment& s) { return !(s.length() >= min_length); }),
+             kept.end());
   return out;
 }
 
@@ -265,20 +275,9 @@ inline std::vector<Segment> refine_segments(const cv::Mat& image, const std::vec
   options.validate(where);
   rotkit::detail::require_option(gradient_sigma > 0 && std::isfinite(gradient_sigma), where, "gradient_sigma",
                                  gradient_sigma, "finite and positive");
-  int refitted = 0;
-  JoinedSegments unused;
-  return detail::refit_all(detail::grey_8bit(image, where), segments, options, gradient_sigma, 0, nullptr, refitted,
-                           unused, true);
+  return detail::refit_all(detail::grey_8bit(image, where), segments, options, gradient_sigma, 0, nullptr, true)
+      .segments;
 }
-
-/// What detect_segments found, and how many of them at each step.
-struct Detection {
-  std::vector<Segment> segments;  ///< in the input's pixels
-  double scale = 1;               ///< working image / input (≤ 1)
-  int detected = 0;               ///< the detector's segments at least as long as the pieces kept
-  int refitted = 0;               ///< of them, refitted on the gradient
-  JoinedSegments joining;         ///< with DetectorOptions::join: what joining made of them (its segments moved out)
-};
 
 /// detect_segments, with the counts of each step.
 inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOptions& options = DetectorOptions()) {
@@ -321,24 +320,25 @@ inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOpt
     const Segment s = segment_from(v);
     if (s.length() >= keep) found.push_back(s);
   }
-  result.detected = int(found.size());
+  const double scale = result.scale;
   if (options.refine) {
-    found = detail::refit_all(grey, found, options.refit, options.gradient_sigma, options.min_length,
-                              join ? &options.join_options : nullptr, result.refitted, result.joining,
-                              /*keep_unrefitted=*/result.scale == 1);
+    result = detail::refit_all(grey, found, options.refit, options.gradient_sigma, options.min_length,
+                               join ? &options.join_options : nullptr, /*keep_unrefitted=*/scale == 1);
+    result.scale = scale;
+  } else {
+    result.detected = int(found.size());
+    result.segments = std::move(found);
   }
-  if (result.scale < 1) {
+  if (scale < 1) {
     // Back to the input's pixels: a working pixel centre x_w is the input's
     // (x_w + ½)/s − ½ (pixel centres at integers); a covariance in pixels²
     // grows by 1/s².
-    const double s = result.scale;
-    for (Segment& seg : found) {
-      seg.start = (seg.start.array() + 0.5) / s - 0.5;
-      seg.end = (seg.end.array() + 0.5) / s - 0.5;
-      if (seg.covariance) *seg.covariance /= s * s;
+    for (Segment& seg : result.segments) {
+      seg.start = (seg.start.array() + 0.5) / scale - 0.5;
+      seg.end = (seg.end.array() + 0.5) / scale - 0.5;
+      if (seg.covariance) *seg.covariance /= scale * scale;
     }
   }
-  result.segments = std::move(found);
   return result;
 }
 
