@@ -37,15 +37,15 @@ def median_seconds(f, repeat, min_time):
 def cases(n, rng):
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    ours, theirs = rotkit.Rotation.from_quat(q), SciPy.from_quat(q, scalar_first=True)
-    ours2, theirs2 = rotkit.Rotation.from_quat(q[::-1].copy()), SciPy.from_quat(q[::-1].copy(), scalar_first=True)
+    ours, theirs = rotkit.Rotation.from_quat(q), SciPy.from_quat(q)
+    ours2, theirs2 = rotkit.Rotation.from_quat(q[::-1].copy()), SciPy.from_quat(q[::-1].copy())
     m = theirs.as_matrix()
     e = theirs.as_euler("zyx")
     v = rng.normal(size=(n, 3))
     return [
         ("from_matrix", lambda: rotkit.Rotation.from_matrix(m), lambda: SciPy.from_matrix(m)),
         ("as_matrix", ours.as_matrix, theirs.as_matrix),
-        ("from_quat", lambda: rotkit.Rotation.from_quat(q), lambda: SciPy.from_quat(q, scalar_first=True)),
+        ("from_quat", lambda: rotkit.Rotation.from_quat(q), lambda: SciPy.from_quat(q)),
         ("as_rotvec", ours.as_rotvec, theirs.as_rotvec),
         ("compose", lambda: ours * ours2, lambda: theirs * theirs2),
         ("from_euler", lambda: rotkit.Rotation.from_euler("zyx", e), lambda: SciPy.from_euler("zyx", e)),
@@ -70,7 +70,7 @@ def main():
             print(f"{name:<12} {n:>9} {a:>10.2f} {b:>10.2f} {b / a:>12.1f}×")
     q = np.array([0.5, 0.5, 0.5, 0.5])
     a = median_seconds(lambda: rotkit.Rotation.from_quat(q).as_matrix(), repeat, min_time) * 1e6
-    b = median_seconds(lambda: SciPy.from_quat(q, scalar_first=True).as_matrix(), repeat, min_time) * 1e6
+    b = median_seconds(lambda: SciPy.from_quat(q).as_matrix(), repeat, min_time) * 1e6
     print(f"one call: from_quat + as_matrix of one rotation: rotkit {a:.2f} µs, scipy {b:.2f} µs ({b / a:.1f}×)")
     return 0
 

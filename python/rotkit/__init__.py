@@ -1,15 +1,17 @@
 """rotkit: 3D rotations after Förstner (1999), exact at 0 and 180 degrees, and
 legoland, a camera's rotation from the straight lines of one image.
 
-The C++ library's Python face: ``Rotation`` (one or N rotations, scipy's
-names, rotkit's conventions: quaternions w, x, y, z with w >= 0), ``mean``,
-``align_vectors`` (with a covariance), the finite groups, and
-``rotkit.legoland``. Batch loops run in C++ over numpy arrays.
+The C++ library's Python face. ``Rotation`` and ``Slerp`` are drop-ins for
+scipy.spatial.transform's (scipy's arguments, shapes and quaternion order
+x, y, z, w), over rotkit's conversions; rotkit adds ``mean`` (four kinds,
+with a dispersion), ``align_vectors`` (with a covariance), the finite groups,
+Rodrigues and Cayley vectors, and ``rotkit.legoland``. Batch loops run in C++
+over numpy arrays.
 """
 
+from ._rotation import Rotation, Slerp
 from ._core import (
     FiniteGroup,
-    Rotation,
     align_vectors,
     icosahedral,
     mean,
@@ -23,6 +25,7 @@ __version__ = "0.1.0"
 __all__ = [
     "FiniteGroup",
     "Rotation",
+    "Slerp",
     "align_vectors",
     "icosahedral",
     "legoland",

@@ -17,7 +17,8 @@ from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ._core import Rotation, _legoland_estimate, demo_scene, detect_segments, read_image
+from ._core import _legoland_estimate, demo_scene, detect_segments, read_image
+from ._rotation import Rotation
 
 __all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "read_image"]
 

@@ -21,6 +21,7 @@ namespace nb = nanobind;
 
 using Float64In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 using NumpyArray = nb::ndarray<nb::numpy, double>;
+using Float64Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 
 /// Above this many elements a batch loop releases the GIL (below it the
 /// release costs more than it frees).

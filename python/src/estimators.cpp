@@ -29,7 +29,8 @@ Eigen::VectorXd weights_of(const nb::object& weights, std::size_t n) {
   return Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<Eigen::Index>(n));
 }
 
-nb::tuple mean(const PyRotation& rotations, const nb::object& weights, const std::string& kind) {
+nb::tuple mean(nb::handle rotations_obj, const nb::object& weights, const std::string& kind) {
+  const std::vector<Rotationd> rotations = rotations_of(rotations_obj, "mean");
   using Mean = rotkit::RotationMean<double> (*)(const std::vector<Rotationd>&, const Eigen::VectorXd&);
   Mean f = nullptr;
   if (kind == "chordal") f = [](const std::vector<Rotationd>& r, const Eigen::VectorXd& w) { return rotkit::mean_chordal(r, w); };
@@ -41,11 +42,9 @@ nb::tuple mean(const PyRotation& rotations, const nb::object& weights, const std
   rotkit::RotationMean<double> m{Rotationd(), 0.0};
   {
     nb::gil_scoped_release release;
-    m = f(rotations.r, w);
+    m = f(rotations, w);
   }
-  PyRotation out;
-  out.r.push_back(m.mean);
-  return nb::make_tuple(out, m.sigma_angle);
+  return nb::make_tuple(make_rotation({m.mean}, true), m.sigma_angle);
 }
 
 rotkit::AlignMethod align_method(const std::string& name) {
@@ -74,8 +73,7 @@ nb::tuple align_vectors(nb::handle a, nb::handle b, const nb::object& weights, c
     nb::gil_scoped_release release;
     result = rotkit::align_directions(x, y, w, m);  // y = a ≈ R x = R b
   }
-  PyRotation r;
-  r.r.push_back(result.rotation);
+  nb::object r = make_rotation({result.rotation}, true);
   double* data = nullptr;
   NumpyArray covariance = new_array(1, true, {3, 3}, data);
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> view(data);
@@ -91,23 +89,23 @@ struct PyGroup {
   const char* name;
 };
 
-nb::tuple reduce(const PyGroup& g, const PyRotation& r) {
-  PyRotation reduced;
-  reduced.single = r.single;
-  reduced.r.resize(r.size());
-  std::int64_t* index = new std::int64_t[r.size() == 0 ? 1 : r.size()];
+nb::tuple reduce(const PyGroup& g, nb::handle rotation) {
+  bool single = false;
+  const std::vector<Rotationd> r = rotations_of(rotation, "reduce", &single);
+  std::vector<Rotationd> reduced(r.size());
+  std::int64_t* index = new std::int64_t[r.empty() ? 1 : r.size()];
   nb::capsule owner(index, [](void* p) noexcept { delete[] static_cast<std::int64_t*>(p); });
   for_each_index(r.size(), [&](std::size_t i) {
-    const Group::Reduction red = g.group->reduce(r.r[i]);
-    reduced.r[i] = red.rotation;
+    const Group::Reduction red = g.group->reduce(r[i]);
+    reduced[i] = red.rotation;
     index[i] = static_cast<std::int64_t>(red.element);
   });
-  if (r.single) {
+  if (single) {
     const std::int64_t first = index[0];
-    return nb::make_tuple(reduced, first);  // owner frees index
+    return nb::make_tuple(make_rotation(reduced, true), first);  // owner frees index
   }
   const std::size_t shape[1] = {r.size()};
-  return nb::make_tuple(reduced, nb::ndarray<nb::numpy, std::int64_t>(index, 1, shape, owner));
+  return nb::make_tuple(make_rotation(reduced, false), nb::ndarray<nb::numpy, std::int64_t>(index, 1, shape, owner));
 }
 
 }  // namespace
@@ -125,28 +123,26 @@ void bind_estimators(nb::module_& m) {
   nb::class_<PyGroup>(m, "FiniteGroup", "A finite rotation group: tetrahedral, octahedral or icosahedral.")
       .def(
           "elements",
-          [](const PyGroup& g) {
-            PyRotation out;
-            out.single = false;
-            out.r = g.group->elements();
-            return out;
-          },
+          [](const PyGroup& g) { return make_rotation(g.group->elements(), false); },
           "The group's rotations (12, 24 or 60).")
       .def("reduce", &reduce, arg("rotation"),
            "(reduced, index): the member R G of each rotation's class closest to the identity,\n"
            "and the index of G in elements().")
       .def(
           "distance",
-          [](const PyGroup& g, const PyRotation& a, const PyRotation& b) -> nb::object {
-            const std::size_t n = a.single || a.size() == 1 ? b.size() : a.size();
-            if (!(a.single || a.size() == 1 || b.single || b.size() == 1 || a.size() == b.size())) {
+          [](const PyGroup& g, nb::handle a_obj, nb::handle b_obj) -> nb::object {
+            bool a_single = false, b_single = false;
+            const std::vector<Rotationd> a = rotations_of(a_obj, "distance", &a_single);
+            const std::vector<Rotationd> b = rotations_of(b_obj, "distance", &b_single);
+            const std::size_t n = a.size() == 1 ? b.size() : a.size();
+            if (!(a.size() == 1 || b.size() == 1 || a.size() == b.size())) {
               throw nb::value_error("distance: cannot broadcast the two sets of rotations");
             }
-            if (a.single && b.single) return nb::float_(g.group->distance(a.r[0], b.r[0]));
+            if (a_single && b_single) return nb::float_(g.group->distance(a[0], b[0]));
             double* data = nullptr;
             NumpyArray out = new_array(n, false, {}, data);
             for_each_index(n, [&](std::size_t i) {
-              data[i] = g.group->distance(a.r[a.size() == n ? i : 0], b.r[b.size() == n ? i : 0]);
+              data[i] = g.group->distance(a[a.size() == n ? i : 0], b[b.size() == n ? i : 0]);
             });
             return nb::cast(out);
           },

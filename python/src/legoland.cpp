@@ -222,9 +222,7 @@ nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> 
   out["message"] = e.message;
   out["method"] = ll::to_string(m);
   if (e.ok()) {
-    PyRotation rotation;
-    rotation.r.push_back(e.rotation);
-    out["rotation"] = rotation;
+    out["rotation"] = make_rotation({e.rotation}, true);
   } else {
     out["rotation"] = nb::none();
   }
@@ -287,9 +285,7 @@ nb::dict demo_scene(int width, int height, std::uint64_t seed) {
   }
   nb::dict out;
   out["image"] = rgb_array(scene.image);
-  PyRotation rotation;
-  rotation.r.push_back(scene.rotation);
-  out["rotation"] = rotation;
+  out["rotation"] = make_rotation({scene.rotation}, true);
   out["principal_point"] = vector_array(scene.io.principal_point.data(), 2);
   out["principal_distance"] = scene.io.principal_distance;
   return out;

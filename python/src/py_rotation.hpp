@@ -1,6 +1,8 @@
 #pragma once
-// rotkit.Rotation: one rotation or N of them, held as rotkit::Rotation<double>
-// values (unit quaternions), so that every conversion is the C++ library's.
+// rotkit.Rotation as the native module sees it: a Python object (defined in
+// python/rotkit/_rotation.py) holding a float64 array (..., 4) of unit
+// quaternions x, y, z, w. The estimators and legoland read and make those
+// objects through these two functions; the batch kernels are in rotation.cpp.
 
 #include <rotkit/rotation.hpp>
 
@@ -11,25 +13,12 @@
 
 namespace rotkit_python {
 
-struct PyRotation {
-  std::vector<rotkit::Rotationd> r;
-  bool single = true;
+/// The rotations of a rotkit.Rotation (any shape, flattened in C order), and
+/// whether it is a single one. A TypeError names `name` for other objects.
+std::vector<rotkit::Rotationd> rotations_of(nb::handle obj, const char* name, bool* single = nullptr);
 
-  std::size_t size() const { return r.size(); }
-};
-
-/// The rotations of a Python object that must be a rotkit.Rotation.
-const PyRotation& as_rotation(nb::handle obj, const char* name);
-
-/// A PyRotation of n rotations (single: one), filled by fill(i).
-template <class Fill>
-PyRotation make_rotation(std::size_t n, bool single, Fill&& fill) {
-  PyRotation out;
-  out.single = single;
-  out.r.resize(n);
-  for_each_index(n, [&](std::size_t i) { out.r[i] = fill(i); });
-  return out;
-}
+/// A new rotkit.Rotation of these rotations: one (single) or a stack of N.
+nb::object make_rotation(const std::vector<rotkit::Rotationd>& rotations, bool single);
 
 void bind_rotation(nb::module_& m);
 void bind_estimators(nb::module_& m);

@@ -1,20 +1,23 @@
-// rotkit.Rotation: scipy's names over rotkit's conversions, batch loops in C++.
+// The batch kernels under rotkit.Rotation (python/rotkit/_rotation.py).
+//
+// rotkit.Rotation keeps scipy's storage: a float64 array (..., 4) of unit
+// quaternions x, y, z, w, sign as stored. The Python class owns the shapes,
+// the arguments and scipy's errors; these kernels own the loops. Each takes
+// rows of a C-contiguous (M, k) array (the Python side flattens the leading
+// dimensions) and returns a new (M, ...) array. Where two inputs meet, one
+// of them may be a single row, which broadcasts.
+//
+// Every conversion is rotkit's own (include/rotkit/representations.hpp):
+// accurate at 0 and at 180 degrees.
 
-#include <nanobind/stl/optional.h>
-#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
-#include <nanobind/stl/tuple.h>
 
-#include <rotkit/constants.hpp>
+#include <rotkit/representations.hpp>
 #include <rotkit/rotation.hpp>
 
 #include <cmath>
 #include <cstdint>
-#include <optional>
-#include <random>
-#include <sstream>
 #include <string>
-#include <tuple>
 
 #include "py_rotation.hpp"
 
@@ -22,372 +25,262 @@ namespace rotkit_python {
 
 namespace {
 
-using rotkit::Rotationd;
 using Eigen::Matrix3d;
+using Eigen::Quaterniond;
 using Eigen::Vector3d;
+using RowMatrix = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
-Vector3d vector3(const double* p) { return Vector3d(p[0], p[1], p[2]); }
+/// A quaternion stored x, y, z, w (scipy's order).
+Quaterniond read_quat(const double* p) { return Quaterniond(p[3], p[0], p[1], p[2]); }
 
-void write3(const Vector3d& v, double* out) {
-  out[0] = v.x();
-  out[1] = v.y();
-  out[2] = v.z();
+void write_quat(const Quaterniond& q, double* out) {
+  out[0] = q.x(), out[1] = q.y(), out[2] = q.z(), out[3] = q.w();
 }
 
-/// The rotations as an array of `item`-shaped rows, each written by write(r, out).
-template <class Write>
-NumpyArray rows(const PyRotation& self, std::initializer_list<std::size_t> item, Write&& write) {
-  double* data = nullptr;
-  NumpyArray out = new_array(self.size(), self.single, item, data);
-  std::size_t stride = 1;
-  for (std::size_t d : item) stride *= d;
-  for_each_index(self.size(), [&](std::size_t i) { write(self.r[i], data + i * stride); });
-  return out;
+Vector3d read3(const double* p) { return Vector3d(p[0], p[1], p[2]); }
+
+void write3(const Vector3d& v, double* out) { out[0] = v.x(), out[1] = v.y(), out[2] = v.z(); }
+
+/// Rows of an (M, item...) input: its data, M, and doubles per row.
+struct Rows {
+  Float64 values;
+  std::size_t count = 0;
+  std::size_t stride = 0;
+  const double* row(std::size_t i) const { return values.data() + i * stride; }
+};
+
+Rows rows_of(nb::handle obj, const char* name, std::initializer_list<std::size_t> item) {
+  Batch b = to_batch(obj, name, item);
+  if (b.single) throw nb::value_error((std::string(name) + ": the kernels take a stack of rows").c_str());
+  return Rows{std::move(b.values), b.count, b.stride};
 }
 
-/// A rotation for each item of a batch input, made by make(pointer to item).
-template <class Make>
-PyRotation from_rows(nb::handle obj, const char* name, std::initializer_list<std::size_t> item, Make&& make) {
-  const Batch b = to_batch(obj, name, item);
-  return make_rotation(b.count, b.single, [&](std::size_t i) { return make(b.item(i)); });
-}
-
-double angle_unit(bool degrees) { return degrees ? rotkit::kDegree : 1.0; }
-
-/// Broadcasts 1 with N: the size of a binary operation's result, or a
-/// ValueError when the sizes differ and neither is one.
-std::size_t broadcast(std::size_t a, bool a_single, std::size_t b, bool b_single, const char* what) {
-  if (a_single || a == 1) return b_single ? a : b;
-  if (b_single || b == 1 || a == b) return a;
-  throw nb::value_error((std::string(what) + ": cannot broadcast " + std::to_string(a) + " rotations with " +
-                         std::to_string(b) + (std::string(what) == "apply" ? " vectors" : " rotations"))
+/// The number of rows of a binary operation: one of the two may be 1.
+std::size_t broadcast_rows(std::size_t a, std::size_t b, const char* what) {
+  if (a == b || b == 1) return a;
+  if (a == 1) return b;
+  throw nb::value_error((std::string(what) + ": cannot broadcast " + std::to_string(a) + " rows with " +
+                         std::to_string(b))
                             .c_str());
 }
 
-PyRotation from_quat(nb::handle q, bool scalar_first) {
-  if (scalar_first) {
-    return from_rows(q, "quat", {4}, [](const double* p) { return Rotationd::from_quaternion(p[0], p[1], p[2], p[3]); });
+/// Fills `out`, a C-contiguous float64 array of n rows of `item` that the
+/// caller allocated (numpy's allocation is cheaper than a new array's
+/// export, which dominated a single rotation's call), row by row by
+/// write(i, row).
+template <class Write>
+void fill_rows(nb::handle out, std::size_t n, std::initializer_list<std::size_t> item, Write&& write) {
+  Float64Out o;
+  std::size_t stride = 1;
+  for (std::size_t d : item) stride *= d;
+  if (!nb::try_cast<Float64Out>(out, o, false) || o.size() != n * stride) {
+    throw nb::value_error("out: expected a C-contiguous float64 array of the result's shape");
   }
-  return from_rows(q, "quat", {4}, [](const double* p) { return Rotationd::from_quaternion(p[3], p[0], p[1], p[2]); });
+  double* data = o.data();
+  for_each_index(n, [&](std::size_t i) { write(i, data + i * stride); });
 }
 
-NumpyArray as_quat(const PyRotation& self, bool scalar_first) {
-  return rows(self, {4}, [scalar_first](const Rotationd& r, double* out) {
-    const Eigen::Quaterniond q = r.as_quaternion();
-    if (scalar_first) {
-      out[0] = q.w(), out[1] = q.x(), out[2] = q.y(), out[3] = q.z();
-    } else {
-      out[0] = q.x(), out[1] = q.y(), out[2] = q.z(), out[3] = q.w();
+/// Unit quaternions from any non-zero ones; a zero (or non-finite) norm is
+/// scipy's ValueError.
+void quat_normalize(nb::handle quat, nb::handle out) {
+  const Rows q = rows_of(quat, "quat", {4});
+  bool bad = false;
+  fill_rows(out, q.count, {4}, [&](std::size_t i, double* o) {
+    const double* p = q.row(i);
+    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+    if (!(n > 0) || !std::isfinite(n)) {
+      bad = true;
+      o[0] = o[1] = o[2] = o[3] = 0;
+      return;
     }
+    o[0] = p[0] / n, o[1] = p[1] / n, o[2] = p[2] / n, o[3] = p[3] / n;
+  });
+  if (bad) throw nb::value_error("Found zero norm quaternions in `quat`.");
+}
+
+/// The matrix of a unit quaternion in the homogeneous form scipy uses
+/// (diagonal w² + x² − y² − z², ...): equal to rotkit's
+/// matrix_from_unit_quaternion to rounding, and, like scipy's, exactly 0 and
+/// ±1 for the quarter and half turns about the axes (whose normalised
+/// components square to 0.4999999999999999 each).
+void quat_to_matrix(nb::handle quat, nb::handle out) {
+  const Rows q = rows_of(quat, "quat", {4});
+  fill_rows(out, q.count, {3, 3}, [&](std::size_t i, double* o) {
+    const double* p = q.row(i);
+    const double x = p[0], y = p[1], z = p[2], w = p[3];
+    const double xx = x * x, yy = y * y, zz = z * z, ww = w * w;
+    const double xy = x * y, zw = z * w, xz = x * z, yw = y * w, yz = y * z, xw = x * w;
+    o[0] = xx - yy - zz + ww, o[1] = 2 * (xy - zw), o[2] = 2 * (xz + yw);
+    o[3] = 2 * (xy + zw), o[4] = -xx + yy - zz + ww, o[5] = 2 * (yz - xw);
+    o[6] = 2 * (xz - yw), o[7] = 2 * (yz + xw), o[8] = -xx - yy + zz + ww;
   });
 }
 
-PyRotation from_matrix(nb::handle m) {
-  return from_rows(m, "matrix", {3, 3}, [](const double* p) {
-    return Rotationd::from_matrix(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p));
-  });
-}
-
-NumpyArray as_matrix(const PyRotation& self) {
-  return rows(self, {3, 3}, [](const Rotationd& r, double* out) {
-    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> view(out);
-    view = r.as_matrix();
-  });
-}
-
-PyRotation from_euler(const std::string& seq, nb::handle angles, bool degrees) {
-  const rotkit::EulerSequence sequence = rotkit::EulerSequence::parse(seq);
-  const double unit = angle_unit(degrees);
-  return from_rows(angles, "angles", {3},
-                   [&](const double* p) { return Rotationd::from_euler(sequence, unit * vector3(p)); });
-}
-
-NumpyArray as_euler(const PyRotation& self, const std::string& seq, bool degrees) {
-  const rotkit::EulerSequence sequence = rotkit::EulerSequence::parse(seq);
-  const double unit = 1.0 / angle_unit(degrees);
-  return rows(self, {3}, [&](const Rotationd& r, double* out) { write3(unit * r.as_euler(sequence), out); });
-}
-
-/// A batch of n values (one when single) as a float or a 1-D array.
-template <class Value>
-nb::object scalars(std::size_t n, bool single, Value&& value) {
-  if (single) return nb::float_(value(0));
-  double* data = nullptr;
-  NumpyArray out = new_array(n, false, {}, data);
-  for_each_index(n, [&](std::size_t i) { data[i] = value(i); });
-  return nb::cast(out);
-}
-
-PyRotation from_axis_angle(nb::handle axis, nb::handle angle, bool degrees) {
-  const Batch a = to_batch(axis, "axis", {3});
-  const Batch t = to_batch(angle, "angle", {});
-  const std::size_t n = broadcast(a.count, a.single, t.count, t.single, "from_axis_angle");
-  const double unit = angle_unit(degrees);
-  return make_rotation(n, a.single && t.single, [&](std::size_t i) {
-    return Rotationd::from_axis_angle(vector3(a.item(a.count == n ? i : 0)), unit * *t.item(t.count == n ? i : 0));
-  });
-}
-
-nb::tuple as_axis_angle(const PyRotation& self, bool degrees) {
-  const double unit = 1.0 / angle_unit(degrees);
-  NumpyArray axes = rows(self, {3}, [](const Rotationd& r, double* out) { write3(r.as_axis_angle().axis, out); });
-  nb::object angles = scalars(self.size(), self.single, [&](std::size_t i) { return unit * self.r[i].angle(); });
-  return nb::make_tuple(axes, angles);
-}
-
-PyRotation compose(const PyRotation& a, const PyRotation& b) {
-  const std::size_t n = broadcast(a.size(), a.single, b.size(), b.single, "compose");
-  return make_rotation(n, a.single && b.single, [&](std::size_t i) {
-    return a.r[a.size() == n ? i : 0] * b.r[b.size() == n ? i : 0];
-  });
-}
-
-NumpyArray apply(const PyRotation& self, nb::handle vectors, bool inverse) {
-  const Batch v = to_batch(vectors, "vectors", {3});
-  const std::size_t n = broadcast(self.size(), self.single, v.count, v.single, "apply");
-  double* data = nullptr;
-  NumpyArray out = new_array(n, self.single && v.single, {3}, data);
-  if (self.size() == 1 && n > 1) {
-    // One rotation, many vectors: its matrix once.
-    const Matrix3d m = inverse ? self.r[0].as_matrix().transpose() : self.r[0].as_matrix();
-    for_each_index(n, [&](std::size_t i) {
-      Eigen::Map<Vector3d> y(data + 3 * i);
-      y = m * Eigen::Map<const Vector3d>(v.item(i));
-    });
-    return out;
+/// The quaternion of a rotation matrix by Shepperd's choice among w, x, y, z
+/// of the component with the largest square (4w² = 1 + tr R,
+/// 4q_i² = 1 + 2r_ii − tr R), which is made positive: scipy's choice, so
+/// that the stored sign is scipy's too. Then normalised.
+Quaterniond shepperd(const RowMatrix& m) {
+  const double trace = m(0, 0) + m(1, 1) + m(2, 2);
+  int choice = 3;
+  double best = trace;
+  for (int k = 0; k < 3; ++k) {
+    if (m(k, k) > best) best = m(k, k), choice = k;
   }
-  for_each_index(n, [&](std::size_t i) {
-    const Rotationd& r = self.r[self.size() == n ? i : 0];
-    const Vector3d x = vector3(v.item(v.count == n ? i : 0));
-    write3(inverse ? r.inverse() * x : r * x, data + 3 * i);
-  });
-  return out;
-}
-
-PyRotation random_rotations(std::optional<std::size_t> num, std::optional<std::uint64_t> seed) {
-  std::mt19937_64 engine(seed ? *seed : std::random_device{}());
-  std::normal_distribution<double> normal;
-  // A standard normal 4-vector has a direction uniform on the 3-sphere, so
-  // its quaternion is uniform on SO(3) (Haar measure).
-  PyRotation out;
-  out.single = !num;
-  out.r.resize(num ? *num : 1);
-  for (Rotationd& r : out.r) {
-    const double w = normal(engine), x = normal(engine), y = normal(engine), z = normal(engine);
-    r = Rotationd::from_quaternion(w, x, y, z);
-  }
-  return out;
-}
-
-std::size_t checked_index(const PyRotation& self, std::int64_t index) {
-  const auto n = static_cast<std::int64_t>(self.size());
-  const std::int64_t i = index < 0 ? index + n : index;
-  if (i < 0 || i >= n) {
-    throw nb::index_error(("index " + std::to_string(index) + " is out of range for " + std::to_string(n) +
-                           " rotations")
-                              .c_str());
-  }
-  return static_cast<std::size_t>(i);
-}
-
-void require_many(const PyRotation& self, const char* what) {
-  if (self.single) throw nb::type_error((std::string("a single rotation has no ") + what).c_str());
-}
-
-PyRotation item(const PyRotation& self, nb::handle key) {
-  require_many(self, "items");
-  if (nb::isinstance<nb::int_>(key)) {
-    PyRotation out;
-    out.r.push_back(self.r[checked_index(self, nb::cast<std::int64_t>(key))]);
-    return out;
-  }
-  PyRotation out;
-  out.single = false;
-  if (nb::isinstance<nb::slice>(key)) {
-    const auto [start, stop, step, length] = nb::borrow<nb::slice>(key).compute(self.size());
-    (void)stop;
-    for (std::size_t k = 0; k < length; ++k) {
-      out.r.push_back(self.r[static_cast<std::size_t>(static_cast<Py_ssize_t>(start) +
-                                                      static_cast<Py_ssize_t>(k) * static_cast<Py_ssize_t>(step))]);
-    }
-    return out;
-  }
-  // An array of indices or a boolean mask, read by numpy.
-  static nb::handle asarray = nb::object(nb::module_::import_("numpy").attr("asarray")).release();
-  nb::object indices = asarray(key);
-  const std::string kind = nb::cast<std::string>(indices.attr("dtype").attr("kind"));
-  if (kind == "b") indices = indices.attr("nonzero")()[0];
-  else if (kind != "i" && kind != "u") throw nb::type_error("rotations are indexed by integers, slices, integer arrays or masks");
-  if (kind == "b" && nb::cast<std::size_t>(nb::borrow(key).attr("__len__")()) != self.size()) {
-    throw nb::index_error("the boolean mask's length differs from the number of rotations");
-  }
-  for (nb::handle i : indices.attr("ravel")()) out.r.push_back(self.r[checked_index(self, nb::cast<std::int64_t>(i))]);
-  return out;
-}
-
-PyRotation concatenate(nb::iterable rotations) {
-  PyRotation out;
-  out.single = false;
-  for (nb::handle h : rotations) {
-    const PyRotation& r = as_rotation(h, "concatenate");
-    out.r.insert(out.r.end(), r.r.begin(), r.r.end());
-  }
-  return out;
-}
-
-std::string repr(const PyRotation& self) {
-  std::ostringstream out;
-  out.precision(17);
-  auto quat = [&](const Rotationd& r) {
-    const Eigen::Quaterniond q = r.as_quaternion();
-    out << "[" << q.w() << ", " << q.x() << ", " << q.y() << ", " << q.z() << "]";
-  };
-  out << "Rotation.from_quat(";
-  if (self.single) {
-    quat(self.r[0]);
+  double x, y, z, w;
+  if (choice == 3) {
+    w = 1 + trace, x = m(2, 1) - m(1, 2), y = m(0, 2) - m(2, 0), z = m(1, 0) - m(0, 1);
+  } else if (choice == 0) {
+    x = 1 - trace + 2 * m(0, 0), y = m(1, 0) + m(0, 1), z = m(2, 0) + m(0, 2), w = m(2, 1) - m(1, 2);
+  } else if (choice == 1) {
+    x = m(1, 0) + m(0, 1), y = 1 - trace + 2 * m(1, 1), z = m(2, 1) + m(1, 2), w = m(0, 2) - m(2, 0);
   } else {
-    out << "[";
-    const std::size_t shown = self.size() <= 6 ? self.size() : 3;
-    for (std::size_t i = 0; i < shown; ++i) {
-      if (i) out << ", ";
-      quat(self.r[i]);
-    }
-    if (shown < self.size()) out << ", ... (" << self.size() << " rotations)";
-    out << "]";
+    x = m(2, 0) + m(0, 2), y = m(2, 1) + m(1, 2), z = 1 - trace + 2 * m(2, 2), w = m(1, 0) - m(0, 1);
   }
-  out << ")";
-  return out.str();
+  const double n = std::sqrt(x * x + y * y + z * z + w * w);
+  return Quaterniond(w / n, x / n, y / n, z / n);
+}
+
+/// Quaternions of (M, 3, 3) matrices and, unless assume_valid, a code per
+/// matrix: 0 a rotation (M Mᵀ = I to scipy's isclose, atol 1e-12 and rtol
+/// 1e-5), 1 not orthogonal (the caller replaces it by its nearest rotation),
+/// 2 a determinant ≤ 0 (the caller raises).
+void matrix_to_quat(nb::handle matrix, bool assume_valid, nb::handle out, nb::handle codes_out) {
+  const Rows m = rows_of(matrix, "matrix", {3, 3});
+  nb::ndarray<std::int8_t, nb::c_contig, nb::device::cpu> code_view;
+  if (!nb::try_cast(codes_out, code_view, false) || code_view.size() != m.count) {
+    throw nb::value_error("codes: expected a C-contiguous int8 array of one code per matrix");
+  }
+  std::int8_t* codes = code_view.data();
+  fill_rows(out, m.count, {4}, [&](std::size_t i, double* o) {
+    const Eigen::Map<const RowMatrix> r(m.row(i));
+    codes[i] = 0;
+    if (!assume_valid) {
+      if (!(r.determinant() > 0)) {
+        codes[i] = 2;
+        o[0] = o[1] = o[2] = o[3] = 0;
+        return;
+      }
+      const Matrix3d gram = r * r.transpose();
+      for (int a = 0; a < 3 && codes[i] == 0; ++a) {
+        for (int b = 0; b < 3; ++b) {
+          const double target = a == b ? 1.0 : 0.0;
+          if (!(std::abs(gram(a, b) - target) <= 1e-12 + 1e-5 * target)) {
+            codes[i] = 1;
+            break;
+          }
+        }
+      }
+    }
+    write_quat(shepperd(r), o);
+  });
+}
+
+/// exp map: (sin(θ/2) v/θ, cos(θ/2)), θ = |v|; w < 0 past θ = π, as scipy stores it.
+void rotvec_to_quat(nb::handle rotvec, double unit, nb::handle out) {
+  const Rows v = rows_of(rotvec, "rotvec", {3});
+  fill_rows(out, v.count, {4}, [&](std::size_t i, double* o) {
+    write_quat(rotkit::quaternion_from_rotation_vector<double>(unit * read3(v.row(i))), o);
+  });
+}
+
+/// Rotation vectors, angle in [0, π] (the sign of w is made positive first).
+void quat_to_rotvec(nb::handle quat, double unit, nb::handle out) {
+  const Rows q = rows_of(quat, "quat", {4});
+  fill_rows(out, q.count, {3}, [&](std::size_t i, double* o) {
+    write3(unit * rotkit::rotation_vector_from_unit_quaternion(read_quat(q.row(i))), o);
+  });
+}
+
+/// p q (Hamilton): q first, then p. One of the two may be a single row.
+void quat_compose(nb::handle first, nb::handle second, nb::handle out) {
+  const Rows p = rows_of(first, "p", {4}), q = rows_of(second, "q", {4});
+  const std::size_t n = broadcast_rows(p.count, q.count, "compose");
+  fill_rows(out, n, {4}, [&](std::size_t i, double* o) {
+    write_quat(read_quat(p.row(p.count == 1 ? 0 : i)) * read_quat(q.row(q.count == 1 ? 0 : i)), o);
+  });
+}
+
+/// R v for a unit quaternion (u, w), written to out: with t = 2 u × v,
+/// R v = v + w t + u × t (fewer operations than building R); Rᵀ v is the
+/// same with −u.
+inline void rotate(const double* q, const double* v, double s, double* out) {
+  const double ux = s * q[0], uy = s * q[1], uz = s * q[2], w = q[3];
+  const double tx = 2 * (uy * v[2] - uz * v[1]), ty = 2 * (uz * v[0] - ux * v[2]), tz = 2 * (ux * v[1] - uy * v[0]);
+  out[0] = v[0] + w * tx + (uy * tz - uz * ty);
+  out[1] = v[1] + w * ty + (uz * tx - ux * tz);
+  out[2] = v[2] + w * tz + (ux * ty - uy * tx);
+}
+
+/// R v (or Rᵀ v). One of the two may be a single row.
+void quat_apply(nb::handle quat, nb::handle vectors, bool inverse, nb::handle out) {
+  const Rows q = rows_of(quat, "quat", {4}), v = rows_of(vectors, "vectors", {3});
+  const std::size_t n = broadcast_rows(q.count, v.count, "apply");
+  if (q.count == 1 && n > 1) {
+    // One rotation, many vectors: its matrix once.
+    const Matrix3d m = rotkit::matrix_from_unit_quaternion(read_quat(q.row(0)));
+    const Matrix3d r = inverse ? Matrix3d(m.transpose()) : m;
+    fill_rows(out, n, {3}, [&](std::size_t i, double* o) { write3(r * read3(v.row(i)), o); });
+    return;
+  }
+  const double sign = inverse ? -1.0 : 1.0;
+  fill_rows(out, n, {3}, [&](std::size_t i, double* o) { rotate(q.row(i), v.row(v.count == 1 ? 0 : i), sign, o); });
+}
+
+void euler_to_quat(const std::string& seq, nb::handle angles, double unit, nb::handle out) {
+  const rotkit::EulerSequence sequence = rotkit::EulerSequence::parse(seq);
+  const Rows a = rows_of(angles, "angles", {3});
+  fill_rows(out, a.count, {4}, [&](std::size_t i, double* o) {
+    write_quat(rotkit::quaternion_from_euler<double>(sequence, unit * read3(a.row(i))), o);
+  });
+}
+
+/// Euler angles in scipy's ranges; at gimbal lock the third angle is 0.
+void quat_to_euler(const std::string& seq, nb::handle quat, double unit, nb::handle out) {
+  const rotkit::EulerSequence sequence = rotkit::EulerSequence::parse(seq);
+  const Rows q = rows_of(quat, "quat", {4});
+  fill_rows(out, q.count, {3}, [&](std::size_t i, double* o) {
+    write3(unit * rotkit::euler_from_unit_quaternion(read_quat(q.row(i)), sequence), o);
+  });
+}
+
+/// rotkit.Rotation, imported once (kept for the life of the process).
+nb::handle rotation_class() {
+  static nb::handle cls = nb::object(nb::module_::import_("rotkit._rotation").attr("Rotation")).release();
+  return cls;
 }
 
 }  // namespace
 
-const PyRotation& as_rotation(nb::handle obj, const char* name) {
-  PyRotation* p = nullptr;
-  if (!nb::try_cast<PyRotation*>(obj, p, false) || p == nullptr) {
+std::vector<rotkit::Rotationd> rotations_of(nb::handle obj, const char* name, bool* single) {
+  if (!nb::isinstance(obj, rotation_class())) {
     throw nb::type_error((std::string(name) + ": expected a rotkit.Rotation").c_str());
   }
-  return *p;
+  const Float64 q = to_float64(obj.attr("_quat"), name, "(..., 4)");
+  if (single) *single = nb::cast<bool>(obj.attr("single"));
+  std::vector<rotkit::Rotationd> out(q.size() / 4);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = rotkit::Rotationd::from_quaternion(read_quat(q.data() + 4 * i));
+  return out;
+}
+
+nb::object make_rotation(const std::vector<rotkit::Rotationd>& rotations, bool single) {
+  double* data = nullptr;
+  NumpyArray q = new_array(rotations.size(), single, {4}, data);
+  for (std::size_t i = 0; i < rotations.size(); ++i) write_quat(rotations[i].as_quaternion(), data + 4 * i);
+  return rotation_class().attr("_from_raw_quat")(q);
 }
 
 void bind_rotation(nb::module_& m) {
   using nb::arg;
-  nb::class_<PyRotation>(m, "Rotation",
-                         "One rotation or N of them (active, y = R x), as unit quaternions.\n\n"
-                         "Named like scipy.spatial.transform.Rotation, with rotkit's conventions:\n"
-                         "quaternions are w, x, y, z with w >= 0 (scalar_first=False reads and\n"
-                         "writes scipy's x, y, z, w), a * b applies b first, and every conversion\n"
-                         "is accurate at 0 and 180 degrees. Build one with a from_* method.")
-      .def_static("from_quat", &from_quat, arg("quat"), arg("scalar_first") = true,
-                  "From quaternions of shape (4,) or (N, 4), normalised; w, x, y, z unless scalar_first=False.")
-      .def("as_quat", &as_quat, arg("scalar_first") = true, "Unit quaternions with w >= 0, shape (4,) or (N, 4).")
-      .def_static("from_matrix", &from_matrix, arg("matrix"),
-                  "From rotation matrices of shape (3, 3) or (N, 3, 3); a matrix that is not a rotation\n"
-                  "(to sqrt(eps)) is a ValueError.")
-      .def("as_matrix", &as_matrix, "Rotation matrices, shape (3, 3) or (N, 3, 3).")
-      .def_static(
-          "from_rotvec",
-          [](nb::handle v, bool degrees) {
-            const double unit = angle_unit(degrees);
-            return from_rows(v, "rotvec", {3},
-                             [unit](const double* p) { return Rotationd::from_rotation_vector(unit * vector3(p)); });
-          },
-          arg("rotvec"), arg("degrees") = false, "From rotation vectors r * angle, shape (3,) or (N, 3).")
-      .def(
-          "as_rotvec",
-          [](const PyRotation& self, bool degrees) {
-            const double unit = 1.0 / angle_unit(degrees);
-            return rows(self, {3},
-                        [unit](const Rotationd& r, double* out) { write3(unit * r.as_rotation_vector(), out); });
-          },
-          arg("degrees") = false, "Rotation vectors with angle in [0, pi], shape (3,) or (N, 3).")
-      .def_static("from_euler", &from_euler, arg("seq"), arg("angles"), arg("degrees") = false,
-                  "From Euler angles of shape (3,) or (N, 3): seq is 3 axes, upper case intrinsic,\n"
-                  "lower case extrinsic (scipy's sequences).")
-      .def("as_euler", &as_euler, arg("seq"), arg("degrees") = false,
-           "Euler angles in scipy's ranges, shape (3,) or (N, 3).")
-      .def_static("from_axis_angle", &from_axis_angle, arg("axis"), arg("angle"), arg("degrees") = false,
-                  "From axes (3,)/(N, 3) (normalised) and angles ()/(N,); 1 broadcasts with N.")
-      .def("as_axis_angle", &as_axis_angle, arg("degrees") = false,
-           "(axes, angles): unit axes (3,)/(N, 3) and angles in [0, pi].")
-      .def_static(
-          "from_rodrigues",
-          [](nb::handle v) {
-            return from_rows(v, "rodrigues", {3}, [](const double* p) { return Rotationd::from_rodrigues(vector3(p)); });
-          },
-          arg("m"), "From Rodrigues vectors m = 2 r tan(angle/2) (paper eq. 3), shape (3,) or (N, 3).")
-      .def(
-          "as_rodrigues",
-          [](const PyRotation& self) {
-            return rows(self, {3}, [](const Rotationd& r, double* out) { write3(r.as_rodrigues(), out); });
-          },
-          "Rodrigues vectors m = 2 r tan(angle/2); a half turn is a ValueError.")
-      .def_static(
-          "from_cayley",
-          [](nb::handle v) {
-            return from_rows(v, "cayley", {3}, [](const double* p) { return Rotationd::from_cayley(vector3(p)); });
-          },
-          arg("u"), "From Cayley vectors u = r tan(angle/2) (paper eq. 5), shape (3,) or (N, 3).")
-      .def(
-          "as_cayley",
-          [](const PyRotation& self) {
-            return rows(self, {3}, [](const Rotationd& r, double* out) { write3(r.as_cayley(), out); });
-          },
-          "Cayley vectors u = r tan(angle/2); a half turn is a ValueError.")
-      .def_static(
-          "identity",
-          [](std::optional<std::size_t> num) {
-            PyRotation out;
-            out.single = !num;
-            out.r.assign(num ? *num : 1, Rotationd::identity());
-            return out;
-          },
-          arg("num") = nb::none(), "The identity, once (num=None) or num times.")
-      .def_static("random", &random_rotations, arg("num") = nb::none(), arg("seed") = nb::none(),
-                  "Rotations uniform on SO(3); the same seed gives the same rotations.")
-      .def_static("concatenate", &concatenate, arg("rotations"), "The rotations of several Rotation objects, in order.")
-      .def("__mul__", &compose, arg("other"), nb::is_operator(), "a * b: b first, then a; 1 broadcasts with N.")
-      .def("apply", &apply, arg("vectors"), arg("inverse") = false,
-           "R v for vectors (3,) or (N, 3); 1 broadcasts with N.")
-      .def(
-          "inv",
-          [](const PyRotation& self) {
-            return make_rotation(self.size(), self.single, [&](std::size_t i) { return self.r[i].inverse(); });
-          },
-          "The inverse rotations.")
-      .def(
-          "magnitude",
-          [](const PyRotation& self) {
-            return scalars(self.size(), self.single, [&](std::size_t i) { return self.r[i].angle(); });
-          },
-          "The rotation angles in [0, pi]: a float, or an array of N.")
-      .def(
-          "approx_equal",
-          [](const PyRotation& self, const PyRotation& other, double atol) {
-            const std::size_t n = broadcast(self.size(), self.single, other.size(), other.single, "approx_equal");
-            if (self.single && other.single) return nb::cast(self.r[0].angle_to(other.r[0]) <= atol);
-            nb::list out;
-            for (std::size_t i = 0; i < n; ++i) {
-              out.append(self.r[self.size() == n ? i : 0].angle_to(other.r[other.size() == n ? i : 0]) <= atol);
-            }
-            return nb::object(out);
-          },
-          arg("other"), arg("atol") = 1e-8, "Whether the angle between the rotations is at most atol (rad).")
-      .def_prop_ro("single", [](const PyRotation& self) { return self.single; },
-                   "True for one rotation, False for a stack of N (even of one).")
-      .def("__len__",
-           [](const PyRotation& self) {
-             require_many(self, "len");
-             return self.size();
-           })
-      .def("__getitem__", &item, arg("key"), "A rotation by index, or N by slice, index array or mask.")
-      .def("__repr__", &repr)
-      .def("__getstate__",
-           [](const PyRotation& self) { return std::make_tuple(as_quat(self, true), self.single); })
-      .def("__setstate__", [](PyRotation& self, const std::tuple<nb::object, bool>& state) {
-        PyRotation r = from_quat(std::get<0>(state), true);
-        r.single = std::get<1>(state);
-        new (&self) PyRotation(std::move(r));
-      });
+  m.def("_quat_normalize", &quat_normalize, arg("quat"), arg("out"));
+  m.def("_quat_to_matrix", &quat_to_matrix, arg("quat"), arg("out"));
+  m.def("_matrix_to_quat", &matrix_to_quat, arg("matrix"), arg("assume_valid"), arg("out"), arg("codes"));
+  m.def("_rotvec_to_quat", &rotvec_to_quat, arg("rotvec"), arg("unit"), arg("out"));
+  m.def("_quat_to_rotvec", &quat_to_rotvec, arg("quat"), arg("unit"), arg("out"));
+  m.def("_quat_compose", &quat_compose, arg("p"), arg("q"), arg("out"));
+  m.def("_quat_apply", &quat_apply, arg("quat"), arg("vectors"), arg("inverse"), arg("out"));
+  m.def("_euler_to_quat", &euler_to_quat, arg("seq"), arg("angles"), arg("unit"), arg("out"));
+  m.def("_quat_to_euler", &quat_to_euler, arg("seq"), arg("quat"), arg("unit"), arg("out"));
 }
 
 }  // namespace rotkit_python

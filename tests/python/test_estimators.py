@@ -16,20 +16,20 @@ def scattered(rng, center, n, sigma):
 
 def test_chordal_mean_is_scipys_mean():
     rng = np.random.default_rng(1)
-    center = rotkit.Rotation.random(seed=2)
+    center = rotkit.Rotation.random(rng=2)
     r = scattered(rng, center, 200, 0.2)
     w = rng.uniform(0.5, 2.0, 200)
     for weights in (None, w):
         ours, sigma = rotkit.mean(r, weights=weights)
-        theirs = SciPy.from_quat(r.as_quat(), scalar_first=True).mean(weights=weights)
+        theirs = SciPy.from_quat(r.as_quat()).mean(weights=weights)
         assert ours.single
-        assert same_up_to_sign(ours.as_quat(), theirs.as_quat(scalar_first=True)) <= 1e-12
+        assert same_up_to_sign(ours.as_quat(), theirs.as_quat()) <= 1e-12
         assert 0.2 * np.sqrt(3) * 0.8 < sigma < 0.2 * np.sqrt(3) * 1.2
 
 
 def test_geodesic_mean_zeroes_the_mean_log_and_l1_resists_outliers():
     rng = np.random.default_rng(3)
-    center = rotkit.Rotation.random(seed=4)
+    center = rotkit.Rotation.random(rng=4)
     r = scattered(rng, center, 300, 0.1)
     g, sigma = rotkit.mean(r, kind="geodesic")
     residual = (g.inv() * r).as_rotvec()
@@ -37,16 +37,19 @@ def test_geodesic_mean_zeroes_the_mean_log_and_l1_resists_outliers():
     assert abs(sigma - np.sqrt((residual ** 2).sum(axis=1).sum() / 299)) <= 1e-9
     q, _ = rotkit.mean(r, kind="quaternion")
     assert (q.inv() * g).magnitude() < 0.01  # the quaternion mean (3.2.2) is close to the geodesic one
-    outliers = rotkit.Rotation.concatenate([r, rotkit.Rotation.random(200, seed=5)])
+    outliers = rotkit.Rotation.concatenate([r, rotkit.Rotation.random(200, rng=5)])
     robust, _ = rotkit.mean(outliers, kind="l1")
     chordal, _ = rotkit.mean(outliers, kind="chordal")
     robust_error, chordal_error = (robust.inv() * center).magnitude(), (chordal.inv() * center).magnitude()
-    assert robust_error < 0.02 and robust_error < 0.6 * chordal_error  # 40 % uniform outliers
+    # 40 % uniform outliers. The inliers alone fix the centre to about
+    # 0.1·√3/√300 = 0.01 rad (the median's efficiency costs a little more):
+    # 0.03 is three of those.
+    assert robust_error < 0.03 and robust_error < 0.6 * chordal_error
 
 
 def test_align_vectors_is_scipys_and_its_covariance_is_true():
     rng = np.random.default_rng(6)
-    truth = rotkit.Rotation.random(seed=7)
+    truth = rotkit.Rotation.random(rng=7)
     b = unit(rng.normal(size=(40, 3)))
     sigma = 1e-3
     errors, covariances = [], []
@@ -55,7 +58,7 @@ def test_align_vectors_is_scipys_and_its_covariance_is_true():
         for method in ("svd", "quaternion", "cayley") if trial == 0 else ("svd",):
             r, covariance, rms = rotkit.align_vectors(a, b, method=method)
             theirs, _ = SciPy.align_vectors(a, b)
-            assert same_up_to_sign(r.as_quat(), theirs.as_quat(scalar_first=True)) <= 1e-12
+            assert same_up_to_sign(r.as_quat(), theirs.as_quat()) <= 1e-12
             assert covariance.shape == (3, 3) and np.allclose(covariance, covariance.T, rtol=0, atol=1e-20)
             assert 0 < rms < 5 * sigma
         errors.append((r * truth.inv()).as_rotvec())
@@ -83,7 +86,7 @@ def test_finite_groups_match_scipys_and_reduce_to_the_central_cell():
         if name != "I":
             match = np.abs(ours[:, None] - theirs[None]).max(axis=(2, 3)).min(axis=1)
             assert match.max() <= 1e-14
-        r = rotkit.Rotation.random(2000, seed=8)
+        r = rotkit.Rotation.random(2000, rng=8)
         reduced, index = g.reduce(r)
         assert reduced.magnitude().max() <= cell + 1e-9
         rebuilt = r * g.elements()[index]

@@ -85,7 +85,7 @@ def test_an_estimate_pickles_and_turns_into_plain_values(scene):
     e = legoland.estimate(segments, (640, 480), principal_distance=608.0)
     again = pickle.loads(pickle.dumps(e))
     assert again.status == e.status and np.array_equal(again.labels, e.labels)
-    assert again.rotation.approx_equal(e.rotation, 0.0)
+    assert np.array_equal(again.rotation.as_quat(), e.rotation.as_quat())
     plain = e.as_dict()
     import json
     text = json.dumps(plain)
