@@ -47,6 +47,30 @@ if(ROTKIT_WITH_OPENCV)
   endif()
 endif()
 
+# rotkit::exif (legoland/exif.hpp): a photograph's focal length as a prior of
+# c, with libexif. rotkit::image_record (legoland/image_record.hpp): an
+# image's estimate as the record the command line prints and Python returns,
+# with OpenCV, libexif and nlohmann_json. The programs and Python use them.
+set(ROTKIT_HAVE_IMAGE_RECORD OFF)
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(LIBEXIF QUIET IMPORTED_TARGET GLOBAL libexif)
+endif()
+find_package(nlohmann_json 3 QUIET)
+if(LIBEXIF_FOUND)
+  add_library(rotkit_exif INTERFACE)
+  add_library(rotkit::exif ALIAS rotkit_exif)
+  set_target_properties(rotkit_exif PROPERTIES EXPORT_NAME exif)
+  target_link_libraries(rotkit_exif INTERFACE rotkit_legoland PkgConfig::LIBEXIF)
+  if(ROTKIT_HAVE_OPENCV AND nlohmann_json_FOUND)
+    set(ROTKIT_HAVE_IMAGE_RECORD ON)
+    add_library(rotkit_image_record INTERFACE)
+    add_library(rotkit::image_record ALIAS rotkit_image_record)
+    set_target_properties(rotkit_image_record PROPERTIES EXPORT_NAME image_record)
+    target_link_libraries(rotkit_image_record INTERFACE rotkit_opencv rotkit_exif nlohmann_json::nlohmann_json)
+  endif()
+endif()
+
 # --- the project's own targets: warnings as errors, optional sanitizers ----
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(RotkitProjectOptions)
@@ -78,6 +102,14 @@ if(ROTKIT_INSTALL)
   if(ROTKIT_HAVE_OPENCV)
     install(TARGETS rotkit_opencv EXPORT rotkitOpenCVTargets)
     install(EXPORT rotkitOpenCVTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  endif()
+  if(TARGET rotkit_exif)
+    install(TARGETS rotkit_exif EXPORT rotkitExifTargets)
+    install(EXPORT rotkitExifTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  endif()
+  if(ROTKIT_HAVE_IMAGE_RECORD)
+    install(TARGETS rotkit_image_record EXPORT rotkitImageRecordTargets)
+    install(EXPORT rotkitImageRecordTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
   endif()
   configure_package_config_file(cmake/rotkitConfig.cmake.in
     "${CMAKE_CURRENT_BINARY_DIR}/rotkitConfig.cmake"

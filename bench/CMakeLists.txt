@@ -15,5 +15,4 @@ rotkit_add_benchmark(bench_estimators LIBRARIES rotkit::rotkit)
 rotkit_add_benchmark(bench_legoland LIBRARIES rotkit::legoland)
 if(TARGET rotkit::opencv AND TARGET rotkit-legoland)
   rotkit_add_benchmark(bench_detection LIBRARIES rotkit::opencv)
-  target_include_directories(bench_detection PRIVATE ${PROJECT_SOURCE_DIR}/examples)  # the demo scene
 endif()

@@ -10,7 +10,7 @@
 
 #include <map>
 
-#include "demo_scene.hpp"
+#include <rotkit/legoland/demo_scene.hpp>
 
 namespace {
 
@@ -19,7 +19,7 @@ using namespace rotkit::legoland;
 const cv::Mat& demo_image(int width) {
   static std::map<int, cv::Mat> images;
   auto it = images.find(width);
-  if (it == images.end()) it = images.emplace(width, demo::render_demo_scene(width, width * 3 / 4).image).first;
+  if (it == images.end()) it = images.emplace(width, rotkit::legoland::demo::render_demo_scene(width, width * 3 / 4).image).first;
   return it->second;
 }
 

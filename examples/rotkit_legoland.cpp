@@ -11,9 +11,11 @@
 // gradient with a covariance each (line_refit.hpp), or from --segments. Without
 // --principal-distance it is estimated from the vanishing points
 // (self_calibration.hpp), fused with the EXIF focal length of the image as a
-// prior (exif_camera.hpp; --no-exif ignores it). Several images: one JSON object per line (JSON
-// Lines) with --json, in the order given, estimated --jobs at a time, with a
-// progress line per image on stderr as each one ends.
+// prior (legoland/exif.hpp; --no-exif ignores it). A folder means the images in it. Several
+// images: one JSON object per line (JSON Lines) with --json, in the order given, estimated
+// --jobs at a time, with a progress line per image on stderr as each one ends. Each image
+// estimates its own c unless --same-camera says they share one. The JSON object is
+// legoland::estimate_record's (legoland/image_record.hpp), which Python returns too.
 // Exit codes: 0 every estimate found, 1 some image has no estimate (its
 // status on stderr), 2 bad usage or unreadable input (a one-line reason).
 
@@ -27,7 +29,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -37,7 +41,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -45,17 +48,17 @@
 #include <thread>
 #include <vector>
 
-#include "demo_scene.hpp"
-#include "exif_camera.hpp"
-#include "segments_file.hpp"
+#include <rotkit/legoland/demo_scene.hpp>
+#include <rotkit/legoland/exif.hpp>
+#include <rotkit/legoland/image_record.hpp>
+#include <rotkit/legoland/segments_file.hpp>
 
 namespace {
 
 using namespace rotkit::legoland;
 using json = nlohmann::json;
 using rotkit::kDegree;
-constexpr int kMaxSide = 16384;                 // pixels, for --size and images
-constexpr std::size_t kMaxSegments = 20000;     // the longest are kept
+constexpr int kMaxSide = kMaxImageSide;  // pixels, for --size and images
 const char* const kProgram = "rotkit-legoland";
 
 /// Bad usage or unreadable input: exit 2 with this reason.
@@ -75,7 +78,7 @@ struct Settings {
   unsigned jobs = 1;       // images estimated at once
   bool json = false, demo = false;
   bool exif = true;  // use the images' EXIF focal length as a prior of c
-  bool same_camera = false;  // one c for all images (else for images of equal EXIF camera)
+  bool same_camera = false;  // one c for all images (else each image its own)
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -85,7 +88,8 @@ struct OptionText {
   bool no_refine = false;
   double principal_distance = 0;
   bool principal_distance_given = false;
-  unsigned jobs = 0;  // 0: every core
+  unsigned jobs = 0;
+  bool jobs_given = false;  // else every core
 };
 
 struct Result {
@@ -93,21 +97,12 @@ struct Result {
   double estimation_ms = 0;
 };
 
-/// One input: an image and/or segments, and what the run found.
-struct Job {
-  std::string name;  // the image path, the segments path, or "demo"
-  cv::Mat image;     // empty for segments without an image
-  int width = 0, height = 0;
-  std::vector<Segment> segments;
-  std::size_t segments_read = 0;
-  std::string segments_source;
-  std::vector<std::string> notes;
-  double detection_ms = 0;
-  std::optional<exif_camera::Camera> exif;        // read unless --no-exif
-  std::optional<exif_camera::FocalPrior> focal;   // c from the EXIF, for the image as read
-  std::optional<JointDistance> shared;            // the c its camera's images share
-  std::string camera;                             // the camera it shares c with ("" none)
-  std::optional<Result> alone;                    // its estimate with its own c (first pass)
+/// One input (an image and/or segments: what its record says of it) and
+/// what the run found.
+struct Job : ImageInput {
+  cv::Mat image;                        // empty for segments without an image
+  std::optional<JointDistance> shared;  // the c the run's images share (--same-camera)
+  std::optional<Result> alone;          // its estimate with its own c (first pass)
 };
 
 double milliseconds_since(std::chrono::steady_clock::time_point t0) {
@@ -139,7 +134,7 @@ struct Text {
 
 double parse_number(const std::string& text, const std::string& what) {
   double v = 0;
-  if (!segments_file::number(segments_file::trim(text), v) || !std::isfinite(v)) {
+  if (!rotkit::legoland::segments_file::number(rotkit::legoland::segments_file::trim(text), v) || !std::isfinite(v)) {
     throw UsageError(what + " '" + text + "' is not a finite number");
   }
   return v;
@@ -206,58 +201,39 @@ class QuietStderr {
 /// does not swallow another's progress line.
 std::mutex stderr_mutex;
 
-cv::Mat read_image(const std::string& path) {
+/// The image as every rotkit program decodes it (legoland::read_image),
+/// the codecs' own complaints silenced.
+cv::Mat load_image(const std::string& path) {
   check_readable_file(path, "image");
-  cv::Mat image;
   try {
     const std::lock_guard<std::mutex> lock(stderr_mutex);
     const QuietStderr quiet;
-    image = cv::imread(path, cv::IMREAD_COLOR);
-  } catch (const cv::Exception& e) {
-    throw UsageError("image '" + path + "' cannot be decoded: " + e.msg);
+    return read_image(path);
+  } catch (const rotkit::invalid_input& e) {
+    const std::string what = e.what();
+    const std::string prefix = "legoland::read_image: ";
+    throw UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
   }
-  if (image.empty()) throw UsageError("image '" + path + "' is not an image OpenCV can read");
-  if (image.cols > kMaxSide || image.rows > kMaxSide) {
-    throw UsageError("image '" + path + "' is larger than " + std::to_string(kMaxSide) + " pixels on a side");
-  }
-  return image;
 }
 
 void read_segments(const std::string& path, Job& job) {
   check_readable_file(path, "segments file");
   std::ifstream in(path);
-  segments_file::Contents contents;
+  rotkit::legoland::segments_file::Contents contents;
   try {
-    contents = segments_file::parse(in, kMaxSegments);
-  } catch (const segments_file::ParseError& e) {
+    contents = rotkit::legoland::segments_file::parse(in, kMaxSegments);
+  } catch (const rotkit::legoland::segments_file::ParseError& e) {
     throw UsageError("segments file '" + path + "', " + e.what());
   }
   if (contents.read == 0) throw UsageError("segments file '" + path + "' holds no segments");
-  job.segments = std::move(contents.segments);
-  job.segments_read = contents.read;
-  job.segments_source = "file";
+  // (asked before the segments move out: capped() compares their count with the file's)
   if (contents.capped()) {
     job.notes.push_back("kept the " + std::to_string(kMaxSegments) + " longest of " + std::to_string(contents.read) +
                         " segments");
   }
-}
-
-void detect(Job& job, const DetectorOptions& detector) {
-  const auto t0 = std::chrono::steady_clock::now();
-  job.segments = detect_segments(job.image, detector);
-  job.detection_ms = milliseconds_since(t0);
-  job.segments_read = job.segments.size();
-  std::ostringstream source;
-  source << (detector.detector == Detector::lsd ? "LSD" : "EDLines") << " (at least " << detector.min_length << " px"
-         << (detector.refine ? ", refitted on the image gradient)" : ")");
-  job.segments_source = source.str();
-  if (job.segments.size() > kMaxSegments) {
-    std::sort(job.segments.begin(), job.segments.end(),
-              [](const Segment& a, const Segment& b) { return a.length() > b.length(); });
-    job.segments.resize(kMaxSegments);
-    job.notes.push_back("kept the " + std::to_string(kMaxSegments) + " longest of " +
-                        std::to_string(job.segments_read) + " segments");
-  }
+  job.segments = std::move(contents.segments);
+  job.segments_read = contents.read;
+  job.segments_source = "file";
 }
 
 Result estimate(const Job& job, const Settings& settings) {
@@ -265,126 +241,20 @@ Result estimate(const Job& job, const Settings& settings) {
   std::optional<ImageSize> size;
   if (job.width > 0) size = ImageSize{job.width, job.height};
   const auto t0 = std::chrono::steady_clock::now();
-  CameraPrior prior{settings.principal_point, settings.principal_distance, std::nullopt};
-  if (job.focal) {
-    prior.distance_prior = DistancePrior{job.focal->principal_distance, exif_camera::kRelativeSigma * job.focal->principal_distance};
-  }
+  CameraPrior prior = prior_with_exif(job, CameraPrior{settings.principal_point, settings.principal_distance, std::nullopt});
   if (job.shared && !settings.principal_distance) {
-    // the c of its camera, from all its images, with that c's uncertainty
+    // the c of the run's camera, from all its images, with that c's uncertainty
     prior.principal_distance = job.shared->value;
     prior.principal_distance_sigma = job.shared->sigma;
     result.camera = estimate_camera(job.segments, size, prior, settings.method);
     result.camera.principal_distance_source = DistanceSource::vanishing_points;
     result.camera.principal_distance_note = "shared by the " + std::to_string(job.shared->used) +
-                                            " images of " + (job.camera.empty() ? "one camera" : job.camera) +
-                                            " whose vanishing points gave c";
+                                            " images of the run (--same-camera) whose vanishing points gave c";
   } else {
     result.camera = estimate_camera(job.segments, size, prior, settings.method);
   }
   result.estimation_ms = milliseconds_since(t0);
   return result;
-}
-
-json matrix_json(const Eigen::Matrix3d& m) {
-  json rows = json::array();
-  for (int i = 0; i < 3; ++i) rows.push_back({m(i, 0), m(i, 1), m(i, 2)});
-  return rows;
-}
-
-std::array<int, 4> label_counts(const ManhattanEstimate& e, std::size_t n) {
-  std::array<int, 4> counts{{0, 0, 0, 0}};
-  for (std::size_t i = 0; i < n; ++i) ++counts[std::size_t(e.labels.empty() ? 0 : e.labels[i])];
-  return counts;
-}
-
-json to_json(const Job& job, const Result& r, const Settings& settings) {
-  const ManhattanEstimate& e = r.camera.estimate;
-  json out;
-  out["input"] = job.name;
-  out["status"] = to_string(e.status);
-  out["message"] = e.message;
-  out["method"] = to_string(settings.method);
-  if (e.ok()) {
-    out["rotation"] = matrix_json(e.rotation.as_matrix());
-    out["rotation_covariance"] = matrix_json(e.covariance);
-    json vps = json::array();
-    for (const Eigen::Vector3d& v : e.vanishing_points) vps.push_back({v.x(), v.y(), v.z()});
-    out["vanishing_points"] = vps;
-  } else {
-    out["rotation"] = nullptr;
-    out["rotation_covariance"] = nullptr;
-    out["vanishing_points"] = nullptr;
-  }
-  out["directions_found"] = e.directions_found;
-  out["support"] = {e.support[0], e.support[1], e.support[2]};
-  out["log10_nfa"] = std::isfinite(e.log10_nfa) ? json(e.log10_nfa) : json(nullptr);
-  json direction_nfa = json::array();
-  for (double v : e.direction_log10_nfa) direction_nfa.push_back(std::isfinite(v) ? json(v) : json(nullptr));
-  out["direction_log10_nfa"] = direction_nfa;
-  json others = json::array();
-  for (const OtherDirection& d : e.other_directions) {
-    others.push_back({{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
-                      {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
-                      {"support", d.segments.size()},
-                      {"segments", d.segments},
-                      {"log10_nfa", d.log10_nfa},
-                      {"angle_to_frame_deg", d.angle_to_frame_deg}});
-  }
-  out["other_directions"] = others;
-  out["image_size"] = job.width > 0 ? json{job.width, job.height} : json(nullptr);
-  out["principal_point"] = {r.camera.io.principal_point.x(), r.camera.io.principal_point.y()};
-  out["principal_point_source"] = r.camera.principal_point_given ? "given" : "image centre";
-  out["principal_distance"] = r.camera.io.principal_distance;
-  out["principal_distance_source"] = to_string(r.camera.principal_distance_source);
-  out["principal_distance_estimated"] = r.camera.principal_distance_source == DistanceSource::vanishing_points;
-  if (!r.camera.principal_distance_note.empty()) out["principal_distance_note"] = r.camera.principal_distance_note;
-  out["principal_distance_sigma"] = r.camera.principal_distance_sigma;
-  if (job.exif && job.exif->has_exif) {
-    const exif_camera::Camera& x = *job.exif;
-    auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
-    out["exif"] = {{"make", x.make},
-                   {"model", x.model},
-                   {"orientation", x.orientation},
-                   {"focal_length_35mm", optional_number(x.focal_35mm)},
-                   {"focal_length_mm", optional_number(x.focal_mm)},
-                   {"principal_distance", job.focal ? json(job.focal->principal_distance) : json(nullptr)}};
-  } else {
-    out["exif"] = nullptr;
-  }
-  if (e.ok() && job.width > 0) {
-    const Horizon h = horizon(e, r.camera.io, job.width, r.camera.principal_distance_sigma);
-    out["horizon"] = {h.line.x(), h.line.y(), h.line.z()};
-    out["horizon_sigma"] = {std::isfinite(h.sigma[0]) ? json(h.sigma[0]) : json(nullptr),
-                            std::isfinite(h.sigma[1]) ? json(h.sigma[1]) : json(nullptr)};
-  } else {
-    out["horizon"] = nullptr;
-    out["horizon_sigma"] = nullptr;
-  }
-  out["labels"] = e.labels.empty() ? std::vector<int>(job.segments.size(), 0) : e.labels;
-  json segs = json::array();
-  for (const Segment& s : job.segments) segs.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
-  out["segments"] = segs;
-  // Each segment's own covariance (its endpoints' displacements across it,
-  // pixels², as [c_ss, c_se, c_ee]), null where it has none.
-  json covariances = json::array();
-  for (const Segment& s : job.segments) {
-    if (s.covariance) {
-      covariances.push_back({(*s.covariance)(0, 0), (*s.covariance)(0, 1), (*s.covariance)(1, 1)});
-    } else {
-      covariances.push_back(nullptr);
-    }
-  }
-  out["segment_covariances"] = covariances;
-  const auto counts = label_counts(e, job.segments.size());
-  out["segment_counts"] = {{"used", job.segments.size()},   {"read", job.segments_read},
-                           {"background", counts[0]},        {"direction_1", counts[1]},
-                           {"direction_2", counts[2]},       {"direction_3", counts[3]}};
-  out["segments_source"] = job.segments_source;
-  out["timings_ms"] = {{"detection", job.detection_ms},
-                       {"estimation", r.estimation_ms},
-                       {"total", job.detection_ms + r.estimation_ms}};
-  out["notes"] = job.notes;
-  return out;
 }
 
 std::string point_text(const Eigen::Vector3d& v) {
@@ -445,7 +315,7 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
   out.printf("\n");
   if (job.focal) {
     out.printf("  EXIF prior          %.1f px (%s), σ %.0f %%\n", job.focal->principal_distance, job.focal->tag.c_str(),
-               100 * exif_camera::kRelativeSigma);
+               100 * rotkit::legoland::exif::kRelativeSigma);
   }
   if (e.ok() && job.width > 0) {
     const Horizon h = horizon(e, r.camera.io, job.width, r.camera.principal_distance_sigma);
@@ -471,6 +341,7 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
                                      : job.image.clone();
   OverlayOptions options;
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
+  options.caption = overlay_caption(r.camera, job.width);
   draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io, options);
   bool written = false;
   try {
@@ -483,21 +354,21 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
 
 /// The demo: a rendered scene of known rotation through the whole pipeline.
 int run_demo(const Settings& settings) {
-  const demo::DemoScene scene = demo::render_demo_scene();
+  const rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene();
   Job job;
   job.name = "demo";
   job.image = scene.image;
   job.width = scene.image.cols;
   job.height = scene.image.rows;
-  detect(job, settings.detector);
+  detect_into(job, job.image, settings.detector);
   const Result r = estimate(job, settings);
   const bool ok = r.camera.estimate.ok();
   const double error = ok ? rotkit::FiniteGroup<double>::octahedral().distance(r.camera.estimate.rotation, scene.rotation) / kDegree
                           : 180.0;
   const double c_error = 100 * (r.camera.io.principal_distance / scene.io.principal_distance - 1);
   if (settings.json) {
-    json out = to_json(job, r, settings);
-    out["truth"] = {{"rotation", matrix_json(scene.rotation.as_matrix())},
+    json out = estimate_record(job, r.camera, settings.method, r.estimation_ms);
+    out["truth"] = {{"rotation", rotkit::legoland::detail::matrix_json(scene.rotation.as_matrix())},
                     {"principal_distance", scene.io.principal_distance}};
     out["error_deg"] = ok ? json(error) : json(nullptr);
     std::cout << out.dump() << "\n";
@@ -556,14 +427,10 @@ std::vector<Job> read_jobs(const Settings& settings) {
 
 /// Loads the image of a job and its segments (detected, or from the file).
 void load(Job& job, const Settings& settings) {
-  job.image = read_image(job.name);
+  job.image = load_image(job.name);
   job.width = job.image.cols;
   job.height = job.image.rows;
-  if (settings.exif) {
-    job.exif = exif_camera::read(job.name);
-    job.focal = exif_camera::principal_distance_prior(*job.exif, job.width, job.height);
-    for (const std::string& note : job.exif->notes) job.notes.push_back(note);
-  }
+  if (settings.exif) read_exif(job, job.name);
   if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
     throw UsageError("--size " + std::to_string(settings.size->width) + "x" + std::to_string(settings.size->height) +
                      " differs from the image's " + std::to_string(job.width) + "x" + std::to_string(job.height));
@@ -571,7 +438,7 @@ void load(Job& job, const Settings& settings) {
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
   } else {
-    detect(job, settings.detector);
+    detect_into(job, job.image, settings.detector);
   }
 }
 
@@ -607,8 +474,13 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
                   to_string(r.camera.estimate.status), job.segments.size(), job.detection_ms + r.estimation_ms);
       o.progress = line.s;
     }
-    o.out = settings.json ? to_json(job, r, settings).dump() + "\n" : summary(job, r, settings);
-    if (!settings.overlay.empty()) write_overlay(overlay_path(settings.overlay, job.name, several), job, r);
+    o.out = settings.json ? estimate_record(job, r.camera, settings.method, r.estimation_ms).dump() + "\n"
+                          : summary(job, r, settings);
+    if (!settings.overlay.empty()) {
+      const std::string path = overlay_path(settings.overlay, job.name, several);
+      write_overlay(path, job, r);
+      if (several) o.progress += (o.progress.empty() ? "" : "\n") + std::string(kProgram) + ": overlay of " + job.name + " written to " + path;
+    }
     if (!r.camera.estimate.ok()) {
       o.reason = std::string(kProgram) + ": " + job.name + ": no estimate: " + r.camera.estimate.message;
       o.code = 1;
@@ -634,13 +506,14 @@ void parallel_for(std::size_t count, unsigned threads, Body&& body) {
   for (std::thread& t : pool) t.join();
 }
 
-/// The first pass of a run whose images share a camera (--same-camera, or
-/// equal EXIF make, model and focal length): each image's c from its own
-/// vanishing points, then one c per camera from all of them
-/// (joint_principal_distance), which the second pass uses for each image.
-/// Unreadable images are left for the second pass to report.
+/// The first pass of a run whose images share a camera (--same-camera, and
+/// only then: equal EXIF fields do not prove one camera and lens setting,
+/// and an image's result must not depend on the others on the command
+/// line): each image's c from its own vanishing points, then one c from all
+/// of them (joint_principal_distance), which the second pass uses for each
+/// image. Unreadable images are left for the second pass to report.
 void share_principal_distances(std::vector<Job>& jobs, const Settings& settings) {
-  if (settings.principal_distance || jobs.size() < 2 || settings.images.empty()) return;
+  if (!settings.same_camera || settings.principal_distance || jobs.size() < 2 || settings.images.empty()) return;
   std::vector<std::optional<DistancePrior>> found(jobs.size());
   parallel_for(jobs.size(), settings.jobs, [&](std::size_t n) {
     Job& job = jobs[n];
@@ -649,9 +522,7 @@ void share_principal_distances(std::vector<Job>& jobs, const Settings& settings)
     } catch (const UsageError&) {
       return;
     }
-    job.camera = settings.same_camera ? "the run" : (job.exif ? job.exif->key() : "");
     if (settings.overlay.empty()) job.image.release();  // the second pass needs only the segments
-    if (job.camera.empty()) return;
     job.alone = estimate(job, settings);
     const Result& r = *job.alone;
     if (r.camera.principal_distance_source == DistanceSource::vanishing_points ||
@@ -659,15 +530,13 @@ void share_principal_distances(std::vector<Job>& jobs, const Settings& settings)
       found[n] = DistancePrior{r.camera.io.principal_distance, r.camera.principal_distance_sigma};
     }
   });
-  std::map<std::string, std::vector<DistancePrior>> by_camera;
-  for (std::size_t n = 0; n < jobs.size(); ++n) {
-    if (found[n]) by_camera[jobs[n].camera].push_back(*found[n]);
+  std::vector<DistancePrior> distances;
+  for (const std::optional<DistancePrior>& d : found) {
+    if (d) distances.push_back(*d);
   }
-  for (Job& job : jobs) {
-    const auto it = by_camera.find(job.camera);
-    if (job.camera.empty() || it == by_camera.end() || it->second.size() < 2) continue;
-    job.shared = joint_principal_distance(it->second);
-  }
+  if (distances.size() < 2) return;
+  const JointDistance shared = joint_principal_distance(distances);
+  for (Job& job : jobs) job.shared = shared;
 }
 
 int run(const Settings& settings) {
@@ -723,6 +592,32 @@ int run(const Settings& settings) {
   return exit_code;
 }
 
+/// The inputs with each folder replaced by the image files in it (by name:
+/// the suffixes OpenCV decodes), sorted; a folder without images is an error.
+std::vector<std::string> expand_folders(const std::vector<std::string>& inputs) {
+  static const char* const suffixes[] = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".ppm", ".pgm", ".webp"};
+  std::vector<std::string> out;
+  for (const std::string& input : inputs) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(input, ec)) {
+      out.push_back(input);
+      continue;
+    }
+    std::vector<std::string> images;
+    for (const auto& entry : std::filesystem::directory_iterator(input, ec)) {
+      std::string suffix = entry.path().extension().string();
+      std::transform(suffix.begin(), suffix.end(), suffix.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+      const bool image = std::find(std::begin(suffixes), std::end(suffixes), suffix) != std::end(suffixes);
+      if (image && entry.is_regular_file(ec)) images.push_back(entry.path().string());
+    }
+    if (ec) throw UsageError("folder '" + input + "' cannot be read: " + ec.message());
+    if (images.empty()) throw UsageError("folder '" + input + "' holds no image files");
+    std::sort(images.begin(), images.end());
+    out.insert(out.end(), images.begin(), images.end());
+  }
+  return out;
+}
+
 /// Checks the options and completes the Settings CLI11 filled.
 void complete_settings(Settings& s, const OptionText& text) {
   if (!std::isfinite(s.detector.min_length) || s.detector.min_length < 0) {
@@ -736,11 +631,9 @@ void complete_settings(Settings& s, const OptionText& text) {
   }
   s.detector.detector = detector_from_string(text.detector);
   s.detector.refine = !text.no_refine;
-  if (text.method == "grouping") {
-    s.method = Method::grouping;
-  } else if (text.method == "sphere") {
-    s.method = Method::sphere;
-  } else {
+  try {
+    s.method = method_from_string(text.method);
+  } catch (const rotkit::invalid_input&) {
     throw UsageError("unknown method '" + text.method + "': use grouping or sphere");
   }
   if (text.principal_distance_given) {
@@ -751,10 +644,13 @@ void complete_settings(Settings& s, const OptionText& text) {
   }
   if (!text.size.empty()) s.size = parse_size(text.size);
   if (!text.principal_point.empty()) s.principal_point = parse_point(text.principal_point);
+  s.images = expand_folders(s.images);
   if (!s.segments_path.empty() && s.images.size() > 1) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
   }
-  s.jobs = text.jobs > 0 ? text.jobs : std::max(1u, std::thread::hardware_concurrency());
+  if (text.jobs_given && text.jobs < 1) throw UsageError("--jobs must be at least 1");
+  s.jobs = text.jobs_given ? text.jobs : std::max(1u, std::thread::hardware_concurrency());
+
 }
 
 }  // namespace
@@ -765,7 +661,8 @@ int main(int argc, char** argv) {
                "2 bad usage or unreadable input."};
   Settings settings;
   OptionText text;
-  app.add_option("IMAGE", settings.images, "image file(s); several give JSON Lines with --json");
+  app.add_option("IMAGE", settings.images,
+                 "image file(s) or folder(s) of images; several give JSON Lines with --json");
   app.add_option("--segments", settings.segments_path, "read segments x1,y1,x2,y2 per line instead of detecting them");
   app.add_option("--size", text.size,
                  "image size WxH; with --segments and no image, needed for the default principal point or --overlay");
@@ -782,14 +679,18 @@ int main(int argc, char** argv) {
                "take the detector's segments as they are (default: refit each on the image gradient, with its own "
                "covariance)");
   app.add_flag("--json", settings.json, "print one JSON object per input");
-  app.add_option("--overlay", settings.overlay, "write a picture of the estimate (PNG)");
-  app.add_option("--jobs", text.jobs, "images estimated at once (default: every core); results stay in input order");
+  app.add_option("--overlay", settings.overlay,
+                 "write a picture of the estimate (PNG); with several images OUT-NAME.png for each image NAME, "
+                 "each named on stderr");
+  auto* jobs_option = app.add_option("--jobs", text.jobs,
+                                     "images estimated at once, at least 1 (default: every core); results stay in "
+                                     "input order");
   app.add_flag("--demo", settings.demo, "run the built-in synthetic scene and check the error");
   bool no_exif = false;
   app.add_flag("--no-exif", no_exif, "ignore the images' EXIF focal length (a prior of the principal distance)");
   app.add_flag("--same-camera", settings.same_camera,
-               "the images share one camera: one principal distance from all of them (images of equal EXIF camera "
-               "and focal length share it anyway)");
+               "the images share one camera: one principal distance from all of them (without it each image "
+               "estimates its own)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -802,6 +703,7 @@ int main(int argc, char** argv) {
   }
   try {
     text.principal_distance_given = c_option->count() > 0;
+    text.jobs_given = jobs_option->count() > 0;
     settings.exif = !no_exif;
     complete_settings(settings, text);
     return run(settings);

@@ -39,7 +39,7 @@
 #include <string>
 #include <vector>
 
-#include "exif_camera.hpp"
+#include <rotkit/legoland/exif.hpp>
 #include "rasterizer_option.hpp"
 
 namespace {
@@ -52,7 +52,7 @@ struct Image {
   Eigen::Matrix3d truth;
   std::vector<Segment> labelled;
   cv::Mat image;  // images/NAME.jpg, grey, read once
-  std::optional<exif_camera::FocalPrior> focal;  // from its EXIF
+  std::optional<rotkit::legoland::exif::FocalPrior> focal;  // from its EXIF
 };
 
 
@@ -107,10 +107,13 @@ std::vector<Image> read_images(const std::string& root) {
     }
     if (k != 3) die("bad rotation in gt/" + name + "_R.txt");
     const std::string path = root + "/images/" + name + ".jpg";
-    im.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    exif_camera::Camera camera = exif_camera::read(path);
-    im.focal = exif_camera::principal_distance_prior(camera, im.image.cols, im.image.rows);
-    if (im.image.empty()) die("cannot read images/" + name + ".jpg");
+    try {
+      im.image = read_image(path);  // decoded as rotkit-legoland and Python decode it
+    } catch (const rotkit::invalid_input& e) {
+      die(e.what());
+    }
+    rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
+    im.focal = rotkit::legoland::exif::principal_distance_prior(camera, im.image.cols, im.image.rows);
     std::ifstream segs = open(root + "/gt/" + name + "_segments.csv");
     std::getline(segs, row);  // header
     for (int number = 2; std::getline(segs, row); ++number) {
@@ -305,7 +308,7 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
     CameraPrior prior;
     if (!settings.centre_principal_point) prior.principal_point = io.principal_point;
     if (row.exif && im.focal) {
-      prior.distance_prior = DistancePrior{im.focal->principal_distance, exif_camera::kRelativeSigma * im.focal->principal_distance};
+      prior.distance_prior = DistancePrior{im.focal->principal_distance, rotkit::legoland::exif::kRelativeSigma * im.focal->principal_distance};
     }
     CameraEstimate c = estimate_camera_with(segments, ImageSize{im.image.cols, im.image.rows}, prior, run);
     row.c_errors.push_back(100 * (c.io.principal_distance / io.principal_distance - 1));

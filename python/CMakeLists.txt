@@ -7,16 +7,17 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
-if(NOT ROTKIT_HAVE_OPENCV)
-  message(FATAL_ERROR "rotkit's Python module needs OpenCV (libopencv-dev) for rotkit.legoland")
+if(NOT ROTKIT_HAVE_IMAGE_RECORD)
+  message(FATAL_ERROR "rotkit's Python module needs OpenCV (libopencv-dev), libexif (libexif-dev) and nlohmann_json "
+                      "(nlohmann-json3-dev) for rotkit.legoland, which computes what the command line computes")
 endif()
 
 # The stable ABI where nanobind has it (CPython 3.12 and later); below, a
 # wheel for the running interpreter.
 nanobind_add_module(_core STABLE_ABI NB_STATIC NB_SUPPRESS_WARNINGS NOMINSIZE
   src/module.cpp src/rotation.cpp src/estimators.cpp src/legoland.cpp)
-target_link_libraries(_core PRIVATE rotkit::opencv)
-target_include_directories(_core PRIVATE src "${PROJECT_SOURCE_DIR}/examples")
+target_link_libraries(_core PRIVATE rotkit::image_record)
+target_include_directories(_core PRIVATE src)
 rotkit_project_target(_core)
 
 nanobind_add_stub(_core_stub MODULE rotkit._core OUTPUT _core.pyi

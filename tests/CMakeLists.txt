@@ -55,23 +55,27 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_sphere_clustering.cpp
     legoland/test_self_calibration.cpp
     legoland/test_camera_estimate.cpp
+    legoland/test_segments_file.cpp
   LIBRARIES rotkit::legoland)
 
 # --- OpenCV: detection and overlays; the command line as users run it -------
 if(ROTKIT_HAVE_OPENCV)
-  set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp)
+  set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp
+                           legoland/test_demo_scene.cpp)
   set(opencv_test_libraries rotkit::opencv)
+  if(ROTKIT_HAVE_IMAGE_RECORD)
+    list(APPEND opencv_test_sources legoland/test_exif.cpp legoland/test_image_record.cpp)
+    list(APPEND opencv_test_libraries rotkit::image_record)
+  endif()
   if(TARGET rotkit-legoland)
-    find_package(nlohmann_json 3 REQUIRED)
-    list(APPEND opencv_test_sources cli/test_segments_file.cpp cli/test_cli.cpp cli/test_exif_camera.cpp)
-    list(APPEND opencv_test_libraries nlohmann_json::nlohmann_json PkgConfig::LIBEXIF)
+    list(APPEND opencv_test_sources cli/test_cli.cpp)
   endif()
   rotkit_add_tests(rotkit_opencv_tests SOURCES ${opencv_test_sources} LIBRARIES ${opencv_test_libraries}
     PROPERTIES TIMEOUT 300)
   if(TARGET rotkit-legoland)
-    target_include_directories(rotkit_opencv_tests PRIVATE "${PROJECT_SOURCE_DIR}/examples")
     target_compile_definitions(rotkit_opencv_tests PRIVATE
       "ROTKIT_LEGOLAND_EXE=\"$<TARGET_FILE:rotkit-legoland>\""
+      "ROTKIT_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\""
       "ROTKIT_CLI_SCRATCH=\"${CMAKE_CURRENT_BINARY_DIR}/cli_scratch\"")
     add_dependencies(rotkit_opencv_tests rotkit-legoland)
   endif()
@@ -104,11 +108,21 @@ if(ROTKIT_BUILD_HEADER_TESTS)
       message(FATAL_ERROR "public header ${header} has no test of its own: add tests/headers/alone/${stem}.cpp")
     endif()
     set(libraries rotkit::legoland)
-    if(header STREQUAL "rotkit/legoland/opencv.hpp")
+    if(header STREQUAL "rotkit/legoland/opencv.hpp" OR header STREQUAL "rotkit/legoland/demo_scene.hpp")
       if(NOT ROTKIT_HAVE_OPENCV)
         continue()
       endif()
       set(libraries rotkit::opencv)
+    elseif(header STREQUAL "rotkit/legoland/exif.hpp")
+      if(NOT TARGET rotkit::exif)
+        continue()
+      endif()
+      set(libraries rotkit::exif)
+    elseif(header STREQUAL "rotkit/legoland/image_record.hpp")
+      if(NOT ROTKIT_HAVE_IMAGE_RECORD)
+        continue()
+      endif()
+      set(libraries rotkit::image_record)
     endif()
     rotkit_add_tests(rotkit_header_${stem}
       SOURCES headers/alone/${stem}.cpp $<TARGET_OBJECTS:rotkit_header_alone_test>
@@ -137,10 +151,10 @@ add_test(NAME "packaging: add_subdirectory(rotkit)"
 set_tests_properties("packaging: cmake --install" PROPERTIES FIXTURES_SETUP rotkit_installed LABELS packaging)
 set_tests_properties("packaging: find_package(rotkit) on the installed tree" "packaging: add_subdirectory(rotkit)"
   PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
-if(ROTKIT_HAVE_OPENCV)
-  add_test(NAME "packaging: find_package(rotkit COMPONENTS opencv)"
+if(ROTKIT_HAVE_IMAGE_RECORD)
+  add_test(NAME "packaging: find_package(rotkit COMPONENTS opencv image_record)"
     COMMAND "${CMAKE_COMMAND}" -DSOURCE=${consumer} -DBINARY=${pkg}/find_package_opencv -DGENERATOR=${CMAKE_GENERATOR}
             "-DARGS=-DCMAKE_PREFIX_PATH=${pkg}/prefix;-DCONSUMER_WITH_OPENCV=ON" -P "${run_consumer}")
-  set_tests_properties("packaging: find_package(rotkit COMPONENTS opencv)"
+  set_tests_properties("packaging: find_package(rotkit COMPONENTS opencv image_record)"
     PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
 endif()

@@ -83,7 +83,7 @@ case "$cmd" in
     cmake --build "$root/build/release" -j "$jobs"
     ctest --test-dir "$root/build/release" --output-on-failure -j "$jobs"
     python_env
-    (cd "$root/tests/python" && "$python" -m pytest -q -W error)
+    (cd "$root/tests/python" && ROTKIT_LEGOLAND="$root/build/release/examples/rotkit-legoland" "$python" -m pytest -q -W error)
     ;;
   sanitize)
     need "${base_packages[@]}" "${fuzz_packages[@]}"

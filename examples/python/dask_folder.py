@@ -4,7 +4,7 @@ Each image is independent, so a folder maps over a ``dask.bag`` of paths:
 every task reads its image, finds its segments with LSD and estimates its
 rotation (and principal distance) in C++, and returns plain values, which
 pickle. The results are written as JSON Lines in the order of the sorted
-paths, one object per image, as ``rotkit-legoland --json`` would write them.
+paths, one object per image, exactly as ``rotkit-legoland --json`` writes them.
 
     python dask_folder.py photos/ --output rotations.jsonl             # a local cluster
     python dask_folder.py photos/ --scheduler tcp://host:8786 -o r.jsonl  # a running one
@@ -29,17 +29,15 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".ppm", ".pg
 
 def estimate_image(path: str, min_length: float = 20.0, method: str = "grouping",
                    principal_distance: Optional[float] = None) -> dict[str, Any]:
-    """One image's estimate as plain values; a bad image is a result too."""
+    """One image's record, as ``rotkit-legoland --json`` prints it (the same
+    C++ function makes both); an unreadable image is a record too, as the
+    command line writes it in a batch."""
     try:
-        image = legoland.read_image(path)
-        segments = legoland.detect_segments(image, min_length)
-        height, width = image.shape[:2]
-        e = legoland.estimate(segments, (width, height), principal_distance=principal_distance, method=method)
+        e = legoland.estimate_image(path, principal_distance=principal_distance, method=method,
+                                    min_length=min_length)
     except (OSError, ValueError) as error:
-        return {"input": path, "status": "error", "message": str(error)}
-    result = {"input": path, "image_size": [width, height], "segments": len(segments)}
-    result.update(e.as_dict())
-    return result
+        return {"input": path, "status": "unreadable", "message": str(error)}
+    return e.as_dict()
 
 
 def image_paths(folder: str) -> List[str]:

@@ -26,6 +26,7 @@ import numpy as np
 from . import _core
 
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_new_object = object.__new__
 
 # Rotations are "the same" within this angle unless told (rad): scipy's.
 _DEFAULT_ATOL = 1e-8
@@ -57,28 +58,16 @@ def _kernel(kernel, lead: tuple, item: tuple, *args) -> np.ndarray:
     return out
 
 
-# One rotation is converted here in Python: a call into the native module
-# costs more than these few operations. Same formulas, same order, as the
-# kernels (python/src/rotation.cpp), so the results are identical.
-def _normalized_one(q: np.ndarray) -> np.ndarray:
+# One rotation is converted here in Python (this normalisation, and
+# Rotation.as_matrix's single branch): a call into the native module costs
+# more than these few operations. Same formulas, same order, as the kernels
+# (python/src/rotation.cpp), so the results are identical.
+def _normalized_one(q: np.ndarray) -> tuple:
     x, y, z, w = q.tolist()
     n = math.sqrt(x * x + y * y + z * z + w * w)
     if not 0 < n < math.inf:
         raise ValueError("Found zero norm quaternions in `quat`.")
-    return np.array((x / n, y / n, z / n, w / n))
-
-
-def _matrix_of_one(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q.tolist()
-    xx, yy, zz, ww = x * x, y * y, z * z, w * w
-    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    m = np.array((
-        xx - yy - zz + ww, 2 * (xy - zw), 2 * (xz + yw),
-        2 * (xy + zw), -xx + yy - zz + ww, 2 * (yz - xw),
-        2 * (xz - yw), 2 * (yz + xw), -xx - yy + zz + ww,
-    ))
-    m.shape = (3, 3)  # in place: cheaper than reshape's new view
-    return m
+    return (x / n, y / n, z / n, w / n)
 
 
 def _stored_quat(quat, normalize: bool, copy: bool, scalar_first: bool) -> np.ndarray:
@@ -88,7 +77,7 @@ def _stored_quat(quat, normalize: bool, copy: bool, scalar_first: bool) -> np.nd
         if scalar_first:
             q = q[[1, 2, 3, 0]]
         if normalize:
-            return _normalized_one(q)
+            return np.array(_normalized_one(q))
         return q.copy() if copy or not q.flags.writeable else q
     if q.ndim == 0 or q.shape[-1] != 4:
         raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
@@ -225,7 +214,22 @@ class Rotation:
     rotkit's, accurate at 0 and at 180 degrees.
     """
 
-    __slots__ = ("_quat", "_single")
+    # _array: the (..., 4) float64 quaternions, or None while a single
+    # rotation made by from_quat is still only the tuple _one (x, y, z, w):
+    # building a numpy array is most of such a call, and as_matrix needs none.
+    __slots__ = ("_array", "_one", "_single")
+
+    @property
+    def _quat(self) -> np.ndarray:
+        q = self._array
+        if q is None:
+            q = self._array = np.array(self._one)
+        return q
+
+    @_quat.setter
+    def _quat(self, quat: np.ndarray) -> None:
+        self._array = quat
+        self._one = None
 
     def __init__(self, quat, normalize: bool = True, copy: bool = True, scalar_first: bool = False):
         self._quat = _stored_quat(quat, normalize, copy, scalar_first)
@@ -246,6 +250,13 @@ class Rotation:
     @staticmethod
     def from_quat(quat, *, scalar_first: bool = False) -> "Rotation":
         """From quaternions (..., 4), x, y, z, w (w, x, y, z with scalar_first); normalised."""
+        if type(quat) is np.ndarray and quat.shape == (4,) and not scalar_first:
+            # One rotation: inline, as the call is mostly overhead (see _normalized_one).
+            r = _new_object(Rotation)
+            r._array = None
+            r._one = _normalized_one(quat)
+            r._single = True
+            return r
         return Rotation._from_raw_quat(_stored_quat(quat, True, False, scalar_first))
 
     def as_quat(self, canonical: bool = False, *, scalar_first: bool = False) -> np.ndarray:
@@ -286,7 +297,17 @@ class Rotation:
     def as_matrix(self) -> np.ndarray:
         """Rotation matrices (..., 3, 3)."""
         if self._single:
-            return _matrix_of_one(self._quat)
+            # Inline (the call is mostly overhead for one rotation).
+            x, y, z, w = self._one if self._array is None else self._array.tolist()
+            xx, yy, zz, ww = x * x, y * y, z * z, w * w
+            xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+            m = np.array((
+                xx - yy - zz + ww, 2 * (xy - zw), 2 * (xz + yw),
+                2 * (xy + zw), -xx + yy - zz + ww, 2 * (yz - xw),
+                2 * (xz - yw), 2 * (yz + xw), -xx - yy + zz + ww,
+            ))
+            m.shape = (3, 3)
+            return m
         return _kernel(_core._quat_to_matrix, self._quat.shape[:-1], (3, 3), _rows(self._quat, 4))
 
     # ----- rotation vectors and modified Rodrigues parameters

@@ -1,31 +1,40 @@
 """A camera's rotation from the straight lines of one image of a Manhattan
-("legoland") scene: LSD segments in, the rotation whose columns are the
-three scene directions in the camera frame out, with its covariance, the
-evidence that the image holds one, and the interior orientation used.
+("legoland") scene: segments in, the rotation whose columns are the three
+scene directions in the camera frame out, with its covariance, the evidence
+that the image holds one, and the interior orientation used.
 
-    image = rotkit.legoland.read_image("photo.jpg")
-    segments = rotkit.legoland.detect_segments(image)
-    e = rotkit.legoland.estimate(segments, image.shape[1::-1])
+    e = rotkit.legoland.estimate_image("photo.jpg")        # as rotkit-legoland photo.jpg
     if e.ok:
         print(e.rotation.as_matrix(), e.principal_distance)
+    e.as_dict()   # the command line's --json object, key for key
+
+or in steps, on a numpy image:
+
+    image = rotkit.legoland.read_image("photo.jpg")
+    segments, covariances = rotkit.legoland.detect_segments(image, return_covariance=True)
+    e = rotkit.legoland.estimate(segments, image.shape, segment_covariances=covariances)
 """
 
 from __future__ import annotations
 
-import dataclasses
+import copy
+import json
+import os
 from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ._core import _legoland_estimate, demo_scene, detect_segments, read_image
+from . import _core
+from ._core import demo_scene, detect_segments
 from ._rotation import Rotation
 
-__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "read_image"]
+__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "estimate_image", "read_image"]
 
 
-@dataclasses.dataclass(frozen=True)
 class Estimate:
-    """The fields of the C++ ManhattanEstimate, and the interior orientation.
+    """One estimate: the record ``rotkit-legoland --json`` prints for the same
+    input (``as_dict()``, key for key, made by the same C++ function), and
+    its main values as attributes.
 
     ``status`` is one of ok, too_few_segments, no_pronounced_peak,
     one_direction_only, no_structure; without an estimate ``rotation`` is
@@ -37,83 +46,195 @@ class Estimate:
     edges (NaN without an estimate or an image size). Picklable.
     """
 
-    status: str
-    message: str
-    method: str
-    rotation: Optional[Rotation]
-    covariance: np.ndarray
-    vanishing_points: np.ndarray
-    labels: np.ndarray
-    directions_found: int
-    support: Tuple[int, int, int]
-    sigma0: float
-    log10_nfa: float
-    direction_log10_nfa: np.ndarray
-    other_directions: list
-    principal_point: np.ndarray
-    principal_point_source: str
-    principal_distance: float
-    principal_distance_source: str
-    principal_distance_sigma: float
-    principal_distance_note: str
-    horizon: np.ndarray
-    horizon_sigma: np.ndarray
+    __slots__ = ("_record",)
+
+    def __init__(self, record: dict[str, Any]):
+        self._record = record
+
+    def __getstate__(self):
+        return self._record
+
+    def __setstate__(self, record):
+        self._record = record
+
+    def __repr__(self) -> str:
+        return f"Estimate(status={self.status!r}, message={self.message!r}, input={self._record.get('input')!r})"
+
+    def as_dict(self) -> dict[str, Any]:
+        """The command line's JSON object for this input (plain values; a copy)."""
+        return copy.deepcopy(self._record)
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
-    def as_dict(self) -> dict[str, Any]:
-        """Plain Python values (lists, floats, None), e.g. for JSON."""
-        out: dict[str, Any] = {}
-        for field in dataclasses.fields(self):
-            out[field.name] = _plain(getattr(self, field.name))
-        return out
+    @property
+    def status(self) -> str:
+        return self._record["status"]
+
+    @property
+    def message(self) -> str:
+        return self._record["message"]
+
+    @property
+    def method(self) -> str:
+        return self._record["method"]
+
+    @property
+    def rotation(self) -> Optional[Rotation]:
+        m = self._record["rotation"]
+        return None if m is None else Rotation.from_matrix(np.array(m), assume_valid=True)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The rotation's covariance (3, 3), rad², of its left error vector."""
+        return _array(self._record["rotation_covariance"], (3, 3))
+
+    @property
+    def vanishing_points(self) -> np.ndarray:
+        """Homogeneous (x, y, w) of the rotation's three columns, as rows (3, 3)."""
+        return _array(self._record["vanishing_points"], (3, 3))
+
+    @property
+    def labels(self) -> np.ndarray:
+        return np.array(self._record["labels"], dtype=np.int32)
+
+    @property
+    def segments(self) -> np.ndarray:
+        """The segments estimated from (N, 4), as the record lists them."""
+        return np.array(self._record["segments"], dtype=float).reshape(-1, 4)
+
+    @property
+    def directions_found(self) -> int:
+        return self._record["directions_found"]
+
+    @property
+    def support(self) -> Tuple[int, int, int]:
+        return tuple(self._record["support"])
+
+    @property
+    def sigma0(self) -> float:
+        return _number(self._record["sigma0"])
+
+    @property
+    def log10_nfa(self) -> float:
+        return _number(self._record["log10_nfa"])
+
+    @property
+    def direction_log10_nfa(self) -> np.ndarray:
+        return _array(self._record["direction_log10_nfa"], (3,))
+
+    @property
+    def other_directions(self) -> list:
+        return copy.deepcopy(self._record["other_directions"])
+
+    @property
+    def principal_point(self) -> np.ndarray:
+        return np.array(self._record["principal_point"], dtype=float)
+
+    @property
+    def principal_point_source(self) -> str:
+        return self._record["principal_point_source"]
+
+    @property
+    def principal_distance(self) -> float:
+        return float(self._record["principal_distance"])
+
+    @property
+    def principal_distance_source(self) -> str:
+        return self._record["principal_distance_source"]
+
+    @property
+    def principal_distance_sigma(self) -> float:
+        return float(self._record["principal_distance_sigma"])
+
+    @property
+    def principal_distance_note(self) -> str:
+        return self._record["principal_distance_note"]
+
+    @property
+    def horizon(self) -> np.ndarray:
+        return _array(self._record["horizon"], (3,))
+
+    @property
+    def horizon_sigma(self) -> np.ndarray:
+        return _array(self._record["horizon_sigma"], (2,))
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, Rotation):
-        return value.as_matrix().tolist()
-    if isinstance(value, np.ndarray):
-        return [None if isinstance(v, float) and v != v else v for v in value.ravel().tolist()] \
-            if value.ndim == 1 else [_plain(row) for row in value]
-    if isinstance(value, float) and value != value:
-        return None
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
+def _number(value) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def _array(value, shape) -> np.ndarray:
+    """A record's list as a float array of `shape`, NaN for null (or all NaN)."""
+    if value is None:
+        return np.full(shape, np.nan)
+    return np.array([[_number(v) for v in row] for row in value] if len(shape) == 2 else [_number(v) for v in value])
+
+
+def read_image(path: str | os.PathLike) -> np.ndarray:
+    """The image at path as an RGB (H, W, 3) uint8 array, decoded as the
+    command line decodes it (OpenCV, with its EXIF orientation applied)."""
+    return _core.read_image(os.fspath(path))
 
 
 def estimate(
     segments: Any,
-    image_size: Optional[Sequence[float]],
+    image_shape: Optional[Sequence[int]],
     principal_distance: Optional[float] = None,
     principal_point: Optional[Sequence[float]] = None,
     method: str = "grouping",
     principal_distance_prior: Optional[Sequence[float]] = None,
     segment_covariances: Any = None,
 ) -> Estimate:
-    """The Manhattan estimate of segments (N, 4) of an image of image_size
-    (width, height), as ``rotkit-legoland`` computes it.
+    """The Manhattan estimate of segments (N, 4) of an image of numpy shape
+    ``image_shape`` = (height, width) (``image.shape`` itself will do), or
+    None for segments without an image.
 
     The principal point defaults to the image centre; without a principal
     distance it is estimated from the vanishing points, fused with
     ``principal_distance_prior`` = (c, sigma) in pixels when given (e.g.
-    from the photograph's EXIF focal length); ``principal_distance_source``
-    says where c came from, and the covariance includes its uncertainty. ``method`` is
-    "grouping" (paper 4.2) or "sphere" (paper 4.3). ``segment_covariances``
-    (N, 2, 2), as ``detect_segments(..., return_covariance=True)`` gives
-    them, are the segments' own covariances (NaN: none; the noise model's
-    endpoint sigma stands in). Bad input is a
-    ValueError; an image that holds no estimate is not an error: see
-    ``status``.
+    from the photograph's EXIF focal length: ``estimate_image`` reads it);
+    ``principal_distance_source`` says where c came from, and the covariance
+    includes its uncertainty. ``method`` is "grouping" (paper 4.2) or
+    "sphere" (paper 4.3). ``segment_covariances`` (N, 2, 2), as
+    ``detect_segments(..., return_covariance=True)`` gives them, are the
+    segments' own covariances (NaN: none; the noise model's endpoint sigma
+    stands in). Bad input is a ValueError; an image that holds no estimate
+    is not an error: see ``status``.
     """
-    size = None if image_size is None else _pair(image_size, "image_size")
+    size = None
+    if image_shape is not None:
+        shape = tuple(image_shape)
+        if len(shape) not in (2, 3):
+            raise ValueError(f"image_shape must be numpy's (height, width) or (height, width, channels), got {shape!r}")
+        height, width = _pair(shape[:2], "image_shape")
+        size = (width, height)
     point = None if principal_point is None else _pair(principal_point, "principal_point")
     prior = None if principal_distance_prior is None else _pair(principal_distance_prior, "principal_distance_prior")
-    return Estimate(**_legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances))
+    text = _core._legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances, "")
+    return Estimate(json.loads(text))
+
+
+def estimate_image(
+    path: str | os.PathLike,
+    principal_distance: Optional[float] = None,
+    principal_point: Optional[Sequence[float]] = None,
+    method: str = "grouping",
+    exif: bool = True,
+    detector: str = "lsd",
+    min_length: float = 20.0,
+    refine: bool = True,
+) -> Estimate:
+    """The estimate of an image file exactly as ``rotkit-legoland --json
+    PATH`` computes it: the same decoding, the EXIF focal length as a prior
+    of c (``exif=False`` is ``--no-exif``), the same detector and refit
+    (``detector``, ``min_length``, ``refine=False`` is ``--no-refine``), the
+    same estimate. ``as_dict()`` is the command line's JSON object."""
+    point = None if principal_point is None else _pair(principal_point, "principal_point")
+    text = _core._legoland_estimate_image(os.fspath(path), principal_distance, point, method, bool(exif), detector,
+                                          float(min_length), bool(refine))
+    return Estimate(json.loads(text))
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:

@@ -1,6 +1,6 @@
-// rotkit.legoland's native part: segment detection (and refit) on a numpy image, the estimate of one
-// image (legoland::estimate_camera, as the command line computes it), image
-// reading, and the command line's demo scene.
+// rotkit.legoland's native part: segment detection (and refit) on a numpy image, the estimate of
+// segments or of an image file as the command line computes it, returned as the command line's
+// JSON record (legoland/image_record.hpp) for Python to parse, image reading, and the demo scene.
 
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
@@ -8,7 +8,8 @@
 #include <nanobind/stl/vector.h>
 
 #include <rotkit/legoland/camera_estimate.hpp>
-#include <rotkit/legoland/horizon.hpp>
+#include <rotkit/legoland/demo_scene.hpp>
+#include <rotkit/legoland/image_record.hpp>
 #include <rotkit/legoland/opencv.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +18,7 @@
 #include <Python.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -27,7 +29,6 @@
 #include <utility>
 #include <vector>
 
-#include "demo_scene.hpp"
 #include "py_rotation.hpp"
 
 namespace rotkit_python {
@@ -139,13 +140,8 @@ nb::ndarray<nb::numpy, std::uint8_t> read_image(const std::string& path) {
   cv::Mat image;
   {
     nb::gil_scoped_release release;
-    try {
-      image = cv::imread(path, cv::IMREAD_COLOR);  // applies the EXIF orientation
-    } catch (const cv::Exception&) {
-      image.release();
-    }
+    image = ll::read_image(path);  // as the command line decodes it
   }
-  if (image.empty()) throw nb::value_error(("image '" + path + "' is not an image OpenCV can read").c_str());
   return rgb_array(image);
 }
 
@@ -175,34 +171,25 @@ std::vector<ll::Segment> segments_of(nb::handle segments, nb::handle covariances
   return out;
 }
 
-NumpyArray vector_array(const double* v, std::size_t n) {
-  double* data = nullptr;
-  NumpyArray out = new_array(n, false, {}, data);
-  std::memcpy(data, v, n * sizeof(double));
-  return out;
-}
-
-template <int R, int C>
-NumpyArray matrix_array(const Eigen::Matrix<double, R, C>& m) {
-  double* data = nullptr;
-  NumpyArray out = new_array(1, true, {std::size_t(R), std::size_t(C)}, data);
-  Eigen::Map<Eigen::Matrix<double, R, C, Eigen::RowMajor>> view(data);
-  view = m;
-  return out;
-}
-
-nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
-                  std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
-                  std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method,
-                  nb::handle segment_covariances) {
-  const std::vector<ll::Segment> s = segments_of(segments, segment_covariances);
-  std::optional<ll::ImageSize> size;
+/// The record of an estimate of segments given as arrays (estimate_record;
+/// "input" is `name`), as JSON text.
+std::string estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
+                     std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
+                     std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method,
+                     nb::handle segment_covariances, const std::string& name) {
+  ll::ImageInput input;
+  input.name = name;
+  input.segments = segments_of(segments, segment_covariances);
+  input.segments_read = input.segments.size();
+  input.segments_source = "given";
   if (image_size) {
     const auto [w, h] = *image_size;
-    if (!(w >= 1 && h >= 1 && w <= 16384 && h <= 16384) || w != std::floor(w) || h != std::floor(h)) {
-      throw nb::value_error("image_size must be (width, height) in whole pixels from 1 to 16384");
+    if (!(w >= 1 && h >= 1 && w <= ll::kMaxImageSide && h <= ll::kMaxImageSide) || w != std::floor(w) ||
+        h != std::floor(h)) {
+      throw nb::value_error("the image size must be whole pixels from 1 to 16384 on a side");
     }
-    size = ll::ImageSize{int(w), int(h)};
+    input.width = int(w);
+    input.height = int(h);
   }
   ll::CameraPrior prior;
   prior.principal_distance = principal_distance;
@@ -211,82 +198,57 @@ nb::dict estimate(nb::handle segments, std::optional<std::pair<double, double>> 
     prior.distance_prior = ll::DistancePrior{principal_distance_prior->first, principal_distance_prior->second};
   }
   const ll::Method m = ll::method_from_string(method);
-  ll::CameraEstimate r;
+  std::string text;
   {
     nb::gil_scoped_release release;
-    r = ll::estimate_camera(s, size, prior, m);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ll::CameraEstimate r = ll::estimate_camera(input.segments, input.size(), prior, m);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    text = ll::estimate_record(input, r, m, ms).dump();
   }
-  const ll::ManhattanEstimate& e = r.estimate;
-  nb::dict out;
-  out["status"] = ll::to_string(e.status);
-  out["message"] = e.message;
-  out["method"] = ll::to_string(m);
-  if (e.ok()) {
-    out["rotation"] = make_rotation({e.rotation}, true);
-  } else {
-    out["rotation"] = nb::none();
+  return text;
+}
+
+/// The record of an image file as `rotkit-legoland --json` makes it
+/// (legoland::image_record), as JSON text.
+std::string estimate_image(const std::string& path, std::optional<double> principal_distance,
+                           std::optional<std::pair<double, double>> principal_point, const std::string& method,
+                           bool exif, const std::string& detector, double min_length, bool refine) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    PyErr_SetString(PyExc_FileNotFoundError, ("image '" + path + "' is not a file").c_str());
+    throw nb::python_error();
   }
-  out["covariance"] = matrix_array<3, 3>(e.covariance);
-  Eigen::Matrix3d vps;
-  vps.setConstant(std::numeric_limits<double>::quiet_NaN());
-  if (e.ok()) {
-    for (int k = 0; k < 3; ++k) vps.row(k) = e.vanishing_points[std::size_t(k)].transpose();
+  if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
+  ll::CameraPrior prior;
+  prior.principal_distance = principal_distance;
+  if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  ll::DetectorOptions options;
+  options.detector = ll::detector_from_string(detector);
+  options.min_length = min_length;
+  options.refine = refine;
+  const ll::Method m = ll::method_from_string(method);
+  std::string text;
+  {
+    nb::gil_scoped_release release;
+    text = ll::image_record(path, prior, m, options, exif).dump();
   }
-  out["vanishing_points"] = matrix_array<3, 3>(vps);
-  std::vector<std::int32_t> labels(s.size(), 0);
-  for (std::size_t i = 0; i < e.labels.size() && i < labels.size(); ++i) labels[i] = e.labels[i];
-  auto* label_data = new std::int32_t[labels.empty() ? 1 : labels.size()];
-  std::copy(labels.begin(), labels.end(), label_data);
-  nb::capsule owner(label_data, [](void* p) noexcept { delete[] static_cast<std::int32_t*>(p); });
-  const std::size_t label_shape[1] = {labels.size()};
-  out["labels"] = nb::ndarray<nb::numpy, std::int32_t>(label_data, 1, label_shape, owner);
-  out["directions_found"] = e.directions_found;
-  out["support"] = nb::make_tuple(e.support[0], e.support[1], e.support[2]);
-  out["sigma0"] = e.sigma0;
-  out["log10_nfa"] = e.log10_nfa;
-  out["direction_log10_nfa"] = vector_array(e.direction_log10_nfa.data(), 3);
-  nb::list others;
-  for (const ll::OtherDirection& d : e.other_directions) {
-    nb::dict o;
-    o["direction"] = vector_array(d.direction.data(), 3);
-    o["vanishing_point"] = vector_array(d.vanishing_point.data(), 3);
-    o["segments"] = d.segments;
-    o["log10_nfa"] = d.log10_nfa;
-    o["angle_to_frame_deg"] = vector_array(d.angle_to_frame_deg.data(), 3);
-    others.append(o);
-  }
-  out["other_directions"] = others;
-  out["principal_point"] = vector_array(r.io.principal_point.data(), 2);
-  out["principal_point_source"] = r.principal_point_given ? "given" : "image centre";
-  out["principal_distance"] = r.io.principal_distance;
-  out["principal_distance_source"] = ll::to_string(r.principal_distance_source);
-  out["principal_distance_sigma"] = r.principal_distance_sigma;
-  out["principal_distance_note"] = r.principal_distance_note;
-  Eigen::Vector3d line = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  std::array<double, 2> band{{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()}};
-  if (e.ok() && size) {
-    const ll::Horizon h = ll::horizon(e, r.io, size->width, r.principal_distance_sigma);
-    line = h.line;
-    band = h.sigma;
-  }
-  out["horizon"] = vector_array(line.data(), 3);
-  out["horizon_sigma"] = vector_array(band.data(), 2);
-  return out;
+  return text;
 }
 
 nb::dict demo_scene(int width, int height, std::uint64_t seed) {
   if (width < 64 || height < 64 || width > 4096 || height > 4096) {
     throw nb::value_error("the demo scene is from 64 to 4096 pixels on a side");
   }
-  demo::DemoScene scene;
+  rotkit::legoland::demo::DemoScene scene;
   {
     nb::gil_scoped_release release;
-    scene = demo::render_demo_scene(width, height, seed);
+    scene = rotkit::legoland::demo::render_demo_scene(width, height, seed);
   }
   nb::dict out;
   out["image"] = rgb_array(scene.image);
   out["rotation"] = make_rotation({scene.rotation}, true);
-  out["principal_point"] = vector_array(scene.io.principal_point.data(), 2);
+  out["principal_point"] = nb::make_tuple(scene.io.principal_point.x(), scene.io.principal_point.y());
   out["principal_distance"] = scene.io.principal_distance;
   return out;
 }
@@ -311,7 +273,10 @@ void bind_legoland(nb::module_& m) {
                 "its EXIF orientation).");
   ll_module.def("_legoland_estimate", &estimate, arg("segments"), arg("image_size").none(), arg("principal_distance").none(),
                 arg("principal_point").none(), arg("principal_distance_prior").none(), arg("method"),
-                arg("segment_covariances").none());
+                arg("segment_covariances").none(), arg("name"));
+  ll_module.def("_legoland_estimate_image", &estimate_image, arg("path"), arg("principal_distance").none(),
+                arg("principal_point").none(), arg("method"), arg("exif"), arg("detector"), arg("min_length"),
+                arg("refine"));
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "cli/exif_writer.hpp"
-#include "demo_scene.hpp"
+#include "legoland/exif_writer.hpp"
+#include <rotkit/legoland/demo_scene.hpp>
 #include "support/sanitizers.hpp"
 #include "support/scene.hpp"
 
@@ -162,7 +162,7 @@ rotkit_test::Scene scene_with_seed(std::uint64_t seed, int per_direction = 12, i
 const std::string& demo_image() {
   static const std::string path = [] {
     const std::string p = scratch("demo.png");
-    REQUIRE(cv::imwrite(p, demo::render_demo_scene().image));
+    REQUIRE(cv::imwrite(p, rotkit::legoland::demo::render_demo_scene().image));
     return p;
   }();
   return path;
@@ -207,6 +207,32 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   const Outcome sphere = run_cli("--demo --json --method sphere");
   REQUIRE(sphere.code == 0);
   CHECK(json::parse(sphere.out).at("error_deg").get<double>() < 1.0);
+}
+
+TEST_CASE("the README shows the demo's output, the JSON's keys and the batch status as they are", "[cli][readme]") {
+  const std::string readme = slurp(std::string(ROTKIT_SOURCE_DIR) + "/README.md");
+  const std::string start = "$ rotkit-legoland --demo\n";
+  const std::size_t from = readme.find(start);
+  REQUIRE(from != std::string::npos);
+  const std::size_t to = readme.find("```", from);
+  const std::vector<std::string> shown = lines_of(readme.substr(from + start.size(), to - from - start.size()));
+  const Outcome demo = run_cli("--demo");
+  REQUIRE(demo.code == 0);
+  const std::vector<std::string> printed = lines_of(demo.out);
+  REQUIRE(shown.size() == printed.size());
+  for (std::size_t i = 0; i < shown.size(); ++i) {
+    if (printed[i].rfind("  timings ", 0) == 0) continue;  // they vary from run to run
+    CHECK(shown[i] == printed[i]);
+  }
+  const json record = json::parse(run_cli(quoted(demo_image()) + " --json").out);
+  const std::size_t keys_from = readme.find("with the keys `input`");
+  REQUIRE(keys_from != std::string::npos);
+  const std::string key_text = readme.substr(keys_from, readme.find("(a test", keys_from) - keys_from);
+  for (const auto& item : record.items()) {
+    INFO(item.key());
+    CHECK(key_text.find("`" + item.key() + "`") != std::string::npos);
+  }
+  CHECK(readme.find("\"status\": \"unreadable\"") != std::string::npos);
 }
 
 TEST_CASE("a segments file with a header, comments and CRLF gives the scene's rotation", "[cli][segments]") {
@@ -338,7 +364,7 @@ TEST_CASE("on an image: the summary, the overlay of the image's size, and JSON L
 TEST_CASE("a photograph's EXIF focal length is a prior of c, --no-exif ignores it, absurd ones are noted",
           "[cli][image][exif]") {
   // The demo camera: c = 608 px on 640 × 480, a 32.9 mm equivalent; EXIF says 33.
-  const cv::Mat image = demo::render_demo_scene().image;
+  const cv::Mat image = rotkit::legoland::demo::render_demo_scene().image;
   exif_writer::Tags tags;
   tags.focal_35mm = 33;
   tags.make = "rotkit";
@@ -382,7 +408,7 @@ TEST_CASE("images of one camera (--same-camera): one principal distance from all
   std::string images;
   for (const int seed : {7, 11, 19, 23}) {
     const std::string path = scratch("camera-" + std::to_string(seed) + ".png");
-    REQUIRE(cv::imwrite(path, demo::render_demo_scene(640, 480, std::uint64_t(seed)).image));
+    REQUIRE(cv::imwrite(path, rotkit::legoland::demo::render_demo_scene(640, 480, std::uint64_t(seed)).image));
     images += quoted(path) + " ";
   }
   const Outcome each = run_cli(images + "--json");
@@ -405,9 +431,95 @@ TEST_CASE("images of one camera (--same-camera): one principal distance from all
   CHECK(sigma_shared < sigma_alone);
 }
 
+TEST_CASE("a segments file below the cap keeps all its segments and says nothing of a cap", "[cli][segments]") {
+  const rotkit_test::Scene scene = scene_with_seed(17);
+  const std::string file = write_scene(scene, "small.csv");
+  const Outcome o = run_cli("--segments " + quoted(file) + " --size 640x480 --json");
+  INFO(o.err);
+  const json j = json::parse(o.out);
+  CHECK(j.at("segment_counts").at("used") == scene.segments.size());
+  CHECK(j.at("notes").empty());
+}
+
+TEST_CASE("a folder as input means the images in it, in name order", "[cli][image]") {
+  const std::string folder = scratch("folder");
+  std::filesystem::create_directories(folder);
+  const cv::Mat a = rotkit::legoland::demo::render_demo_scene(640, 480, 5).image;
+  const cv::Mat b = rotkit::legoland::demo::render_demo_scene(640, 480, 6).image;
+  REQUIRE(cv::imwrite(folder + "/b.png", b));
+  REQUIRE(cv::imwrite(folder + "/a.PNG", a));
+  write_file(folder + "/notes.txt", "not an image\n");
+  const Outcome listed = run_cli(quoted(folder + "/a.PNG") + " " + quoted(folder + "/b.png") + " --json");
+  const Outcome whole = run_cli(quoted(folder) + " --json");
+  INFO(whole.err);
+  REQUIRE(whole.code == 0);
+  const std::vector<std::string> from_folder = lines_of(whole.out), from_list = lines_of(listed.out);
+  REQUIRE(from_folder.size() == 2);
+  REQUIRE(from_list.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const json x = json::parse(from_folder[i]), y = json::parse(from_list[i]);
+    CHECK(x.at("input") == y.at("input"));
+    CHECK(x.at("rotation") == y.at("rotation"));
+  }
+}
+
+TEST_CASE("an image's result does not depend on the others of the run without --same-camera", "[cli][image][exif]") {
+  // Three photographs of "one" camera by their EXIF (make, model and focal
+  // length equal): each still estimates its own c unless told they share one.
+  exif_writer::Tags tags;
+  tags.focal_35mm = 33;
+  tags.make = "rotkit";
+  tags.model = "demo";
+  std::string all;
+  std::vector<std::string> paths;
+  for (const int seed : {3, 4, 8}) {
+    const std::string path = scratch("exif-camera-" + std::to_string(seed) + ".jpg");
+    exif_writer::write_jpeg(path, rotkit::legoland::demo::render_demo_scene(640, 480, std::uint64_t(seed)).image,
+                            exif_writer::block(tags));
+    paths.push_back(path);
+    all += quoted(path) + " ";
+  }
+  const std::vector<std::string> together = lines_of(run_cli(all + "--json").out);
+  REQUIRE(together.size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string& path = paths[i];
+    const json alone = json::parse(run_cli(quoted(path) + " --json").out), in_run = json::parse(together[i]);
+    CHECK(in_run.at("principal_distance") == alone.at("principal_distance"));
+    CHECK(in_run.at("principal_distance_note") == alone.at("principal_distance_note"));
+    CHECK(in_run.at("rotation") == alone.at("rotation"));
+  }
+}
+
+TEST_CASE("overlays: one per image, each named on stderr, with the estimate's numbers drawn", "[cli][image]") {
+  const std::string image = demo_image();
+  const std::string overlay = scratch("numbers.png");
+  const Outcome one = run_cli(quoted(image) + " --overlay " + quoted(overlay));
+  REQUIRE(one.code == 0);
+  const cv::Mat with_numbers = cv::imread(overlay);
+  REQUIRE(!with_numbers.empty());
+  // The caption's white box at the bottom left, where the demo shows ground.
+  const cv::Vec3b corner = with_numbers.at<cv::Vec3b>(with_numbers.rows - 10, 6);
+  CHECK(corner == cv::Vec3b(255, 255, 255));
+  CHECK(cv::imread(image).at<cv::Vec3b>(with_numbers.rows - 10, 6) != cv::Vec3b(255, 255, 255));
+
+  const std::string many = scratch("many.png");
+  const std::string second = scratch("second.png");
+  REQUIRE(cv::imwrite(second, cv::imread(image)));
+  const Outcome two = run_cli(quoted(image) + " " + quoted(second) + " --overlay " + quoted(many));
+  INFO(two.err);
+  REQUIRE(two.code == 0);
+  for (const char* name : {"many-demo.png", "many-second.png"}) {
+    const std::string path = scratch(name);
+    CHECK(std::filesystem::exists(path));
+    CHECK(two.err.find("written to " + path) != std::string::npos);
+  }
+}
+
 TEST_CASE("unreadable images: exit 2 with a one-line reason", "[cli][hostile]") {
   require_usage_error(run_cli(quoted(scratch("missing.png"))), "does not exist");
-  require_usage_error(run_cli(quoted(scratch(""))), "is a directory");
+  std::filesystem::create_directories(scratch("no-images"));
+  write_file(scratch("no-images/readme.txt"), "no pictures here\n");
+  require_usage_error(run_cli(quoted(scratch("no-images"))), "holds no image files");
 
   write_file(scratch("empty.png"), "");
   require_usage_error(run_cli(quoted(scratch("empty.png"))), "is empty");
@@ -559,6 +671,7 @@ TEST_CASE("bad arguments: exit 2 with a one-line reason", "[cli][hostile]") {
   require_usage_error(run_cli(seg + " --size 640x480 --principal-distance inf"), "--principal-distance");
   require_usage_error(run_cli(seg + " --size 640x480 --principal-point 1"), "--principal-point");
   require_usage_error(run_cli(seg + " --size 640x480 --method hough"), "unknown method 'hough'");
+  require_usage_error(run_cli(seg + " --size 640x480 --jobs 0"), "--jobs must be at least 1");
   require_usage_error(run_cli(seg + " --size 640x480 --frobnicate"), "frobnicate");
   require_usage_error(run_cli(quoted(demo_image()) + " " + seg + " --size 320x240"), "differs from the image's 640x480");
 }

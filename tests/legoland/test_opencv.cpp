@@ -16,7 +16,7 @@
 #include <cmath>
 #include <random>
 
-#include "demo_scene.hpp"
+#include <rotkit/legoland/demo_scene.hpp>
 #include "support/scene.hpp"
 
 using namespace rotkit::legoland;
@@ -138,14 +138,14 @@ namespace {
 
 /// The angle (degrees) between an estimate and the scene's truth, modulo
 /// the octahedral ambiguity, and its NEES.
-double error_deg(const ManhattanEstimate& e, const demo::DemoScene& scene) {
+double error_deg(const ManhattanEstimate& e, const rotkit::legoland::demo::DemoScene& scene) {
   return rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / rotkit::kDegree;
 }
 
 }  // namespace
 
 TEST_CASE("both detectors, refitted, find the demo scene's rotation", "[legoland][opencv][detectors]") {
-  const demo::DemoScene scene = demo::render_demo_scene();
+  const rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene();
   for (const Detector detector : {Detector::lsd, Detector::edlines}) {
     DetectorOptions options;
     options.detector = detector;
@@ -182,7 +182,7 @@ TEST_CASE("the same scene at 0.3 to 7.7 megapixels, sharp or blurred, gives the 
     double blur;  // Gaussian σ in the picture's pixels, as an upscaled or soft photograph
   };
   for (const Size size : {Size{640, 0}, Size{1600, 0}, Size{1600, 2.5}, Size{3200, 0}, Size{3200, 5}}) {
-    demo::DemoScene scene = demo::render_demo_scene(size.width, size.width * 3 / 4);
+    rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene(size.width, size.width * 3 / 4);
     if (size.blur > 0) cv::GaussianBlur(scene.image, scene.image, cv::Size(0, 0), size.blur);
     const Detection found = detect_segments_counted(scene.image);
     const double pixels = double(scene.image.cols) * scene.image.rows;

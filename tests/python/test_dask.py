@@ -36,8 +36,12 @@ def test_the_folder_on_two_worker_processes_matches_the_serial_run(folder, tmp_p
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         parallel = dask_folder.estimate_folder(paths, client)
-    assert json.dumps(parallel) == json.dumps(serial)
-    assert parallel[0]["status"] == "error" and "not an image" in parallel[0]["message"]
+    def timeless(records):  # the timings are the only values that may differ between runs
+        return [{k: v for k, v in r.items() if k != "timings_ms"} for r in records]
+
+    assert json.dumps(timeless(parallel)) == json.dumps(timeless(serial))
+    assert parallel[0]["status"] == "unreadable" and "not an image" in parallel[0]["message"]
+    assert all(list(r) == list(legoland.estimate_image(p).as_dict()) for r, p in zip(parallel[1:], paths[1:]))
     assert sum(r["status"] == "ok" for r in parallel) >= 4
     out = tmp_path / "out.jsonl"
     with open(out, "w") as f:

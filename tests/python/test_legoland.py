@@ -23,7 +23,7 @@ def test_the_demo_scene_gives_its_rotation_with_a_true_covariance(scene):
     assert segments.ndim == 2 and segments.shape[1] == 4 and len(segments) > 50
     assert (np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]) >= 20).all()
     for method in ("grouping", "sphere"):
-        e = legoland.estimate(segments, (640, 480), principal_distance=scene["principal_distance"], method=method)
+        e = legoland.estimate(segments, (480, 640), principal_distance=scene["principal_distance"], method=method)
         assert e.ok and e.method == method and e.principal_distance_source == "given"
         error = rotkit.octahedral().distance(e.rotation, scene["rotation"])
         assert error < 0.5 * DEGREE
@@ -35,7 +35,7 @@ def test_the_demo_scene_gives_its_rotation_with_a_true_covariance(scene):
 def test_without_a_principal_distance_it_is_estimated(scene):
     # as the command line does: the refitted segments with their covariances
     segments, covariances = legoland.detect_segments(scene["image"], return_covariance=True)
-    e = legoland.estimate(segments, (640, 480), segment_covariances=covariances)
+    e = legoland.estimate(segments, (480, 640), segment_covariances=covariances)
     assert e.ok and e.principal_distance_source == "vanishing_points"
     assert abs(e.principal_distance / scene["principal_distance"] - 1) < 0.03
     assert 0 < e.principal_distance_sigma < 0.1 * e.principal_distance
@@ -52,11 +52,11 @@ def test_segments_refitted_with_their_covariances(scene, detector):
     assert (np.linalg.eigvalsh(covariances[known]) >= 0).all()
     plain = legoland.detect_segments(scene["image"], detector=detector, refine=False)
     assert not np.array_equal(plain, segments)
-    e = legoland.estimate(segments, (640, 480), principal_distance=scene["principal_distance"],
+    e = legoland.estimate(segments, (480, 640), principal_distance=scene["principal_distance"],
                           segment_covariances=covariances)
     assert e.ok and rotkit.octahedral().distance(e.rotation, scene["rotation"]) < 0.5 * DEGREE
     with pytest.raises(ValueError, match="segment_covariances"):
-        legoland.estimate(segments, (640, 480), segment_covariances=covariances[:-1])
+        legoland.estimate(segments, (480, 640), segment_covariances=covariances[:-1])
     with pytest.raises(ValueError, match="unknown detector"):
         legoland.detect_segments(scene["image"], detector="hough")
 
@@ -82,7 +82,7 @@ def test_random_segments_hold_no_estimate_and_that_is_not_an_error():
 
 def test_an_estimate_pickles_and_turns_into_plain_values(scene):
     segments = legoland.detect_segments(scene["image"])
-    e = legoland.estimate(segments, (640, 480), principal_distance=608.0)
+    e = legoland.estimate(segments, (480, 640), principal_distance=608.0)
     again = pickle.loads(pickle.dumps(e))
     assert again.status == e.status and np.array_equal(again.labels, e.labels)
     assert np.array_equal(again.rotation.as_quat(), e.rotation.as_quat())
@@ -97,6 +97,7 @@ def test_read_image(tmp_path, scene):
     write_ppm(path, scene["image"])
     image = legoland.read_image(str(path))
     assert np.array_equal(image, scene["image"])
+    assert np.array_equal(legoland.read_image(path), image)  # a pathlib.Path (os.PathLike) as well
     with pytest.raises(FileNotFoundError):
         legoland.read_image(str(tmp_path / "missing.png"))
     (tmp_path / "bad.png").write_bytes(b"not a png")
@@ -113,13 +114,14 @@ def write_ppm(path, rgb):
     (lambda: legoland.detect_segments(np.zeros((4, 4, 2))), r"image must have shape"),
     (lambda: legoland.detect_segments(np.zeros((0, 4))), r"image must have shape"),
     (lambda: legoland.detect_segments(np.zeros((8, 8)), min_length=-1), "min_length"),
-    (lambda: legoland.estimate(np.zeros((5, 3)), (640, 480)), r"segments must have shape"),
+    (lambda: legoland.estimate(np.zeros((5, 3)), (480, 640)), r"segments must have shape"),
     (lambda: legoland.estimate(np.zeros((5, 4)), None), "principal point must be given"),
-    (lambda: legoland.estimate(np.zeros((5, 4)), (0, 480)), "image_size"),
-    (lambda: legoland.estimate(np.zeros((5, 4)), (640, 480), principal_distance=-1), "principal distance"),
-    (lambda: legoland.estimate(np.zeros((5, 4)), (640, 480), method="hough"), "neither"),
-    (lambda: legoland.estimate(np.full((5, 4), np.nan), (640, 480), principal_distance=500), "finite"),
-    (lambda: legoland.estimate(np.zeros((5, 4)), "640x480"), "image_size must be two numbers"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (480, 0)), "image size"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (480,)), r"image_shape must be numpy's \(height, width\)"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (480, 640), principal_distance=-1), "principal distance"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), (480, 640), method="hough"), "neither"),
+    (lambda: legoland.estimate(np.full((5, 4), np.nan), (480, 640), principal_distance=500), "finite"),
+    (lambda: legoland.estimate(np.zeros((5, 4)), "640x480"), "image_shape must be numpy's"),
 ])
 def test_legoland_errors(make, message):
     with pytest.raises(ValueError, match=message):
@@ -128,11 +130,11 @@ def test_legoland_errors(make, message):
 
 def test_a_prior_of_c_is_fused_and_the_horizon_is_reported(scene):
     segments = legoland.detect_segments(scene["image"])
-    e = legoland.estimate(segments, (640, 480), principal_distance_prior=(610.0, 30.0))
+    e = legoland.estimate(segments, (480, 640), principal_distance_prior=(610.0, 30.0))
     assert e.ok and e.principal_distance_source == "exif+vanishing_points"
-    alone = legoland.estimate(segments, (640, 480))
+    alone = legoland.estimate(segments, (480, 640))
     assert e.principal_distance_sigma < min(alone.principal_distance_sigma, 30.0)
     assert e.horizon.shape == (3,) and abs(np.hypot(*e.horizon[:2]) - 1) < 1e-12
     assert (e.horizon_sigma > 0).all()
     with pytest.raises(ValueError, match="prior"):
-        legoland.estimate(segments, (640, 480), principal_distance_prior=(610.0, 0.0))
+        legoland.estimate(segments, (480, 640), principal_distance_prior=(610.0, 0.0))

@@ -2,16 +2,18 @@
 // rotkit::legoland — the OpenCV adapter: segment detection (OpenCV's LSD, or
 // EDLines from OpenCV contrib's EdgeDrawing), the sub-pixel refit of the
 // segments on the image gradient (line_refit.hpp) with each segment's own
-// covariance, conversion from cv::Vec4f, and an overlay picture of an
-// estimate. This is the only rotkit header that needs OpenCV (target
-// rotkit::opencv).
+// covariance, conversion from cv::Vec4f, an overlay picture of an
+// estimate, and the decoding of image files that every rotkit program and
+// Python share. The OpenCV component (target rotkit::opencv).
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/edge_drawing.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -49,6 +51,32 @@ inline Detector detector_from_string(const std::string& name) {
   if (name == "lsd") return Detector::lsd;
   if (name == "edlines") return Detector::edlines;
   rotkit::detail::fail("legoland::detector_from_string", "unknown detector '" + name + "' (lsd or edlines)");
+}
+
+/// The largest side (pixels) of an image rotkit reads.
+constexpr int kMaxImageSide = 16384;
+
+/// The image file at `path` as every rotkit program (and Python) decodes it:
+/// 8-bit BGR with its EXIF orientation applied (cv::IMREAD_COLOR), so that
+/// they all detect the same segments in it. Throws invalid_input when the
+/// file is missing, is not an image OpenCV can decode, or is larger than
+/// kMaxImageSide on a side.
+inline cv::Mat read_image(const std::string& path) {
+  const char* where = "legoland::read_image";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) rotkit::detail::fail(where, "image '" + path + "' is not a file");
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    rotkit::detail::fail(where, "image '" + path + "' cannot be decoded: " + e.msg);
+  }
+  if (image.empty()) rotkit::detail::fail(where, "image '" + path + "' is not an image OpenCV can read");
+  if (image.cols > kMaxImageSide || image.rows > kMaxImageSide) {
+    rotkit::detail::fail(where, "image '" + path + "' is larger than " + std::to_string(kMaxImageSide) +
+                                    " pixels on a side");
+  }
+  return image;
 }
 
 /// Options of detect_segments.
@@ -391,6 +419,9 @@ struct OverlayOptions {
   bool vanishing_points = true;
   /// σ of the principal distance (pixels) for the horizon's 1σ band; 0: c known.
   double principal_distance_sigma = 0;
+  /// Lines of text drawn in a box at the bottom left (e.g. overlay_caption
+  /// of image_record.hpp: the rotation, c and the horizon in numbers).
+  std::vector<std::string> caption;
 };
 
 /// Draws an estimate over `image` (converted to 3-channel BGR if needed):
@@ -474,6 +505,21 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
       text << names[k] << " (" << (k < 4 ? counts[std::size_t(k)] : other_count) << ")";
       cv::putText(image, text.str(), cv::Point(36, y), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(20, 20, 20), 1,
                   cv::LINE_AA);
+    }
+  }
+  if (!options.caption.empty()) {
+    const int row = 18;
+    int box_width = 0;
+    for (const std::string& line : options.caption) {
+      int baseline = 0;
+      box_width = std::max(box_width, cv::getTextSize(line, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline).width);
+    }
+    const int rows = int(options.caption.size());
+    const int top = std::max(0, image.rows - 4 - rows * row - 8);
+    cv::rectangle(image, cv::Rect(4, top, box_width + 12, rows * row + 8), cv::Scalar(255, 255, 255), cv::FILLED);
+    for (int k = 0; k < rows; ++k) {
+      cv::putText(image, options.caption[std::size_t(k)], cv::Point(10, top + row * (k + 1)), cv::FONT_HERSHEY_SIMPLEX,
+                  0.42, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
     }
   }
 }

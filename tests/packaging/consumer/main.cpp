@@ -2,6 +2,7 @@
 #include <rotkit/legoland.hpp>
 #include <rotkit/rotkit.hpp>
 #ifdef CONSUMER_WITH_OPENCV
+#include <rotkit/legoland/image_record.hpp>
 #include <rotkit/legoland/opencv.hpp>
 #endif
 
@@ -14,5 +15,13 @@ int main() {
   const rotkit::legoland::InteriorOrientation io{Eigen::Vector2d(320, 240), 500};
   const Eigen::Vector3d ray = rotkit::legoland::direction(Eigen::Vector2d(320, 240), io);
   std::printf("rotkit consumer: composition error %.3g, principal ray z %.3f\n", err, ray.z());
-  return (err < 1e-15 && ray.z() == 1.0) ? 0 : 1;
+  bool record_ok = true;
+#ifdef CONSUMER_WITH_OPENCV
+  // rotkit::image_record: a record of no segments says why there is no estimate
+  const rotkit::legoland::ImageInput input;
+  const auto camera = rotkit::legoland::estimate_camera(input.segments, rotkit::legoland::ImageSize{640, 480});
+  record_ok = rotkit::legoland::estimate_record(input, camera, rotkit::legoland::Method::grouping, 0)["status"] ==
+              "too_few_segments";
+#endif
+  return (err < 1e-15 && ray.z() == 1.0 && record_ok) ? 0 : 1;
 }

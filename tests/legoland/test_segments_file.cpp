@@ -4,19 +4,19 @@
 
 #include <sstream>
 
-#include "segments_file.hpp"
+#include <rotkit/legoland/segments_file.hpp>
 
 namespace {
 
-segments_file::Contents parse(const std::string& text, std::size_t cap = 1000) {
+rotkit::legoland::segments_file::Contents parse(const std::string& text, std::size_t cap = 1000) {
   std::istringstream in(text);
-  return segments_file::parse(in, cap);
+  return rotkit::legoland::segments_file::parse(in, cap);
 }
 
 std::size_t failing_line(const std::string& text) {
   try {
     parse(text);
-  } catch (const segments_file::ParseError& e) {
+  } catch (const rotkit::legoland::segments_file::ParseError& e) {
     return e.line;
   }
   return 0;

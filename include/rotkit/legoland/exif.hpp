@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-namespace exif_camera {
+namespace rotkit::legoland::exif {
 
 /// The 35 mm film diagonal, √(36² + 24²) mm, which FocalLengthIn35mmFilm refers to.
 constexpr double kFilmDiagonalMm = 43.266615305567875;
@@ -177,4 +177,4 @@ inline std::optional<FocalPrior> principal_distance_prior(Camera& camera, int wi
   return std::nullopt;
 }
 
-}  // namespace exif_camera
+}  // namespace rotkit::legoland::exif

@@ -1,4 +1,4 @@
-// exif_camera.hpp: the focal length of photographs as a prior of the
+// legoland/exif.hpp: the focal length of photographs as a prior of the
 // principal distance, on JPEG files written here with libexif: with and
 // without the tags, turned by the orientation tag, corrupt, absurd.
 
@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <string>
 
-#include "cli/exif_writer.hpp"
-#include "exif_camera.hpp"
+#include "legoland/exif_writer.hpp"
+#include <rotkit/legoland/exif.hpp>
 
 namespace {
 
@@ -33,9 +33,9 @@ cv::Mat write_and_read(const std::string& path, const exif_writer::Tags& tags) {
 TEST_CASE("a JPEG without EXIF gives no prior", "[exif]") {
   const std::string path = scratch_file("plain.jpg");
   exif_writer::write_jpeg(path, cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), {});
-  exif_camera::Camera camera = exif_camera::read(path);
+  rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
   CHECK_FALSE(camera.has_exif);
-  CHECK_FALSE(exif_camera::principal_distance_prior(camera, 64, 48).has_value());
+  CHECK_FALSE(rotkit::legoland::exif::principal_distance_prior(camera, 64, 48).has_value());
   CHECK(camera.key().empty());
 }
 
@@ -46,11 +46,11 @@ TEST_CASE("FocalLengthIn35mmFilm refers to the 43.27 mm diagonal", "[exif]") {
   tags.model = "PowerShot";
   const std::string path = scratch_file("f35.jpg");
   const cv::Mat image = write_and_read(path, tags);
-  exif_camera::Camera camera = exif_camera::read(path);
+  rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
   REQUIRE(camera.has_exif);
   CHECK(camera.make == "Canon");
   CHECK(camera.model == "PowerShot");
-  const auto prior = exif_camera::principal_distance_prior(camera, image.cols, image.rows);
+  const auto prior = rotkit::legoland::exif::principal_distance_prior(camera, image.cols, image.rows);
   REQUIRE(prior.has_value());
   // the YUD camera's EXIF: 35 mm on a 640 × 480 image, 800 px diagonal
   CHECK(std::abs(prior->principal_distance - 35 / 43.266615305567875 * 800) < 1e-9);
@@ -71,11 +71,11 @@ TEST_CASE("FocalLength with the focal-plane resolution, and the orientation tag"
     tags.orientation = orientation;
     const std::string path = scratch_file("focal-plane-" + std::to_string(orientation) + ".jpg");
     const cv::Mat image = write_and_read(path, tags);
-    exif_camera::Camera camera = exif_camera::read(path);
+    rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
     CHECK(camera.orientation == int(orientation));
     // OpenCV turns an orientation-6 image upright: 480 × 640 as read
     CHECK(image.cols == (orientation == 6 ? 480 : 640));
-    const auto prior = exif_camera::principal_distance_prior(camera, image.cols, image.rows);
+    const auto prior = rotkit::legoland::exif::principal_distance_prior(camera, image.cols, image.rows);
     REQUIRE(prior.has_value());
     // c is a property of the sensor's columns, whichever way the image is read
     CHECK(std::abs(prior->principal_distance - 300) < 1e-9);
@@ -83,8 +83,8 @@ TEST_CASE("FocalLength with the focal-plane resolution, and the orientation tag"
   // The 35 mm equivalent, when there, wins, and is the same turned or not
   tags.focal_35mm = 28;
   const cv::Mat image = write_and_read(scratch_file("both.jpg"), tags);
-  exif_camera::Camera camera = exif_camera::read(scratch_file("both.jpg"));
-  CHECK(std::abs(exif_camera::principal_distance_prior(camera, image.cols, image.rows)->principal_distance -
+  rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(scratch_file("both.jpg"));
+  CHECK(std::abs(rotkit::legoland::exif::principal_distance_prior(camera, image.cols, image.rows)->principal_distance -
                  28 / 43.266615305567875 * 800) < 1e-9);
 }
 
@@ -94,8 +94,8 @@ TEST_CASE("absurd focal lengths are ignored with a note, never trusted", "[exif]
     tags.focal_35mm = mm;
     const std::string path = scratch_file("absurd-" + std::to_string(mm) + ".jpg");
     const cv::Mat image = write_and_read(path, tags);
-    exif_camera::Camera camera = exif_camera::read(path);
-    CHECK_FALSE(exif_camera::principal_distance_prior(camera, image.cols, image.rows).has_value());
+    rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
+    CHECK_FALSE(rotkit::legoland::exif::principal_distance_prior(camera, image.cols, image.rows).has_value());
     REQUIRE(camera.notes.size() == 1);
     CHECK(camera.notes[0].find("absurd") != std::string::npos);
   }
@@ -107,8 +107,8 @@ TEST_CASE("absurd focal lengths are ignored with a note, never trusted", "[exif]
   tags.focal_plane_unit = 4;  // mm
   const std::string path = scratch_file("absurd-c.jpg");
   write_and_read(path, tags);
-  exif_camera::Camera camera = exif_camera::read(path);
-  CHECK_FALSE(exif_camera::principal_distance_prior(camera, 64, 48).has_value());
+  rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
+  CHECK_FALSE(rotkit::legoland::exif::principal_distance_prior(camera, 64, 48).has_value());
   CHECK(camera.notes.back().find("absurd") != std::string::npos);
 }
 
@@ -119,12 +119,12 @@ TEST_CASE("a corrupt EXIF block is no prior and no crash", "[exif]") {
   for (std::size_t cut : {std::size_t(8), std::size_t(14), garbage.size()}) {
     const std::string path = scratch_file("corrupt-" + std::to_string(cut) + ".jpg");
     exif_writer::write_jpeg(path, image, std::vector<unsigned char>(garbage.begin(), garbage.begin() + long(cut)));
-    exif_camera::Camera camera = exif_camera::read(path);
-    CHECK_FALSE(exif_camera::principal_distance_prior(camera, 64, 48).has_value());
+    rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(path);
+    CHECK_FALSE(rotkit::legoland::exif::principal_distance_prior(camera, 64, 48).has_value());
   }
   // a file that is not a JPEG at all
   const std::string text = scratch_file("text.jpg");
   std::ofstream(text) << "not an image";
-  exif_camera::Camera camera = exif_camera::read(text);
-  CHECK_FALSE(exif_camera::principal_distance_prior(camera, 64, 48).has_value());
+  rotkit::legoland::exif::Camera camera = rotkit::legoland::exif::read(text);
+  CHECK_FALSE(rotkit::legoland::exif::principal_distance_prior(camera, 64, 48).has_value());
 }

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace segments_file {
+namespace rotkit::legoland::segments_file {
 
 /// A malformed line: `line` is 1-based.
 struct ParseError : std::runtime_error {
@@ -145,4 +145,4 @@ inline Contents parse(std::istream& in, std::size_t cap) {
   return out;
 }
 
-}  // namespace segments_file
+}  // namespace rotkit::legoland::segments_file

@@ -16,7 +16,7 @@
 #include <random>
 #include <vector>
 
-namespace demo {
+namespace rotkit::legoland::demo {
 
 struct DemoScene {
   cv::Mat image;
@@ -191,4 +191,4 @@ inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint6
   return scene;
 }
 
-}  // namespace demo
+}  // namespace rotkit::legoland::demo

@@ -1,0 +1,262 @@
+#pragma once
+// rotkit::legoland — one image's estimate as one record: the JSON object
+// `rotkit-legoland --json` prints for it and Python's Estimate.as_dict()
+// returns, key for key, made by estimate_record() alone. And the steps from
+// an image file to it that the command line and Python share, so that they
+// compute the same thing: its EXIF prior of c (exif.hpp), its segments
+// (detect_segments, the kMaxSegments longest kept), the estimate with that
+// prior. Target rotkit::image_record (OpenCV, libexif, nlohmann_json).
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rotkit/constants.hpp"
+#include "rotkit/legoland/camera_estimate.hpp"
+#include "rotkit/legoland/exif.hpp"
+#include "rotkit/legoland/horizon.hpp"
+#include "rotkit/legoland/opencv.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// At most this many segments of an image are estimated from: the longest.
+/// (20 000 is beyond any real photograph's LSD count at the default minimum
+/// length; it bounds the time and memory of a pathological input.)
+constexpr std::size_t kMaxSegments = 20000;
+
+/// What a record says of its input beside the estimate.
+struct ImageInput {
+  std::string name;             ///< the image path, the segments path, or "demo"
+  int width = 0, height = 0;    ///< 0: no image (segments alone)
+  std::vector<Segment> segments;
+  std::size_t segments_read = 0;  ///< before the cap
+  std::string segments_source;    ///< the detector and its settings, "file" or "given"
+  std::vector<std::string> notes;
+  std::optional<exif::Camera> exif;       ///< read unless told not to
+  std::optional<exif::FocalPrior> focal;  ///< c from the EXIF, for the image as read
+  double detection_ms = 0;
+
+  std::optional<ImageSize> size() const {
+    if (width > 0) return ImageSize{width, height};
+    return std::nullopt;
+  }
+};
+
+/// The image's EXIF (exif::read) and the prior of c it gives; its notes
+/// join the input's.
+inline void read_exif(ImageInput& input, const std::string& path) {
+  input.exif = exif::read(path);
+  input.focal = exif::principal_distance_prior(*input.exif, input.width, input.height);
+  for (const std::string& note : input.exif->notes) input.notes.push_back(note);
+}
+
+/// Keeps the kMaxSegments longest segments (in their order of length), with
+/// a note; none is dropped below the cap.
+inline void cap_segments(ImageInput& input) {
+  if (input.segments.size() <= kMaxSegments) return;
+  std::stable_sort(input.segments.begin(), input.segments.end(),
+                   [](const Segment& a, const Segment& b) { return a.length() > b.length(); });
+  input.segments.resize(kMaxSegments);
+  input.notes.push_back("kept the " + std::to_string(kMaxSegments) + " longest of " +
+                        std::to_string(input.segments_read) + " segments");
+}
+
+/// The segments of `image` by the detector, capped, with their source text
+/// and the time it took.
+inline void detect_into(ImageInput& input, const cv::Mat& image, const DetectorOptions& detector) {
+  const auto t0 = std::chrono::steady_clock::now();
+  input.segments = detect_segments(image, detector);
+  input.detection_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  input.segments_read = input.segments.size();
+  std::ostringstream source;
+  source << (detector.detector == Detector::lsd ? "LSD" : "EDLines") << " (at least " << detector.min_length << " px"
+         << (detector.refine ? ", refitted on the image gradient)" : ")");
+  input.segments_source = source.str();
+  cap_segments(input);
+}
+
+/// The prior of an estimate: the one given, with the EXIF's c (σ
+/// exif::kRelativeSigma) as the prior of the principal distance.
+inline CameraPrior prior_with_exif(const ImageInput& input, CameraPrior given) {
+  if (input.focal) {
+    given.distance_prior = DistancePrior{input.focal->principal_distance,
+                                         exif::kRelativeSigma * input.focal->principal_distance};
+  }
+  return given;
+}
+
+namespace detail {
+
+inline nlohmann::json matrix_json(const Eigen::Matrix3d& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) rows.push_back({m(i, 0), m(i, 1), m(i, 2)});
+  return rows;
+}
+
+inline nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+}  // namespace detail
+
+/// How many segments carry each label: background, directions 1, 2, 3.
+inline std::array<int, 4> label_counts(const ManhattanEstimate& e, std::size_t n) {
+  std::array<int, 4> counts{{0, 0, 0, 0}};
+  for (std::size_t i = 0; i < n; ++i) ++counts[std::size_t(e.labels.empty() ? 0 : e.labels[i])];
+  return counts;
+}
+
+/// The record of one estimate (the README's "JSON output" lists its keys).
+/// Non-finite numbers are null.
+inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstimate& camera, Method method,
+                                      double estimation_ms) {
+  using nlohmann::json;
+  const ManhattanEstimate& e = camera.estimate;
+  json out;
+  out["input"] = input.name;
+  out["status"] = to_string(e.status);
+  out["message"] = e.message;
+  out["method"] = to_string(method);
+  if (e.ok()) {
+    out["rotation"] = detail::matrix_json(e.rotation.as_matrix());
+    out["rotation_covariance"] = detail::matrix_json(e.covariance);
+    json vps = json::array();
+    for (const Eigen::Vector3d& v : e.vanishing_points) vps.push_back({v.x(), v.y(), v.z()});
+    out["vanishing_points"] = vps;
+  } else {
+    out["rotation"] = nullptr;
+    out["rotation_covariance"] = nullptr;
+    out["vanishing_points"] = nullptr;
+  }
+  out["directions_found"] = e.directions_found;
+  out["support"] = {e.support[0], e.support[1], e.support[2]};
+  out["sigma0"] = detail::number_or_null(e.sigma0);
+  out["log10_nfa"] = detail::number_or_null(e.log10_nfa);
+  json direction_nfa = json::array();
+  for (double v : e.direction_log10_nfa) direction_nfa.push_back(detail::number_or_null(v));
+  out["direction_log10_nfa"] = direction_nfa;
+  json others = json::array();
+  for (const OtherDirection& d : e.other_directions) {
+    others.push_back({{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
+                      {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
+                      {"support", d.segments.size()},
+                      {"segments", d.segments},
+                      {"log10_nfa", detail::number_or_null(d.log10_nfa)},
+                      {"angle_to_frame_deg", d.angle_to_frame_deg}});
+  }
+  out["other_directions"] = others;
+  out["image_size"] = input.width > 0 ? json{input.width, input.height} : json(nullptr);
+  out["principal_point"] = {camera.io.principal_point.x(), camera.io.principal_point.y()};
+  out["principal_point_source"] = camera.principal_point_given ? "given" : "image centre";
+  out["principal_distance"] = camera.io.principal_distance;
+  out["principal_distance_source"] = to_string(camera.principal_distance_source);
+  out["principal_distance_estimated"] = camera.principal_distance_source == DistanceSource::vanishing_points;
+  out["principal_distance_note"] = camera.principal_distance_note;
+  out["principal_distance_sigma"] = camera.principal_distance_sigma;
+  if (input.exif && input.exif->has_exif) {
+    const exif::Camera& x = *input.exif;
+    auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+    out["exif"] = {{"make", x.make},
+                   {"model", x.model},
+                   {"orientation", x.orientation},
+                   {"focal_length_35mm", optional_number(x.focal_35mm)},
+                   {"focal_length_mm", optional_number(x.focal_mm)},
+                   {"principal_distance", input.focal ? json(input.focal->principal_distance) : json(nullptr)}};
+  } else {
+    out["exif"] = nullptr;
+  }
+  if (e.ok() && input.width > 0) {
+    const Horizon h = horizon(e, camera.io, input.width, camera.principal_distance_sigma);
+    out["horizon"] = {h.line.x(), h.line.y(), h.line.z()};
+    out["horizon_sigma"] = {detail::number_or_null(h.sigma[0]), detail::number_or_null(h.sigma[1])};
+  } else {
+    out["horizon"] = nullptr;
+    out["horizon_sigma"] = nullptr;
+  }
+  out["labels"] = e.labels.empty() ? std::vector<int>(input.segments.size(), 0) : e.labels;
+  json segments = json::array();
+  for (const Segment& s : input.segments) segments.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
+  out["segments"] = segments;
+  // Each segment's own covariance (its endpoints' displacements across it,
+  // pixels², as [c_ss, c_se, c_ee]), null where it has none.
+  json covariances = json::array();
+  for (const Segment& s : input.segments) {
+    if (s.covariance) {
+      covariances.push_back({(*s.covariance)(0, 0), (*s.covariance)(0, 1), (*s.covariance)(1, 1)});
+    } else {
+      covariances.push_back(nullptr);
+    }
+  }
+  out["segment_covariances"] = covariances;
+  const auto counts = label_counts(e, input.segments.size());
+  out["segment_counts"] = {{"used", input.segments.size()}, {"read", input.segments_read},
+                           {"background", counts[0]},      {"direction_1", counts[1]},
+                           {"direction_2", counts[2]},     {"direction_3", counts[3]}};
+  out["segments_source"] = input.segments_source;
+  out["timings_ms"] = {{"detection", input.detection_ms},
+                       {"estimation", estimation_ms},
+                       {"total", input.detection_ms + estimation_ms}};
+  out["notes"] = input.notes;
+  return out;
+}
+
+/// The numbers an overlay shows (OverlayOptions::caption): the rotation as
+/// Euler angles (extrinsic x, y, z, degrees), c with its source and σ, and
+/// the horizon's height at the left and right edges of an image `width`
+/// pixels wide (with its 1σ).
+inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, int width) {
+  std::vector<std::string> lines;
+  char buffer[256];
+  const ManhattanEstimate& e = camera.estimate;
+  if (e.ok()) {
+    const Eigen::Vector3d a = e.rotation.as_euler("xyz") / kDegree;
+    std::snprintf(buffer, sizeof buffer, "rotation (Euler xyz): %.2f, %.2f, %.2f deg", a.x(), a.y(), a.z());
+    lines.emplace_back(buffer);
+  } else {
+    lines.push_back(std::string("no estimate: ") + to_string(e.status));
+  }
+  std::snprintf(buffer, sizeof buffer, "c = %.1f px (%s%s", camera.io.principal_distance,
+                to_string(camera.principal_distance_source), camera.principal_distance_sigma > 0 ? ", sigma " : ")");
+  std::string c_line = buffer;
+  if (camera.principal_distance_sigma > 0) {
+    std::snprintf(buffer, sizeof buffer, "%.1f px)", camera.principal_distance_sigma);
+    c_line += buffer;
+  }
+  lines.push_back(c_line);
+  if (e.ok() && width > 0) {
+    const Horizon h = horizon(e, camera.io, width, camera.principal_distance_sigma);
+    std::snprintf(buffer, sizeof buffer, "horizon: y = %.1f px (left), %.1f px (right), 1 sigma %.1f / %.1f px",
+                  line_height(h.line, 0), line_height(h.line, width - 1), h.sigma[0], h.sigma[1]);
+    lines.emplace_back(buffer);
+  }
+  return lines;
+}
+
+/// An image file's record as `rotkit-legoland --json IMAGE` makes it: the
+/// image decoded (read_image), its EXIF prior unless `use_exif` is false,
+/// its segments detected, the estimate with `given`'s principal point and
+/// distance. Throws invalid_input for an unreadable image.
+inline nlohmann::json image_record(const std::string& path, const CameraPrior& given, Method method,
+                                   const DetectorOptions& detector, bool use_exif) {
+  ImageInput input;
+  input.name = path;
+  const cv::Mat image = read_image(path);
+  input.width = image.cols;
+  input.height = image.rows;
+  if (use_exif) read_exif(input, path);
+  detect_into(input, image, detector);
+  const auto t0 = std::chrono::steady_clock::now();
+  const CameraEstimate camera = estimate_camera(input.segments, input.size(), prior_with_exif(input, given), method);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return estimate_record(input, camera, method, ms);
+}
+
+}  // namespace legoland
+}  // namespace rotkit
