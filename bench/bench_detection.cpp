@@ -1,4 +1,4 @@
-// Segment detection on the demo render (examples/demo_scene.hpp) at widths
+// Segment detection on the demo render (legoland/demo_scene.hpp) at widths
 // 640 and 1280: LSD and EDLines alone (no refit), and the refit of LSD's
 // segments on the image gradient alone (gradient included), so that their
 // ratios come from one run. Counters: segments per image, and for the refit

@@ -81,6 +81,33 @@ if(ROTKIT_HAVE_OPENCV)
   endif()
 endif()
 
+# --- the README's C++ example of the core compiles and runs as written ----------
+# Its first ```cpp block, after definitions of the direction matrices it
+# uses (x, y, weights), at namespace scope, with a main that returns 0.
+file(READ "${PROJECT_SOURCE_DIR}/README.md" readme_text)
+string(FIND "${readme_text}" "```cpp\n#include <rotkit/rotkit.hpp>" readme_snippet_start)
+if(readme_snippet_start EQUAL -1)
+  message(FATAL_ERROR "README.md has no ```cpp block starting with #include <rotkit/rotkit.hpp>")
+endif()
+math(EXPR readme_snippet_start "${readme_snippet_start} + 7")
+string(SUBSTRING "${readme_text}" ${readme_snippet_start} -1 readme_rest)
+string(FIND "${readme_rest}" "```" readme_snippet_length)
+string(SUBSTRING "${readme_rest}" 0 ${readme_snippet_length} readme_snippet)
+file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/readme_core_example.cpp" CONTENT
+"// Generated from README.md's first C++ example (tests/CMakeLists.txt).
+#include <Eigen/Core>
+static const Eigen::Matrix3Xd x = Eigen::Matrix3d::Identity();
+static const Eigen::Matrix3Xd y = Eigen::Matrix3d::Identity();
+static const Eigen::VectorXd weights = Eigen::VectorXd::Ones(3);
+@readme_snippet@
+int main() { return fit.rms < 1e-12 && both.angle() > 0 ? 0 : 1; }
+" @ONLY)
+add_executable(rotkit_readme_core_example "${CMAKE_CURRENT_BINARY_DIR}/readme_core_example.cpp")
+target_link_libraries(rotkit_readme_core_example PRIVATE rotkit::rotkit)
+set_source_files_properties("${CMAKE_CURRENT_BINARY_DIR}/readme_core_example.cpp" PROPERTIES
+  COMPILE_OPTIONS "-O0;-Wno-unused-variable")
+add_test(NAME "README: the core's C++ example compiles and runs" COMMAND rotkit_readme_core_example)
+
 # --- every public header stands alone -----------------------------------------
 # One executable per public header: headers/alone/<name>.cpp includes only
 # that header and calls into it. Separate executables, because a template a

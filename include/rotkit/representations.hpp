@@ -25,6 +25,7 @@
 #include <string>
 #include <string_view>
 
+#include "rotkit/constants.hpp"
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/errors.hpp"
 #include "rotkit/tolerances.hpp"
@@ -238,7 +239,7 @@ EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_vector(const Vector3<
 /// 2 atan(s/w)/s = (2/w)(1 − s²/(3w²)), which also survives |q|² underflow.
 template <typename S>
 Vector3<S> rotation_vector_from_unit_quaternion(const Quaternion<S>& q_in) {
-  using std::atan2;
+  using std::atan;
   using std::sqrt;
   const Quaternion<S> q = canonical(q_in);
   const Vector3<S> vec = q.vec();
@@ -248,8 +249,17 @@ Vector3<S> rotation_vector_from_unit_quaternion(const Quaternion<S>& q_in) {
     // w ≥ 1 − s²/2 here, far from 0.
     factor = S(2) / q.w() * (S(1) - s2 / (S(3) * q.w() * q.w()));
   } else {
-    const S s = sqrt(s2);
-    factor = S(2) * atan2(s, q.w()) / s;
+    const S s = sqrt(s2), w = q.w();
+    // atan2(s, w) for s > 0, w ≥ 0 by atan of the ratio ≤ 1: as accurate
+    // (its condition number is ≤ 1 there, and π/2 − atan(w/s) ≥ π/4 does
+    // not cancel; π/2 is taken as hi + lo, what S holds of it and the
+    // rest, so that near a half turn the result keeps atan2's half ulp),
+    // and glibc's atan costs half its atan2.
+    constexpr long double half_pi = 1.570796326794896619231321691639751442L;
+    constexpr S half_pi_hi = S(half_pi);
+    constexpr S half_pi_lo = S(half_pi - static_cast<long double>(half_pi_hi));
+    const S half = s <= w ? atan(s / w) : (half_pi_hi - atan(w / s)) + half_pi_lo;
+    factor = S(2) * half / s;
   }
   return factor * vec;
 }

@@ -243,9 +243,6 @@ class Rotation:
         r._single = quat.ndim == 1
         return r
 
-    def _like(self, quat: np.ndarray) -> "Rotation":
-        return Rotation._from_raw_quat(quat)
-
     # ----- quaternions
     @staticmethod
     def from_quat(quat, *, scalar_first: bool = False) -> "Rotation":

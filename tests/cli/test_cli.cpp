@@ -233,6 +233,12 @@ TEST_CASE("the README shows the demo's output, the JSON's keys and the batch sta
     CHECK(key_text.find("`" + item.key() + "`") != std::string::npos);
   }
   CHECK(readme.find("\"status\": \"unreadable\"") != std::string::npos);
+  // where the programs land: the README names the build tree's folder of this very program
+  const std::filesystem::path exe(ROTKIT_LEGOLAND_EXE);
+  const std::string folder = exe.parent_path().parent_path().filename().string() + "/" +
+                             exe.parent_path().filename().string() + "/";
+  CHECK(readme.find("The programs land in `build/" + folder + "`: `rotkit-legoland`") != std::string::npos);
+  CHECK(readme.find("cmake --install build/release --prefix") != std::string::npos);
 }
 
 TEST_CASE("a segments file with a header, comments and CRLF gives the scene's rotation", "[cli][segments]") {

@@ -1,4 +1,4 @@
-// The segments-file parser of rotkit-legoland (examples/segments_file.hpp).
+// legoland/segments_file.hpp: the segments-file parser of rotkit-legoland --segments.
 
 #include <catch2/catch.hpp>
 

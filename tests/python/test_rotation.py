@@ -90,7 +90,11 @@ def test_rotation_vectors_agree_with_scipy_including_the_edges(xyzw):
     assert np.abs(ours_q - theirs_q).max() <= 1e-16
     back = rotkit.Rotation.from_rotvec(v).as_rotvec()
     assert same_up_to_sign(back[:-4], v[:-4]) <= 1e-15 * np.pi  # exactly pi may flip sign
-    assert np.abs(np.linalg.norm(back, axis=1) - np.linalg.norm(v, axis=1)).max() <= 4e-16
+    # An input a hair past pi (an oblique axis times np.pi) comes back as the
+    # turn the other way, 2 pi - |v|: the angle is in [0, pi].
+    norm = np.linalg.norm(v, axis=1)
+    assert np.abs(np.linalg.norm(back, axis=1) - np.minimum(norm, 2 * np.pi - norm)).max() <= 4e-16
+    assert np.abs(np.linalg.norm(back, axis=1) - np.linalg.norm(SciPy.from_rotvec(v).as_rotvec(), axis=1)).max() <= 4e-16
     tiny = rotkit.Rotation.from_rotvec([1e-8, 0, 0])
     assert abs(tiny.magnitude() - 1e-8) <= 1e-24 and abs(tiny.as_rotvec()[0] - 1e-8) <= 1e-24
     deg = rotkit.Rotation.from_rotvec(np.degrees(theirs[:100]), degrees=True)
