@@ -233,11 +233,15 @@ TEST_CASE("the README shows the demo's output, the JSON's keys and the batch sta
     CHECK(key_text.find("`" + item.key() + "`") != std::string::npos);
   }
   CHECK(readme.find("\"status\": \"unreadable\"") != std::string::npos);
-  // where the programs land: the README names the build tree's folder of this very program
+  // where the programs land: the README names the examples/ folder of the
+  // release tree (tools/dev.sh builds the demo there), where this very program is
+  // built in its own tree (release, or sanitize under the sanitizers)
   const std::filesystem::path exe(ROTKIT_LEGOLAND_EXE);
-  const std::string folder = exe.parent_path().parent_path().filename().string() + "/" +
-                             exe.parent_path().filename().string() + "/";
-  CHECK(readme.find("The programs land in `build/" + folder + "`: `rotkit-legoland`") != std::string::npos);
+  CHECK(exe.parent_path().filename() == "examples");
+  CHECK(exe.filename() == "rotkit-legoland");
+  CHECK(readme.find("The programs land in `build/release/examples/`: `rotkit-legoland`") != std::string::npos);
+  CHECK(slurp(std::string(ROTKIT_SOURCE_DIR) + "/tools/dev.sh").find("build/release/examples/rotkit-legoland") !=
+        std::string::npos);
   CHECK(readme.find("cmake --install build/release --prefix") != std::string::npos);
 }
 
