@@ -274,11 +274,18 @@ TEST_CASE("without --principal-distance the principal distance is estimated and 
     INFO("seed " << seed << ": " << o.err);
     REQUIRE(o.code == 0);
     const json j = json::parse(o.out);
-    const bool was_estimated = j.at("principal_distance_estimated").get<bool>();
-    CHECK(j.at("principal_distance_source") == (was_estimated ? "vanishing_points" : "assumed"));
-    if (!was_estimated) continue;
-    ++estimated;
+    // Either the vanishing points gave c, or it is the assumed one: the
+    // larger image side (a normal lens), with a note saying why.
+    const std::string source = j.at("principal_distance_source").get<std::string>();
     const double c = j.at("principal_distance").get<double>();
+    REQUIRE((source == "vanishing_points" || source == "assumed"));
+    CHECK(j.at("principal_distance_estimated").get<bool>() == (source == "vanishing_points"));
+    if (source == "assumed") {
+      CHECK(c == 640.0);
+      CHECK_FALSE(j.at("principal_distance_note").get<std::string>().empty());
+      continue;
+    }
+    ++estimated;
     CHECK(std::abs(c - scene.io.principal_distance) < 0.05 * scene.io.principal_distance);
     CHECK(j.at("principal_distance_sigma").get<double>() > 0);
     CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 1.0);
