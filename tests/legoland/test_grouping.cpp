@@ -177,3 +177,22 @@ TEST_CASE("duplicated segments do not break the estimate", "[legoland][grouping]
   // each copy has the label of its original
   for (std::size_t i = 0; i < scene.segments.size(); ++i) CHECK(e.labels[i] == e.labels[i + scene.segments.size()]);
 }
+
+TEST_CASE("options outside their range are invalid input naming the option, not a status", "[legoland][grouping][errors]") {
+  // (before: inlier_prior = 1 and bin_deg = 0 silently gave no_structure)
+  std::mt19937_64 rng(5);
+  const rotkit_test::Scene scene = rotkit_test::make_scene(rng);
+  GroupingOptions prior;
+  prior.refinement.inlier_prior = 1;
+  CHECK_THROWS_WITH(estimate_by_grouping(scene.segments, scene.io, prior), Catch::Contains("inlier_prior"));
+  GroupingOptions bins;
+  bins.bin_deg = 0;
+  CHECK_THROWS_WITH(estimate_by_grouping(scene.segments, scene.io, bins), Catch::Contains("bin_deg"));
+  GroupingOptions tries;
+  tries.max_first_tries = 0;
+  CHECK_THROWS_AS(estimate_by_grouping(scene.segments, scene.io, tries), rotkit::invalid_input);
+  GroupingOptions nan_sigma;
+  nan_sigma.refinement.model_sigma_deg = std::nan("");
+  CHECK_THROWS_WITH(estimate_by_grouping(scene.segments, scene.io, nan_sigma), Catch::Contains("model_sigma_deg"));
+  CHECK(estimate_by_grouping(scene.segments, scene.io, GroupingOptions()).ok());
+}

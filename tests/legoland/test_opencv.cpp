@@ -218,4 +218,10 @@ TEST_CASE("detector options out of range are rejected", "[legoland][opencv]") {
   bad = DetectorOptions();
   bad.refit.min_points = 1;
   CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("min_points"));
+  bad = DetectorOptions();
+  bad.lsd.scale = 0;
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("LsdOptions::scale"));
+  bad = DetectorOptions();
+  bad.lsd.density_threshold = 2;
+  CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("density_threshold"));
 }

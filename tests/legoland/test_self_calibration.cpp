@@ -157,3 +157,24 @@ TEST_CASE("self-calibration works with the sphere estimator too", "[legoland][se
   REQUIRE(c_errors.size() >= 7);
   CHECK(median(c_errors) < 0.03);
 }
+
+TEST_CASE("self-calibration options outside their range are invalid input", "[legoland][self_calibration][errors]") {
+  // (before: start_ratios = {} returned too_few_segments with an empty message for good segments)
+  std::mt19937_64 rng(78);
+  const Scene scene = make_scene(rng, SceneOptions());
+  auto method = [](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io); };
+  InteriorOrientation io = scene.io;
+  PrincipalDistanceEstimate info;
+  SelfCalibrationOptions none;
+  none.start_ratios = {};
+  CHECK_THROWS_WITH(estimate_with_principal_distance(scene.segments, io, method, info, none),
+                    Catch::Contains("start_ratios"));
+  SelfCalibrationOptions first;
+  first.start_ratios = {0.7, 1.0};
+  CHECK_THROWS_WITH(estimate_with_principal_distance(scene.segments, io, method, info, first),
+                    Catch::Contains("start_ratios[0]"));
+  SelfCalibrationOptions range;
+  range.min_ratio = 2;
+  CHECK_THROWS_AS(estimate_with_principal_distance(scene.segments, io, method, info, range), rotkit::invalid_input);
+  CHECK(estimate_with_principal_distance(scene.segments, io, method, info).ok());
+}

@@ -6,10 +6,12 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "rotkit/detail/checks.hpp"
 #include "rotkit/rotation.hpp"
 
 namespace rotkit {
@@ -143,6 +145,35 @@ struct RefinementOptions {
   /// Other directions (outside the frame) reported at most, each needing a
   /// log10 NFA ≤ max_log10_nfa among the background segments.
   int max_other_directions = 3;
+
+  /// Throws invalid_input for an option outside its range (an estimator
+  /// would otherwise answer a status, e.g. no_structure, for its own options).
+  void validate(const char* where) const {
+    using rotkit::detail::require_option;
+    auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+    auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
+    require_option(non_negative(endpoint_sigma), where, "RefinementOptions::endpoint_sigma", endpoint_sigma,
+                   "finite and ≥ 0");
+    require_option(positive(covariance_scale), where, "RefinementOptions::covariance_scale", covariance_scale,
+                   "finite and positive");
+    require_option(non_negative(model_sigma_deg), where, "RefinementOptions::model_sigma_deg", model_sigma_deg,
+                   "finite and ≥ 0");
+    require_option(non_negative(direction_sigma_deg), where, "RefinementOptions::direction_sigma_deg",
+                   direction_sigma_deg, "finite and ≥ 0");
+    require_option(positive(inlier_threshold), where, "RefinementOptions::inlier_threshold", inlier_threshold,
+                   "finite and positive");
+    require_option(inlier_prior > 0 && inlier_prior < 1, where, "RefinementOptions::inlier_prior", inlier_prior,
+                   "in (0, 1): a share of the segments, neither none nor all");
+    require_option(positive(start_tolerance_deg), where, "RefinementOptions::start_tolerance_deg",
+                   start_tolerance_deg, "finite and positive");
+    require_option(max_iterations >= 1, where, "RefinementOptions::max_iterations", max_iterations, "at least 1");
+    require_option(max_reclassifications >= 0, where, "RefinementOptions::max_reclassifications",
+                   max_reclassifications, "≥ 0");
+    require_option(!std::isnan(max_log10_nfa), where, "RefinementOptions::max_log10_nfa", max_log10_nfa,
+                   "a number (+inf turns the false-alarm control off)");
+    require_option(max_other_directions >= 0, where, "RefinementOptions::max_other_directions", max_other_directions,
+                   "≥ 0");
+  }
 };
 
 }  // namespace legoland

@@ -125,6 +125,18 @@ struct DetectorOptions {
     if (detector != Detector::lsd && detector != Detector::edlines) {
       rotkit::detail::fail(where, "DetectorOptions::detector is neither lsd nor edlines");
     }
+    require_option(lsd.scale > 0 && std::isfinite(lsd.scale), where, "LsdOptions::scale", lsd.scale,
+                   "finite and positive");
+    require_option(lsd.sigma_scale > 0 && std::isfinite(lsd.sigma_scale), where, "LsdOptions::sigma_scale",
+                   lsd.sigma_scale, "finite and positive");
+    require_option(lsd.quant >= 0 && std::isfinite(lsd.quant), where, "LsdOptions::quant", lsd.quant,
+                   "finite and ≥ 0");
+    require_option(lsd.angle_threshold_deg > 0 && lsd.angle_threshold_deg < 180, where,
+                   "LsdOptions::angle_threshold_deg", lsd.angle_threshold_deg, "in (0, 180)");
+    require_option(std::isfinite(lsd.log_eps), where, "LsdOptions::log_eps", lsd.log_eps, "finite");
+    require_option(lsd.density_threshold >= 0 && lsd.density_threshold <= 1, where, "LsdOptions::density_threshold",
+                   lsd.density_threshold, "in [0, 1]");
+    require_option(lsd.bins >= 1, where, "LsdOptions::bins", lsd.bins, "at least 1");
     refit.validate(where);
     join_options.validate(where);
   }

@@ -62,6 +62,27 @@ struct SelfCalibrationOptions {
   /// The iteration starts from these multiples of the initial value (the
   /// first must be 1); see estimate_with_principal_distance.
   std::vector<double> start_ratios = {1.0, 0.7, 1.4};
+
+  /// Throws invalid_input for an option outside its range.
+  void validate(const char* where) const {
+    using rotkit::detail::require_option;
+    refinement.validate(where);
+    require_option(max_iterations >= 1, where, "SelfCalibrationOptions::max_iterations", max_iterations, "at least 1");
+    require_option(tolerance > 0 && std::isfinite(tolerance), where, "SelfCalibrationOptions::tolerance", tolerance,
+                   "finite and positive");
+    require_option(min_ratio > 0 && min_ratio <= 1, where, "SelfCalibrationOptions::min_ratio", min_ratio,
+                   "in (0, 1]");
+    require_option(max_ratio >= 1 && std::isfinite(max_ratio), where, "SelfCalibrationOptions::max_ratio", max_ratio,
+                   "finite and ≥ 1");
+    require_option(!start_ratios.empty(), where, "SelfCalibrationOptions::start_ratios' size",
+                   double(start_ratios.size()), "at least 1 (the first ratio is 1)");
+    require_option(start_ratios.front() == 1, where, "SelfCalibrationOptions::start_ratios[0]", start_ratios.front(),
+                   "1 (the initial value itself)");
+    for (const double r : start_ratios) {
+      require_option(r > 0 && std::isfinite(r), where, "SelfCalibrationOptions::start_ratios[i]", r,
+                     "finite and positive");
+    }
+  }
 };
 
 namespace detail {
@@ -286,12 +307,13 @@ inline int total_support(const ManhattanEstimate& e) {
 /// principal distance used, `info` how it was found. When fewer than two
 /// finite free vanishing points pair up (e.g. two directions with one point
 /// at infinity), the initial value is kept and info.message says why.
-/// Throws invalid_input for a bad interior orientation or segments.
+/// Throws invalid_input for bad options, interior orientation or segments.
 template <class Estimator>
 ManhattanEstimate estimate_with_principal_distance(const std::vector<Segment>& segments, InteriorOrientation& io,
                                                    Estimator&& estimator, PrincipalDistanceEstimate& info,
                                                    const SelfCalibrationOptions& options = SelfCalibrationOptions()) {
   const char* where = "legoland::estimate_with_principal_distance";
+  options.validate(where);
   detail::check_interior_orientation(io, where);
   const double initial = io.principal_distance;
   ManhattanEstimate best;

@@ -81,6 +81,29 @@ struct SphereOptions {
   /// Draw the candidates of the full circle ⊥ n (true, right) or of the half
   /// circle the paper describes (false; it loses about half of the votes).
   bool full_circle = true;
+
+  /// Throws invalid_input for an option outside its range.
+  void validate(const char* where) const {
+    using rotkit::detail::require_option;
+    refinement.validate(where);
+    require_option(min_length >= 0 && std::isfinite(min_length), where, "SphereOptions::min_length", min_length,
+                   "finite and ≥ 0");
+    require_option(grid >= 8, where, "SphereOptions::grid", grid, "at least 8 cells per axis");
+    require_option(margin >= 0, where, "SphereOptions::margin", margin, "≥ 0");
+    require_option(smoothing_sigma >= 0 && std::isfinite(smoothing_sigma), where, "SphereOptions::smoothing_sigma",
+                   smoothing_sigma, "finite and ≥ 0");
+    require_option(sampling_step > 0 && std::isfinite(sampling_step), where, "SphereOptions::sampling_step",
+                   sampling_step, "finite and positive");
+    require_option(max_voters >= 3, where, "SphereOptions::max_voters", max_voters, "at least 3");
+    require_option(peaks >= 1, where, "SphereOptions::peaks", peaks, "at least 1");
+    require_option(starts_per_peak >= 1 && starts_per_peak <= 13, where, "SphereOptions::starts_per_peak",
+                   starts_per_peak, "from 1 to 13");
+    require_option(multistart_peaks >= 0, where, "SphereOptions::multistart_peaks", multistart_peaks, "≥ 0");
+    require_option(peak_separation >= 0, where, "SphereOptions::peak_separation", peak_separation, "≥ 0");
+    require_option(min_peak_votes >= 0 && std::isfinite(min_peak_votes), where, "SphereOptions::min_peak_votes",
+                   min_peak_votes, "finite and ≥ 0");
+    require_option(placement_radius >= 0, where, "SphereOptions::placement_radius", placement_radius, "≥ 0");
+  }
 };
 
 namespace detail {
@@ -187,9 +210,7 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
                                                        const InteriorOrientation& io,
                                                        const SphereOptions& options = SphereOptions()) {
   const char* where = "legoland::estimate_by_sphere_clustering";
-  if (!(options.sampling_step > 0) || !(options.smoothing_sigma >= 0) || options.peaks < 1) {
-    rotkit::detail::fail(where, "sampling_step must be positive, smoothing_sigma non-negative, peaks ≥ 1");
-  }
+  options.validate(where);
   using detail::Hypotheses;
   auto generate = [&](const std::vector<detail::Observation>& scoring, const detail::NoiseModel& model) {
     GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
