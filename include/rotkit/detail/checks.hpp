@@ -47,6 +47,10 @@ void require_finite(const Eigen::DenseBase<Derived>& m, const char* where, const
   }
 }
 
+/// The two ranges most options have.
+inline bool finite_positive(double v) { return v > 0 && std::isfinite(v); }
+inline bool finite_non_negative(double v) { return v >= 0 && std::isfinite(v); }
+
 /// An option's check: throws "<name> must be <requirement>, got <value>"
 /// unless `ok`.
 inline void require_option(bool ok, const char* where, const char* name, double value, const char* requirement) {

@@ -150,21 +150,21 @@ struct RefinementOptions {
   /// would otherwise answer a status, e.g. no_structure, for its own options).
   void validate(const char* where) const {
     using rotkit::detail::require_option;
-    auto positive = [](double v) { return v > 0 && std::isfinite(v); };
-    auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
-    require_option(non_negative(endpoint_sigma), where, "RefinementOptions::endpoint_sigma", endpoint_sigma,
+    using rotkit::detail::finite_positive;
+    using rotkit::detail::finite_non_negative;
+    require_option(finite_non_negative(endpoint_sigma), where, "RefinementOptions::endpoint_sigma", endpoint_sigma,
                    "finite and ≥ 0");
-    require_option(positive(covariance_scale), where, "RefinementOptions::covariance_scale", covariance_scale,
+    require_option(finite_positive(covariance_scale), where, "RefinementOptions::covariance_scale", covariance_scale,
                    "finite and positive");
-    require_option(non_negative(model_sigma_deg), where, "RefinementOptions::model_sigma_deg", model_sigma_deg,
+    require_option(finite_non_negative(model_sigma_deg), where, "RefinementOptions::model_sigma_deg", model_sigma_deg,
                    "finite and ≥ 0");
-    require_option(non_negative(direction_sigma_deg), where, "RefinementOptions::direction_sigma_deg",
+    require_option(finite_non_negative(direction_sigma_deg), where, "RefinementOptions::direction_sigma_deg",
                    direction_sigma_deg, "finite and ≥ 0");
-    require_option(positive(inlier_threshold), where, "RefinementOptions::inlier_threshold", inlier_threshold,
+    require_option(finite_positive(inlier_threshold), where, "RefinementOptions::inlier_threshold", inlier_threshold,
                    "finite and positive");
     require_option(inlier_prior > 0 && inlier_prior < 1, where, "RefinementOptions::inlier_prior", inlier_prior,
                    "in (0, 1): a share of the segments, neither none nor all");
-    require_option(positive(start_tolerance_deg), where, "RefinementOptions::start_tolerance_deg",
+    require_option(finite_positive(start_tolerance_deg), where, "RefinementOptions::start_tolerance_deg",
                    start_tolerance_deg, "finite and positive");
     require_option(max_iterations >= 1, where, "RefinementOptions::max_iterations", max_iterations, "at least 1");
     require_option(max_reclassifications >= 0, where, "RefinementOptions::max_reclassifications",

@@ -87,23 +87,23 @@ struct GroupingOptions {
   void validate(const char* where) const {
     using rotkit::detail::require_option;
     refinement.validate(where);
-    auto positive = [](double v) { return v > 0 && std::isfinite(v); };
-    auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
-    require_option(non_negative(min_length), where, "GroupingOptions::min_length", min_length, "finite and ≥ 0");
+    using rotkit::detail::finite_positive;
+    using rotkit::detail::finite_non_negative;
+    require_option(finite_non_negative(min_length), where, "GroupingOptions::min_length", min_length, "finite and ≥ 0");
     require_option(max_first_tries >= 1, where, "GroupingOptions::max_first_tries", max_first_tries, "at least 1");
     require_option(bin_deg > 0 && bin_deg <= 10, where, "GroupingOptions::bin_deg", bin_deg, "in (0, 10] degrees");
-    require_option(positive(max_interval_deg), where, "GroupingOptions::max_interval_deg", max_interval_deg,
+    require_option(finite_positive(max_interval_deg), where, "GroupingOptions::max_interval_deg", max_interval_deg,
                    "finite and positive");
-    require_option(non_negative(min_plane_angle_deg), where, "GroupingOptions::min_plane_angle_deg",
+    require_option(finite_non_negative(min_plane_angle_deg), where, "GroupingOptions::min_plane_angle_deg",
                    min_plane_angle_deg, "finite and ≥ 0");
-    require_option(non_negative(min_first_votes), where, "GroupingOptions::min_first_votes", min_first_votes,
+    require_option(finite_non_negative(min_first_votes), where, "GroupingOptions::min_first_votes", min_first_votes,
                    "finite and ≥ 0");
-    require_option(non_negative(min_second_votes), where, "GroupingOptions::min_second_votes", min_second_votes,
+    require_option(finite_non_negative(min_second_votes), where, "GroupingOptions::min_second_votes", min_second_votes,
                    "finite and ≥ 0");
-    require_option(positive(peak_ratio), where, "GroupingOptions::peak_ratio", peak_ratio, "finite and positive");
+    require_option(finite_positive(peak_ratio), where, "GroupingOptions::peak_ratio", peak_ratio, "finite and positive");
     require_option(peaks_per_histogram >= 1, where, "GroupingOptions::peaks_per_histogram", peaks_per_histogram,
                    "at least 1");
-    require_option(non_negative(peak_separation_deg), where, "GroupingOptions::peak_separation_deg",
+    require_option(finite_non_negative(peak_separation_deg), where, "GroupingOptions::peak_separation_deg",
                    peak_separation_deg, "finite and ≥ 0");
     require_option(agreeing_tries >= 1, where, "GroupingOptions::agreeing_tries", agreeing_tries, "at least 1");
     require_option(max_scoring_segments >= 3, where, "GroupingOptions::max_scoring_segments", max_scoring_segments,

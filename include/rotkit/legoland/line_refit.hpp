@@ -84,11 +84,11 @@ struct RefitOptions {
   /// Throws invalid_input for an option outside its range.
   void validate(const char* where) const {
     using rotkit::detail::require_option;
-    auto positive = [](double v) { return v > 0 && std::isfinite(v); };
-    require_option(positive(search_halfwidth), where, "RefitOptions::search_halfwidth", search_halfwidth,
+    using rotkit::detail::finite_positive;
+    require_option(finite_positive(search_halfwidth), where, "RefitOptions::search_halfwidth", search_halfwidth,
                    "finite and positive");
-    require_option(positive(min_peak_snr), where, "RefitOptions::min_peak_snr", min_peak_snr, "finite and positive");
-    require_option(positive(outlier_threshold), where, "RefitOptions::outlier_threshold", outlier_threshold,
+    require_option(finite_positive(min_peak_snr), where, "RefitOptions::min_peak_snr", min_peak_snr, "finite and positive");
+    require_option(finite_positive(outlier_threshold), where, "RefitOptions::outlier_threshold", outlier_threshold,
                    "finite and positive");
     require_option(extension >= 0 && std::isfinite(extension), where, "RefitOptions::extension", extension,
                    "finite and ≥ 0");
