@@ -38,10 +38,9 @@ _GIMBAL_LOCK = 1e-7
 _ORTHOGONAL_AXES = 1e-7
 
 
-def _float_array(value, copy: bool = False) -> np.ndarray:
+def _float_array(value) -> np.ndarray:
     """value as a float64 array (scipy promotes every numpy input to float64)."""
-    a = np.array(value, dtype=np.float64, copy=True) if copy else np.asarray(value, dtype=np.float64)
-    return a
+    return np.asarray(value, dtype=np.float64)
 
 
 def _rows(a: np.ndarray, k: int) -> np.ndarray:
@@ -371,7 +370,7 @@ class Rotation:
         third angle is 0, with a warning."""
         intrinsic, axes = _parse_sequence(seq, exactly_three=True)
         q = _rows(self._quat, 4)
-        angles = _kernel(_core._quat_to_euler, (q.shape[0],), (3,), seq, q, 1.0)
+        angles = _kernel(_core._quat_to_euler, (q.shape[0],), (3,), seq, q)
         # rotkit's own lock threshold is 8 eps; scipy's is 1e-7: redo the
         # rows between the two with scipy's convention.
         proper = axes[0] == axes[2]
@@ -537,9 +536,7 @@ class Rotation:
             f"Cannot broadcast {a.shape[:-1]} rotations in first to {b.shape[:-1]} rotations in second object.",
         )
         p, q = _pair_rows(a, b, 4, 4, shape)
-        out = _kernel(_core._quat_compose, shape, (4,), p, q)
-        _core._quat_normalize(_rows(out, 4), out)
-        return Rotation._from_raw_quat(out)
+        return Rotation._from_raw_quat(_kernel(_core._quat_compose, shape, (4,), p, q))
 
     def apply(self, vectors, inverse: bool = False) -> np.ndarray:
         """R v (or Rᵀ v with inverse) for vectors (..., 3); they broadcast with
@@ -551,8 +548,6 @@ class Rotation:
         shape = _broadcast(
             q.shape[:-1], v.shape[:-1], f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors."
         )
-        if not self._single and v.ndim == 1:
-            shape = q.shape[:-1]
         qr, vr = _pair_rows(q, v, 4, 3, shape)
         return _kernel(_core._quat_apply, shape, (3,), qr, vr, inverse)
 

@@ -131,12 +131,27 @@ nb::ndarray<nb::numpy, std::uint8_t> rgb_array(const cv::Mat& bgr) {
   return nb::ndarray<nb::numpy, std::uint8_t>(data, 3, shape, owner);
 }
 
-nb::ndarray<nb::numpy, std::uint8_t> read_image(const std::string& path) {
+/// A missing file is Python's FileNotFoundError (legoland::read_image's
+/// invalid_input, a ValueError, is for a file that is not an image).
+void require_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     PyErr_SetString(PyExc_FileNotFoundError, ("image '" + path + "' is not a file").c_str());
     throw nb::python_error();
   }
+}
+
+/// The principal distance and point a caller gave (each optional).
+ll::CameraPrior given_prior(std::optional<double> principal_distance,
+                            std::optional<std::pair<double, double>> principal_point) {
+  ll::CameraPrior prior;
+  prior.principal_distance = principal_distance;
+  if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  return prior;
+}
+
+nb::ndarray<nb::numpy, std::uint8_t> read_image(const std::string& path) {
+  require_file(path);
   cv::Mat image;
   {
     nb::gil_scoped_release release;
@@ -191,9 +206,7 @@ std::string estimate(nb::handle segments, std::optional<std::pair<double, double
     input.width = int(w);
     input.height = int(h);
   }
-  ll::CameraPrior prior;
-  prior.principal_distance = principal_distance;
-  if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  ll::CameraPrior prior = given_prior(principal_distance, principal_point);
   if (principal_distance_prior) {
     prior.distance_prior = ll::DistancePrior{principal_distance_prior->first, principal_distance_prior->second};
   }
@@ -214,15 +227,9 @@ std::string estimate(nb::handle segments, std::optional<std::pair<double, double
 std::string estimate_image(const std::string& path, std::optional<double> principal_distance,
                            std::optional<std::pair<double, double>> principal_point, const std::string& method,
                            bool exif, const std::string& detector, double min_length, bool refine) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    PyErr_SetString(PyExc_FileNotFoundError, ("image '" + path + "' is not a file").c_str());
-    throw nb::python_error();
-  }
+  require_file(path);
   if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
-  ll::CameraPrior prior;
-  prior.principal_distance = principal_distance;
-  if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  ll::CameraPrior prior = given_prior(principal_distance, principal_point);
   ll::DetectorOptions options;
   options.detector = ll::detector_from_string(detector);
   options.min_length = min_length;

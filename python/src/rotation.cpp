@@ -80,20 +80,25 @@ void fill_rows(nb::handle out, std::size_t n, std::initializer_list<std::size_t>
   for_each_index(n, [&](std::size_t i) { write(i, data + i * stride); });
 }
 
+/// p (x, y, z, w) divided by its norm, written to o; false (and zeros) for a
+/// zero or non-finite norm.
+bool write_normalized(const double* p, double* o) {
+  const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+  if (!(n > 0) || !std::isfinite(n)) {
+    o[0] = o[1] = o[2] = o[3] = 0;
+    return false;
+  }
+  o[0] = p[0] / n, o[1] = p[1] / n, o[2] = p[2] / n, o[3] = p[3] / n;
+  return true;
+}
+
 /// Unit quaternions from any non-zero ones; a zero (or non-finite) norm is
 /// scipy's ValueError.
 void quat_normalize(nb::handle quat, nb::handle out) {
   const Rows q = rows_of(quat, "quat", {4});
   bool bad = false;
   fill_rows(out, q.count, {4}, [&](std::size_t i, double* o) {
-    const double* p = q.row(i);
-    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
-    if (!(n > 0) || !std::isfinite(n)) {
-      bad = true;
-      o[0] = o[1] = o[2] = o[3] = 0;
-      return;
-    }
-    o[0] = p[0] / n, o[1] = p[1] / n, o[2] = p[2] / n, o[3] = p[3] / n;
+    if (!write_normalized(q.row(i), o)) bad = true;
   });
   if (bad) throw nb::value_error("Found zero norm quaternions in `quat`.");
 }
@@ -192,12 +197,15 @@ void quat_to_rotvec(nb::handle quat, double unit, nb::handle out) {
   });
 }
 
-/// p q (Hamilton): q first, then p. One of the two may be a single row.
+/// p q (Hamilton), renormalised as scipy renormalises a product: q first,
+/// then p. One of the two may be a single row.
 void quat_compose(nb::handle first, nb::handle second, nb::handle out) {
   const Rows p = rows_of(first, "p", {4}), q = rows_of(second, "q", {4});
   const std::size_t n = broadcast_rows(p.count, q.count, "compose");
   fill_rows(out, n, {4}, [&](std::size_t i, double* o) {
-    write_quat(read_quat(p.row(p.count == 1 ? 0 : i)) * read_quat(q.row(q.count == 1 ? 0 : i)), o);
+    double product[4];
+    write_quat(read_quat(p.row(p.count == 1 ? 0 : i)) * read_quat(q.row(q.count == 1 ? 0 : i)), product);
+    write_normalized(product, o);
   });
 }
 
@@ -236,11 +244,12 @@ void euler_to_quat(const std::string& seq, nb::handle angles, double unit, nb::h
 }
 
 /// Euler angles in scipy's ranges; at gimbal lock the third angle is 0.
-void quat_to_euler(const std::string& seq, nb::handle quat, double unit, nb::handle out) {
+/// (Radians: the caller still replaces the rows at scipy's wider gimbal band.)
+void quat_to_euler(const std::string& seq, nb::handle quat, nb::handle out) {
   const rotkit::EulerSequence sequence = rotkit::EulerSequence::parse(seq);
   const Rows q = rows_of(quat, "quat", {4});
   fill_rows(out, q.count, {3}, [&](std::size_t i, double* o) {
-    write3(unit * rotkit::euler_from_unit_quaternion(read_quat(q.row(i)), sequence), o);
+    write3(rotkit::euler_from_unit_quaternion(read_quat(q.row(i)), sequence), o);
   });
 }
 
@@ -280,7 +289,7 @@ void bind_rotation(nb::module_& m) {
   m.def("_quat_compose", &quat_compose, arg("p"), arg("q"), arg("out"));
   m.def("_quat_apply", &quat_apply, arg("quat"), arg("vectors"), arg("inverse"), arg("out"));
   m.def("_euler_to_quat", &euler_to_quat, arg("seq"), arg("angles"), arg("unit"), arg("out"));
-  m.def("_quat_to_euler", &quat_to_euler, arg("seq"), arg("quat"), arg("unit"), arg("out"));
+  m.def("_quat_to_euler", &quat_to_euler, arg("seq"), arg("quat"), arg("out"));
 }
 
 }  // namespace rotkit_python
