@@ -103,6 +103,7 @@ def test_rotation_vectors_agree_with_scipy_including_the_edges(xyzw):
 
 
 def test_magnitude_and_mrp_agree_with_scipy(xyzw):
+    xyzw = xyzw * np.where(np.arange(len(xyzw)) % 2 == 0, 1.0, -1.0)[:, None]  # both signs as stored
     r, s = rotkit.Rotation.from_quat(xyzw), SciPy.from_quat(xyzw)
     assert np.abs(r.magnitude() - s.magnitude()).max() <= 1e-15
     assert rotkit.Rotation.identity().magnitude() == 0.0
