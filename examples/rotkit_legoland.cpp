@@ -1,5 +1,5 @@
 // rotkit-legoland: a camera's rotation from the straight lines of one image of
-// a Manhattan ("legoland") scene — the command line of DESIGN.md.
+// a Manhattan ("legoland") scene — the command line the README documents.
 //
 //   rotkit-legoland [IMAGE...] [--segments FILE] [--size WxH]
 //                   [--principal-distance C] [--principal-point X,Y]

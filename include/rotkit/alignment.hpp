@@ -33,7 +33,7 @@ enum class AlignMethod {
 struct AlignOptions {
   /// AlignMethod::cayley: re-linearisations after the paper's linear
   /// solution. Eq. 19 is biased (its design matrix holds the noisy
-  /// directions, PAPER.md erratum 4); each re-linearisation about the current
+  /// directions, docs/paper.md, erratum 4); each re-linearisation about the current
   /// estimate shrinks the remaining rotation and with it the bias, converging
   /// to the least-squares optimum. 0 gives the paper's one-step solution.
   int cayley_iterations = 20;

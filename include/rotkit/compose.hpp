@@ -7,7 +7,7 @@
 //   m = 2 (2(m' + m'') + m' × m'') / (4 − m'·m'')        (eqs. 7–10)
 //   u = (u' + u'' + u' × u'') / (1 − u'·u'')              (eqs. 11–14)
 // Eq. 14 in the paper repeats v'v''; the denominator is
-// D = 1 − u'u'' − v'v'' − w'w'' (PAPER.md erratum 1). D = 0 means that the
+// D = 1 − u'u'' − v'v'' − w'w'' (docs/paper.md, erratum 1). D = 0 means that the
 // product is a rotation by 180°, which neither vector can represent.
 
 #include <Eigen/Core>

@@ -13,7 +13,7 @@
 // reduce(R) picks the member of R G closest to the identity, i.e. the one in
 // the central Voronoi cell, whose largest angle is 90° (T), 62.7994° (O),
 // 44.4775° (I). For O that cell is, in Cayley coordinates u = q/q0, the
-// truncated cube |u_i| ≤ √2 − 1, |u1| + |u2| + |u3| ≤ 1 (PAPER.md erratum 9).
+// truncated cube |u_i| ≤ √2 − 1, |u1| + |u2| + |u3| ≤ 1 (docs/paper.md, erratum 9).
 
 #include <Eigen/Core>
 

@@ -1,7 +1,7 @@
 #pragma once
 // rotkit::legoland — umbrella header: a camera's rotation from the straight
 // lines of one image of a Manhattan ("legoland") scene (Förstner 1999, sec. 4).
-// Eigen only; double. See DESIGN.md for the conventions.
+// Eigen only; double. The conventions: the README's "Conventions".
 
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"

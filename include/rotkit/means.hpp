@@ -1,7 +1,7 @@
 #pragma once
 // rotkit — means of rotations (Förstner 1999, sec. 3.2): chordal, quaternion,
 // geodesic, and the L1 median, each with the dispersion of the data about it
-// (PAPER.md erratum 3 for its redundancy).
+// (docs/paper.md, erratum 3 for its redundancy).
 //
 // Covariances and weights follow the conventions written at the top of
 // estimators.hpp.
@@ -25,7 +25,7 @@ namespace rotkit {
 /// A mean rotation and the dispersion of the data about it.
 /// sigma_angle: estimated standard deviation (rad) of the total rotation
 /// angle of one unit-weight rotation about the mean, √(E θ²) (per axis it is
-/// sigma_angle/√3), with redundancy I − 1 (PAPER.md erratum 3). NaN when it
+/// sigma_angle/√3), with redundancy I − 1 (docs/paper.md, erratum 3). NaN when it
 /// cannot be estimated (fewer than two rotations with positive weight).
 template <typename S>
 struct RotationMean {
@@ -76,7 +76,7 @@ S sigma_from_angles(const std::vector<Rotation<S>>& rotations, const VectorX<S>&
 
 /// Chordal L2 mean: argmin Σ w_i ‖R − R_i‖²_F = N(Σ w_i R_i) (3.2.1), computed
 /// as the eigenvector of the largest eigenvalue λ of M = Σ w_i q_i q_iᵀ, which
-/// minimises the same cost Σ w_i sin²(θ_i/2) (PAPER.md erratum 3) and is blind
+/// minimises the same cost Σ w_i sin²(θ_i/2) (docs/paper.md, erratum 3) and is blind
 /// to the sign of each q_i. The cost comes for free:
 /// Σ w_i ‖R_i − R̄‖² = 8(Σw − λ), and sigma_angle² = 4(Σw − λ)/(I − 1),
 /// the chord 2 sin(θ/2) standing for θ. Throws for no rotations, bad weights,
@@ -110,7 +110,7 @@ RotationMean<S> mean_chordal(const std::vector<Rotation<S>>& rotations, const Ve
 /// quaternions, N(Σ w_i q_i). Signs are aligned to the first rotation, then
 /// once more to the mean found. sigma_angle² = 8 Σw (1 − |q̄|)/(I − 1) with
 /// q̄ = Σ w_i q_i / Σw — the paper's estimate with the unbiased redundancy
-/// I − 1 of PAPER.md erratum 3 (the paper's I − 3 overestimates σ² by
+/// I − 1 of docs/paper.md, erratum 3 (the paper's I − 3 overestimates σ² by
 /// (I−1)/(I−3)); valid for small dispersions. A close approximation of the
 /// chordal mean.
 template <typename S>

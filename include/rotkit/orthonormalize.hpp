@@ -1,6 +1,6 @@
 #pragma once
 // rotkit — the rotation closest to a matrix (Förstner 1999, sec. 3.1, eq. 15,
-// with the determinant fix of PAPER.md erratum 2).
+// with the determinant fix of docs/paper.md, erratum 2).
 
 #include <Eigen/Core>
 #include <Eigen/SVD>
@@ -15,7 +15,7 @@
 namespace rotkit {
 
 /// The rotation closest to A in the Frobenius norm, eq. 15 with the
-/// determinant fix of PAPER.md erratum 2 (Umeyama 1991):
+/// determinant fix of docs/paper.md, erratum 2 (Umeyama 1991):
 /// R = U diag(1, 1, det(U Vᵀ)) Vᵀ for A = U Σ Vᵀ. A reflection or a noisy
 /// matrix gives a proper rotation, never det −1. Throws for non-finite A and
 /// for rank < 2 (then the closest rotation is not unique). When σ2 = σ3 and

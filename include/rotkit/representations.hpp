@@ -2,7 +2,7 @@
 // rotkit — representations of 3D rotations and the conversions between them
 // (Förstner 1999, sec. 2.1, Table 1, eqs. 1–6).
 //
-// Conventions (normative, see DESIGN.md):
+// Conventions (normative; the README's "Conventions"):
 //  * Rotations are active, y = R x.
 //  * Quaternions are (w, x, y, z) = (q0, q1, q2, q3); Eigen::Quaternion's
 //    constructor takes them in that order. The canonical sign is w ≥ 0, and for

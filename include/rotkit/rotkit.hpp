@@ -1,6 +1,6 @@
 #pragma once
 // rotkit — umbrella header: representations, Rotation, composition, finite
-// groups and estimators. Eigen only. See DESIGN.md for the conventions.
+// groups and estimators. Eigen only. The conventions: the README's "Conventions".
 
 #include "rotkit/compose.hpp"
 #include "rotkit/constants.hpp"

@@ -1,5 +1,5 @@
 // rotkit-legoland as users script it: exit codes, one-line reasons, the JSON
-// of DESIGN.md, and hostile input (issues #6 and #7). The program runs as a
+// the README documents, and hostile input (issues #6 and #7). The program runs as a
 // child process; its stdout and stderr go to files in a scratch directory.
 
 #include <catch2/catch.hpp>
@@ -187,7 +187,7 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   CHECK(j.at("status") == "ok");
   CHECK(j.at("method") == "grouping");
   CHECK(j.at("error_deg").get<double>() < 1.0);
-  // The fields DESIGN.md names, with their shapes.
+  // The fields the README lists, with their shapes.
   REQUIRE(j.at("rotation").size() == 3);
   for (const auto& row : j.at("rotation")) CHECK(row.size() == 3);
   const rotkit::Rotationd r = rotation_of(j.at("rotation"));

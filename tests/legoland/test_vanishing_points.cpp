@@ -1,5 +1,5 @@
 // Rotation and interior orientation from vanishing points (4.1), with the
-// sign erratum of 4.1.2 (PAPER.md erratum 5) and the degenerate triangles.
+// sign erratum of 4.1.2 (docs/paper.md, erratum 5) and the degenerate triangles.
 
 #include <rotkit/legoland/vanishing_points.hpp>
 

@@ -2,7 +2,7 @@
 // What the estimators share (rotkit/orthonormalize.hpp, means.hpp,
 // alignment.hpp, absolute_orientation.hpp): the dynamic-size types of their
 // inputs, the checked weights, and the closest rotation from an SVD with
-// the determinant fix (PAPER.md erratum 2, Umeyama 1991), written once.
+// the determinant fix (docs/paper.md, erratum 2; Umeyama 1991), written once.
 
 #include <Eigen/Core>
 #include <Eigen/SVD>
@@ -31,7 +31,7 @@ Rotation<S> rotation_from_orthonormal(const Matrix3<S>& m) {
 }
 
 /// The signs D = diag(1, 1, det(U Vᵀ)) that make U D Vᵀ a rotation for the
-/// SVD A = U Σ Vᵀ: the closest rotation to A (Umeyama 1991; PAPER.md
+/// SVD A = U Σ Vᵀ: the closest rotation to A (Umeyama 1991; docs/paper.md,
 /// erratum 2: U Vᵀ alone can be a reflection).
 template <typename S>
 Vector3<S> reflection_fix(const Eigen::JacobiSVD<Matrix3<S>>& svd) {

@@ -1,6 +1,6 @@
 #pragma once
 // rotkit::legoland — the gnomonic accumulator of the 3-sphere clustering
-// (Förstner 1999, sec. 4.3; PAPER.md errata 9–10).
+// (Förstner 1999, sec. 4.3; docs/paper.md, errata 9–10).
 //
 // The gnomonic projection of S³ onto the tangent space at the identity maps
 // q = (w, v) to the Cayley vector u = v/w: great circles become straight lines,

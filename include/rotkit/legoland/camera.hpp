@@ -2,7 +2,7 @@
 // rotkit::legoland — camera geometry of one image (Förstner 1999, sec. 4.2,
 // eq. 20).
 //
-// Conventions (DESIGN.md): pixel (x, y) with x right, y down, origin at the
+// Conventions (the README's "Conventions"): pixel (x, y) with x right, y down, origin at the
 // centre of the top-left pixel; camera frame x right, y down, z forward;
 // interior orientation = principal point (x0, y0) and principal distance
 // c > 0, both in pixels. A pixel's ray is N(x − x0, y − y0, c); a segment's

@@ -48,8 +48,8 @@ inline ManhattanEstimate estimate_by(Method method, const std::vector<Segment>& 
   return method == Method::sphere ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
 }
 
-/// Where the principal distance of a CameraEstimate came from (DESIGN.md
-/// names): given by the caller; the prior alone (the EXIF focal length, when
+/// Where the principal distance of a CameraEstimate came from (the names the
+/// JSON record says): given by the caller; the prior alone (the EXIF focal length, when
 /// the vanishing points cannot tell c); the vanishing points (without a
 /// prior, fused with the assumed c and telling more than it); both, fused;
 /// or the assumed c, a normal lens with a wide σ, when the vanishing points

@@ -55,7 +55,7 @@ struct OtherDirection {
   std::array<double, 3> angle_to_frame_deg;
 };
 
-/// A Manhattan estimate (DESIGN.md): the rotation whose columns are the three
+/// A Manhattan estimate: the rotation whose columns are the three
 /// scene directions in the camera frame, reported as the representative of
 /// its octahedral class closest to the identity.
 struct ManhattanEstimate {

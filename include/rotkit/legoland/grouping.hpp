@@ -1,6 +1,6 @@
 #pragma once
 // rotkit::legoland — the rotation of a camera by grouping parallel lines on the
-// Gauss sphere (Förstner 1999, sec. 4.2, with PAPER.md errata 6–8).
+// Gauss sphere (Förstner 1999, sec. 4.2, with docs/paper.md, errata 6–8).
 //
 //  1. First vanishing point (4.2.3): for a candidate segment with normal r
 //     (the longest segments first), every other segment i of the same group

@@ -5,7 +5,7 @@
 // and reported only when they beat chance (false_alarms.hpp).
 //
 // For a try segment j, every other background segment i puts a vanishing
-// direction of the two at N(n_j × n_i), on the great circle ⊥ n_j (PAPER.md
+// direction of the two at N(n_j × n_i), on the great circle ⊥ n_j (docs/paper.md,
 // erratum 6), consistent within an arc of half-width t σ / |n_j × n_i|; the
 // point of the circle covered by most arcs is the try's candidate. It is
 // refined as a group's vanishing point (the smallest eigenvector of

@@ -1,6 +1,6 @@
 #pragma once
 // rotkit::legoland — the joint estimate both Manhattan estimators share
-// (Förstner 1999, sec. 4.2.2 steps 3–4, PAPER.md erratum 8): the weighted
+// (Förstner 1999, sec. 4.2.2 steps 3–4, docs/paper.md, erratum 8): the weighted
 // vanishing point of each group, Gauss–Newton for the rotation under the
 // orthogonality constraint with its covariance, and the fusion of the three
 // directions when real buildings deviate from orthogonality.

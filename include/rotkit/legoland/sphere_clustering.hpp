@@ -1,6 +1,6 @@
 #pragma once
 // rotkit::legoland — the rotation of a camera by clustering on the 3-sphere
-// (Förstner 1999, sec. 4.3; PAPER.md errata 9–10).
+// (Förstner 1999, sec. 4.3; docs/paper.md, errata 9–10).
 //
 // Each segment, if it belongs to a scene direction, constrains the rotation:
 // some axis e_k must map into its interpretation plane, R e_k = d with d ⊥ n.

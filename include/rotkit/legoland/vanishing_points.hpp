@@ -80,7 +80,7 @@ inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const
 }
 
 /// Principal point and principal distance from three finite vanishing points
-/// of orthogonal directions (4.1.2, with PAPER.md erratum 5): the principal
+/// of orthogonal directions (4.1.2, with docs/paper.md, erratum 5): the principal
 /// point is the orthocentre of the vanishing-point triangle,
 ///   x0 = −(c·dy)/(x·dy),  y0 = −(c·dx)/(y·dx),
 /// c = (p2·p3, p3·p1, p1·p2), dx = (1,1,1) × x, dy = (1,1,1) × y, computed in
