@@ -19,5 +19,4 @@
 #include "rotkit/legoland/segment_joining.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
-#include "rotkit/legoland/stages.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

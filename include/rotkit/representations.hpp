@@ -39,6 +39,12 @@ using Vector4 = Eigen::Matrix<S, 4, 1>;
 template <typename S>
 using Matrix3 = Eigen::Matrix<S, 3, 3>;
 template <typename S>
+using Vector2 = Eigen::Matrix<S, 2, 1>;
+template <typename S>
+using Matrix2 = Eigen::Matrix<S, 2, 2>;
+template <typename S>
+using Matrix4 = Eigen::Matrix<S, 4, 4>;
+template <typename S>
 using Quaternion = Eigen::Quaternion<S>;
 
 /// Axis-angle pair (r, φ): unit axis, angle in [0, π] when produced by rotkit.

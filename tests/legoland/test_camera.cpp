@@ -2,7 +2,7 @@
 // vanishing points including points at infinity.
 
 #include <rotkit/legoland/camera.hpp>
-#include <rotkit/legoland/stages.hpp>
+#include <rotkit/legoland.hpp>
 
 #include <cmath>
 #include <limits>
@@ -52,7 +52,7 @@ TEST_CASE("vanishing points and directions convert both ways, at infinity too", 
     const Eigen::Vector3d v = vanishing_point_from_direction(d, kIo);
     CHECK(v.z() >= 0);
     const Eigen::Vector3d back = direction_from_vanishing_point(v, kIo);
-    const Eigen::Vector3d forward = stages::forward(d);
+    const Eigen::Vector3d forward = detail::forward(d);
     CHECK(std::abs(forward.cross(d).norm()) < 1e-15);
     CHECK_THAT(back, IsMatrixNear(forward, 1e-14));
     // scaling a homogeneous point does not change it

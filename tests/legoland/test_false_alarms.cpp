@@ -5,7 +5,7 @@
 
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland/false_alarms.hpp>
-#include <rotkit/legoland/stages.hpp>
+#include <rotkit/legoland.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
 
@@ -61,7 +61,7 @@ TEST_CASE("a random segment's likelihood ratio has mean at most 1 and close to i
   std::mt19937_64 rng(501);
   std::uniform_real_distribution<double> u(0, 1);
   const InteriorOrientation io{{319.5, 239.5}, 600};
-  const stages::NoiseModel model(RefinementOptions{});
+  const detail::NoiseModel<double> model(RefinementOptions{});
   const Eigen::Matrix3d r = random_rotation(rng).as_matrix();
   double sum = 0;
   const int n = 400000;
@@ -69,9 +69,9 @@ TEST_CASE("a random segment's likelihood ratio has mean at most 1 and close to i
     const Eigen::Vector2d m(40 + 560 * u(rng), 40 + 400 * u(rng));
     const double angle = rotkit::pi<double>() * u(rng);
     const Eigen::Vector2d h = 15 * Eigen::Vector2d(std::cos(angle), std::sin(angle));
-    const auto obs = stages::observations({{m - h, m + h}}, io, 0);
+    const auto obs = detail::prepare(std::vector<Segment>{{m - h, m + h}}, io, 0.0, "test");
     REQUIRE(obs.size() == 1);
-    sum += stages::direction_likelihood_ratio(obs[0], r.col(i % 3), model);
+    sum += detail::direction_likelihood_ratio(obs[0], r.col(i % 3), model);
   }
   const double mean = sum / n;
   CAPTURE(mean);
@@ -145,10 +145,10 @@ TEST_CASE("a competing structure: the building's frame wins, the other direction
     std::mt19937_64 rng(std::uint64_t(610000 + s));
     const Scene scene = make_scene(rng, so);
     // the scene has an answer: the building explains more than the competing frame
-    const stages::NoiseModel model(RefinementOptions{});
-    const auto obs = stages::observations(scene.segments, scene.io, 10);
-    REQUIRE(stages::evidence_cost(obs, scene.rotation.as_matrix(), model, 0.5) <
-            stages::evidence_cost(obs, competing_frame(scene), model, 0.5));
+    const detail::NoiseModel<double> model(RefinementOptions{});
+    const auto obs = detail::prepare(scene.segments, scene.io, 10.0, "test");
+    REQUIRE(detail::evidence_cost(obs, scene.rotation.as_matrix(), model, 0.5) <
+            detail::evidence_cost(obs, competing_frame(scene), model, 0.5));
     const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io);
     grouping_wrong += error_deg(e, scene) < 2 ? 0 : 1;
     for (const OtherDirection& d : e.other_directions) {

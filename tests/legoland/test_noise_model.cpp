@@ -41,11 +41,11 @@ TEST_CASE("a segment's own covariance gives the variance of its residual", "[leg
   c << 0.04, 0.01, 0.01, 0.09;
   s.covariance = c;
   const Eigen::Vector3d d = direction_in_plane(s);
-  const std::vector<rotkit::legoland::detail::Observation> obs =
-      rotkit::legoland::detail::prepare({s}, kIo, 0.0, "test");
+  const std::vector<rotkit::legoland::detail::Observation<double>> obs =
+      rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test");
   REQUIRE(obs.size() == 1);
   REQUIRE(obs[0].has_covariance);
-  const rotkit::legoland::detail::NoiseModel model(no_floor());
+  const rotkit::legoland::detail::NoiseModel<double> model(no_floor());
   double r = 0, var = 0;
   model.residual(obs[0], d, r, var);
   CHECK_THAT(r, Catch::Matchers::WithinAbs(0, 1e-15));
@@ -71,7 +71,7 @@ TEST_CASE("a segment's own covariance gives the variance of its residual", "[leg
   scaled.covariance_scale = 2.5;
   scaled.model_sigma_deg = 0.1;
   double r2 = 0, var2 = 0;
-  rotkit::legoland::detail::NoiseModel(scaled).residual(obs[0], d, r2, var2);
+  rotkit::legoland::detail::NoiseModel<double>(scaled).residual(obs[0], d, r2, var2);
   CHECK_THAT(var2, Catch::Matchers::WithinRel(2.5 * var + std::pow(std::sin(0.1 * rotkit::kDegree), 2), 1e-12));
 }
 
@@ -82,9 +82,9 @@ TEST_CASE("σ² I as a segment's covariance is the isotropic model for its inlie
   with.covariance = sigma * sigma * Eigen::Matrix2d::Identity();
   RefinementOptions o = no_floor();
   o.endpoint_sigma = sigma;
-  const rotkit::legoland::detail::NoiseModel model(o);
-  const auto a = rotkit::legoland::detail::prepare({plain}, kIo, 0.0, "test");
-  const auto b = rotkit::legoland::detail::prepare({with}, kIo, 0.0, "test");
+  const rotkit::legoland::detail::NoiseModel<double> model(o);
+  const auto a = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{plain}, kIo, 0.0, "test");
+  const auto b = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{with}, kIo, 0.0, "test");
   const Eigen::Vector3d d = direction_in_plane(plain);
   double r = 0, var_iso = 0, var_cov = 0;
   model.residual(a[0], d, r, var_iso);
@@ -98,11 +98,11 @@ TEST_CASE("a covariance that is not positive semi-definite, or a bad scale, is r
   Eigen::Matrix2d c;
   c << 0.01, 0.02, 0.02, 0.01;  // |c01| > √(c00 c11)
   s.covariance = c;
-  CHECK_THROWS_WITH(rotkit::legoland::detail::prepare({s}, kIo, 0.0, "test"), Catch::Contains("segment 0 has a covariance"));
+  CHECK_THROWS_WITH(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test"), Catch::Contains("segment 0 has a covariance"));
   c << 0.01, 0.0, 0.001, 0.01;  // not symmetric
   s.covariance = c;
-  CHECK_THROWS_AS(rotkit::legoland::detail::prepare({s}, kIo, 0.0, "test"), rotkit::invalid_input);
+  CHECK_THROWS_AS(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test"), rotkit::invalid_input);
   RefinementOptions bad;
   bad.covariance_scale = 0;
-  CHECK_THROWS_WITH(rotkit::legoland::detail::NoiseModel(bad), Catch::Contains("covariance_scale"));
+  CHECK_THROWS_WITH(rotkit::legoland::detail::NoiseModel<double>(bad), Catch::Contains("covariance_scale"));
 }

@@ -3,7 +3,7 @@
 // reduction with relabelling.
 
 #include <rotkit/legoland/finish.hpp>
-#include <rotkit/legoland/stages.hpp>
+#include <rotkit/legoland.hpp>
 #include <rotkit/legoland/refinement.hpp>
 
 #include <random>
@@ -43,9 +43,9 @@ struct Trial {
   double nees, error;
 };
 
-Trial refine_from_truth(const Scene& scene, const stages::NoiseModel& model, const RefinementOptions& options) {
-  const auto obs = stages::observations(scene.segments, scene.io, 1.0);
-  const auto refined = stages::refine(obs, scene.rotation.as_matrix(), model, options);
+Trial refine_from_truth(const Scene& scene, const detail::NoiseModel<double>& model, const RefinementOptions& options) {
+  const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+  const auto refined = detail::refine(obs, scene.rotation.as_matrix(), model, options);
   REQUIRE(refined.ok);
   const Eigen::Vector3d d = (rotkit::Rotationd::from_matrix(refined.r) * scene.rotation.inverse()).as_rotation_vector();
   return {d.dot(refined.covariance.ldlt().solve(d)), d.norm()};
@@ -59,12 +59,12 @@ TEST_CASE("the noise model's variance matches the residuals of true segments", "
   SceneOptions so;
   so.background_segments = 0;
   so.segments_per_direction = 20;
-  const stages::NoiseModel model(options_for(so.endpoint_sigma));
+  const detail::NoiseModel<double> model(options_for(so.endpoint_sigma));
   double sum = 0;
   int count = 0;
   for (int s = 0; s < 200; ++s) {
     const Scene scene = make_scene(rng, so);
-    const auto obs = stages::observations(scene.segments, scene.io, 1.0);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
     for (const auto& o : obs) {
       sum += model.z2(o, scene.rotation.as_matrix().col(scene.labels[std::size_t(o.index)] - 1));
       ++count;
@@ -84,18 +84,18 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   so.background_segments = 0;
   so.segments_per_direction = 20;
   const RefinementOptions options = options_for(so.endpoint_sigma);
-  const stages::NoiseModel model(options);
+  const detail::NoiseModel<double> model(options);
   double sum = 0;
   int supported = 0, total = 0;
   const int trials = 2000;
   for (int t = 0; t < trials; ++t) {
     const Scene scene = make_scene(rng, so);
-    const auto obs = stages::observations(scene.segments, scene.io, 1.0);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
     std::normal_distribution<double> off(0, 0.5 * kDegree);  // a hypothesis' precision
     const Eigen::Matrix3d start =
         rotkit::Rotationd::from_rotation_vector(rotkit_test::draw<3>(off, rng)).as_matrix() *
         scene.rotation.as_matrix();
-    const auto refined = stages::refine(obs, start, model, options);
+    const auto refined = detail::refine(obs, start, model, options);
     REQUIRE(refined.ok);
     const Eigen::Vector3d delta = (rotkit::Rotationd::from_matrix(refined.r) * scene.rotation.inverse()).as_rotation_vector();
     sum += delta.dot(refined.covariance.ldlt().solve(delta));
@@ -120,7 +120,7 @@ TEST_CASE("directions that deviate from orthogonality: the fused estimate and it
   RefinementOptions joint = options_for(so.endpoint_sigma), fused = joint;
   fused.direction_sigma_deg = 0.6;
   fused.test_orthogonality = false;  // the fusion itself, in every trial
-  const stages::NoiseModel model(joint);
+  const detail::NoiseModel<double> model(joint);
   double nees_joint = 0, nees_fused = 0, error_joint = 0, error_fused = 0;
   const int trials = 1000;
   for (int t = 0; t < trials; ++t) {
@@ -143,13 +143,13 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
   SceneOptions so;
   so.background_segments = 10;
   const RefinementOptions options = options_for(so.endpoint_sigma);
-  const stages::NoiseModel model(options);
+  const detail::NoiseModel<double> model(options);
   int right_all = 0, labelled_all = 0;
   for (int t = 0; t < 100; ++t) {
     const Scene scene = make_scene(rng, so);
-    const auto obs = stages::observations(scene.segments, scene.io, 1.0);
-    const auto refined = stages::refine(obs, scene.rotation.as_matrix(), model, options);
-    const ManhattanEstimate e = stages::estimate_from(refined, obs, scene.segments.size(), scene.io);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    const auto refined = detail::refine(obs, scene.rotation.as_matrix(), model, options);
+    const ManhattanEstimate e = detail::finish(refined, obs, scene.segments.size(), scene.io);
     REQUIRE(e.ok());
     CHECK(e.rotation.angle() <= 62.7994 * kDegree + 1e-9);
     CHECK(e.directions_found == 3);
@@ -184,10 +184,10 @@ TEST_CASE("one supported direction is not an estimate", "[legoland][refinement]"
     if (scene.labels[i] == 1) one.push_back(scene.segments[i]);
   }
   const RefinementOptions options = options_for(so.endpoint_sigma);
-  const auto obs = stages::observations(one, scene.io, 1.0);
-  const auto refined = stages::refine(obs, scene.rotation.as_matrix(), stages::NoiseModel(options), options);
+  const auto obs = detail::prepare(one, scene.io, 1.0, "test");
+  const auto refined = detail::refine(obs, scene.rotation.as_matrix(), detail::NoiseModel<double>(options), options);
   CHECK_FALSE(refined.ok);
-  const ManhattanEstimate e = stages::estimate_from(refined, obs, one.size(), scene.io);
+  const ManhattanEstimate e = detail::finish(refined, obs, one.size(), scene.io);
   CHECK(e.status == Status::one_direction_only);
   CHECK(e.directions_found == 1);
   CHECK(std::string(to_string(e.status)) == "one_direction_only");
@@ -209,7 +209,7 @@ TEST_CASE("the orthogonality test: honest on exactly orthogonal scenes, overconf
   tested.direction_sigma_deg = always.direction_sigma_deg = 0.6;
   tested.test_orthogonality = true;
   always.test_orthogonality = false;
-  const stages::NoiseModel model(tested);
+  const detail::NoiseModel<double> model(tested);
   for (const double jitter : {0.0, 0.6}) {
     so.direction_jitter_deg = jitter;
     std::mt19937_64 rng(25);

@@ -4,7 +4,7 @@
 
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland/grouping.hpp>
-#include <rotkit/legoland/stages.hpp>
+#include <rotkit/legoland.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
 
 #include <algorithm>
@@ -43,12 +43,12 @@ SphereOptions options_for(double sigma) {
 /// half circle.
 int votes_at_truth(const Scene& scene, bool full_circle) {
   const double step = GnomonicAccumulator(64, 2).cell_size() * 2 / 1.37;
-  const auto obs = stages::observations(scene.segments, scene.io, 1.0);
+  const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
   const Eigen::Vector3d u = rotkit::FiniteGroup<double>::octahedral().reduce(scene.rotation).rotation.as_cayley();
   int votes = 0;
   for (const auto& o : obs) {
     GnomonicAccumulator one(64, 2);
-    for (int k = 0; k < 3; ++k) stages::draw_segment_surface(one, o.n, k, step, full_circle);
+    for (int k = 0; k < 3; ++k) detail::draw_segment_surface(one, o.n, k, step, full_circle);
     // the surface passes through the true cell or a neighbour
     const Eigen::Vector3i c = one.cell_of(u);
     float near = 0;
@@ -71,7 +71,7 @@ TEST_CASE("every surface line is a set of rotations mapping an axis into the seg
     for (int k = 0; k < 3; ++k) {
       // sample the same pencil as draw_segment_surface and test points on it
       GnomonicAccumulator acc(32, 0);
-      stages::draw_segment_surface(acc, n, k, 0.05, true);
+      detail::draw_segment_surface(acc, n, k, 0.05, true);
       int tested = 0;
       const int side = acc.side();
       for (int z = 0; z < side && tested < 50; ++z)
@@ -121,7 +121,7 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
     const Scene scene = make_scene(rng, so);
     // the best peak, as the estimator finds and places it
     GnomonicAccumulator acc(o.grid, o.margin);
-    const auto peaks = stages::vote_and_find_peaks(acc, stages::observations(scene.segments, scene.io, 1.0), o);
+    const auto peaks = detail::vote_and_find_peaks(acc, detail::prepare(scene.segments, scene.io, 1.0, "test"), o);
     REQUIRE(!peaks.empty());
     // a cell is ~1.5° at 64³: the rotation of a cell's half diagonal
     const double bound = 2 * std::atan(std::sqrt(3.0) * acc.cell_size());

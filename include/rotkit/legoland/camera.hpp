@@ -18,6 +18,7 @@
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/errors.hpp"
+#include "rotkit/representations.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -29,22 +30,38 @@ namespace legoland {
 /// ν = (−t_y, t_x), t = N(end − start): what a line fit knows of the
 /// segment's offset and angle, correlated (line_refit.hpp fills it).
 /// Absent, the noise model's isotropic endpoint σ stands in.
-struct Segment {
-  Eigen::Vector2d start;
-  Eigen::Vector2d end;
-  std::optional<Eigen::Matrix2d> covariance{};
-  double length() const { return (end - start).norm(); }
+template <typename S = double>
+struct BasicSegment {
+  Vector2<S> start;
+  Vector2<S> end;
+  std::optional<Matrix2<S>> covariance{};
+  S length() const { return (end - start).norm(); }
 };
+using Segment = BasicSegment<double>;
 
 /// Principal point (x0, y0) and principal distance c > 0, in pixels.
-struct InteriorOrientation {
-  Eigen::Vector2d principal_point;
-  double principal_distance;
+template <typename S = double>
+struct BasicInteriorOrientation {
+  Vector2<S> principal_point;
+  S principal_distance;
 };
+using InteriorOrientation = BasicInteriorOrientation<double>;
 
 namespace detail {
 
-inline void check_interior_orientation(const InteriorOrientation& io, const char* where) {
+/// T as a parameter type that template argument deduction skips (C++20's
+/// std::type_identity_t): S is deduced from the other arguments, so an
+/// Eigen expression such as r.col(k) converts to Vector3<S> as it would for
+/// a non-template function.
+template <class T>
+struct NonDeducedType {
+  using type = T;
+};
+template <class T>
+using NonDeduced = typename NonDeducedType<T>::type;
+
+template <typename S = double>
+void check_interior_orientation(const BasicInteriorOrientation<S>& io, const char* where) {
   rotkit::detail::require_finite(io.principal_point, where, "principal point");
   if (!(io.principal_distance > 0) || !std::isfinite(io.principal_distance)) {
     std::ostringstream out;
@@ -56,21 +73,24 @@ inline void check_interior_orientation(const InteriorOrientation& io, const char
 /// The sign of a direction that a vanishing point fixes only up to sign:
 /// z ≥ 0 (in front of the camera); at z = 0 (a point at infinity) x > 0, or
 /// y > 0 when x = 0 too.
-inline Eigen::Vector3d forward(const Eigen::Vector3d& d) {
+template <typename S = double>
+Vector3<S> forward(const Vector3<S>& d) {
   const bool flip = d.z() < 0 || (d.z() == 0 && (d.x() < 0 || (d.x() == 0 && d.y() < 0)));
-  return flip ? Eigen::Vector3d(-d) : d;
+  return flip ? Vector3<S>(-d) : d;
 }
 
 /// The unnormalised ray (x − x0, y − y0, c) of a pixel.
-inline Eigen::Vector3d ray(const Eigen::Vector2d& pixel, const InteriorOrientation& io) {
-  return Eigen::Vector3d(pixel.x() - io.principal_point.x(), pixel.y() - io.principal_point.y(),
+template <typename S = double>
+Vector3<S> ray(const NonDeduced<Vector2<S>>& pixel, const BasicInteriorOrientation<S>& io) {
+  return Vector3<S>(pixel.x() - io.principal_point.x(), pixel.y() - io.principal_point.y(),
                          io.principal_distance);
 }
 
 }  // namespace detail
 
 /// Unit direction of a pixel's ray in the camera frame, N(x − x0, y − y0, c).
-inline Eigen::Vector3d direction(const Eigen::Vector2d& pixel, const InteriorOrientation& io) {
+template <typename S = double>
+Vector3<S> direction(const detail::NonDeduced<Vector2<S>>& pixel, const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::direction";
   rotkit::detail::require_finite(pixel, where, "pixel");
   detail::check_interior_orientation(io, where);
@@ -80,13 +100,14 @@ inline Eigen::Vector3d direction(const Eigen::Vector2d& pixel, const InteriorOri
 /// Unit normal of a segment's interpretation plane (the plane through the
 /// projection centre and the segment), N(p_s × p_e), eq. 20. Its sign follows
 /// the segment's orientation. Throws for a zero-length or non-finite segment.
-inline Eigen::Vector3d normal(const Segment& segment, const InteriorOrientation& io) {
+template <typename S = double>
+Vector3<S> normal(const BasicSegment<S>& segment, const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::normal";
   rotkit::detail::require_finite(segment.start, where, "segment start");
   rotkit::detail::require_finite(segment.end, where, "segment end");
   detail::check_interior_orientation(io, where);
-  const Eigen::Vector3d m = detail::ray(segment.start, io).cross(detail::ray(segment.end, io));
-  const double n = m.norm();
+  const Vector3<S> m = detail::ray(segment.start, io).cross(detail::ray(segment.end, io));
+  const S n = m.norm();
   if (!(n > 0)) rotkit::detail::fail(where, "the segment has zero length (its start equals its end)");
   return m / n;
 }
@@ -95,13 +116,14 @@ inline Eigen::Vector3d normal(const Segment& segment, const InteriorOrientation&
 /// N(x − w x0, y − w y0, w c), with the sign that makes z ≥ 0 (in front of
 /// the camera; for a point at infinity, x > 0, or y > 0). v and −3v give the
 /// same direction. Throws for v = 0.
-inline Eigen::Vector3d direction_from_vanishing_point(const Eigen::Vector3d& v, const InteriorOrientation& io) {
+template <typename S = double>
+Vector3<S> direction_from_vanishing_point(const detail::NonDeduced<Vector3<S>>& v, const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::direction_from_vanishing_point";
   rotkit::detail::require_finite(v, where, "vanishing point");
   detail::check_interior_orientation(io, where);
-  const Eigen::Vector3d d(v.x() - v.z() * io.principal_point.x(), v.y() - v.z() * io.principal_point.y(),
+  const Vector3<S> d(v.x() - v.z() * io.principal_point.x(), v.y() - v.z() * io.principal_point.y(),
                           v.z() * io.principal_distance);
-  const double n = d.norm();
+  const S n = d.norm();
   if (!(n > 0)) rotkit::detail::fail(where, "the vanishing point is the zero vector");
   return detail::forward(d) / n;
 }
@@ -111,14 +133,15 @@ inline Eigen::Vector3d direction_from_vanishing_point(const Eigen::Vector3d& v, 
 /// uses (so w ≥ 0; w = 0 for a direction parallel to the image plane, a point
 /// at infinity).
 /// Divide by w for the pixel when w ≠ 0. Throws for d = 0.
-inline Eigen::Vector3d vanishing_point_from_direction(const Eigen::Vector3d& d, const InteriorOrientation& io) {
+template <typename S = double>
+Vector3<S> vanishing_point_from_direction(const detail::NonDeduced<Vector3<S>>& d, const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::vanishing_point_from_direction";
   rotkit::detail::require_finite(d, where, "direction");
   detail::check_interior_orientation(io, where);
-  const double n = d.norm();
+  const S n = d.norm();
   if (!(n > 0)) rotkit::detail::fail(where, "the direction is the zero vector");
-  const Eigen::Vector3d u = detail::forward(d) / n;
-  return Eigen::Vector3d(io.principal_distance * u.x() + io.principal_point.x() * u.z(),
+  const Vector3<S> u = detail::forward(d) / n;
+  return Vector3<S>(io.principal_distance * u.x() + io.principal_point.x() * u.z(),
                          io.principal_distance * u.y() + io.principal_point.y() * u.z(), u.z());
 }
 

@@ -43,8 +43,9 @@ inline Method method_from_string(std::string_view name) {
 }
 
 /// The estimate of `method` with the interior orientation io.
-inline ManhattanEstimate estimate_by(Method method, const std::vector<Segment>& segments,
-                                     const InteriorOrientation& io) {
+template <typename S = double>
+BasicManhattanEstimate<S> estimate_by(Method method, const std::vector<BasicSegment<S>>& segments,
+                                     const BasicInteriorOrientation<S>& io) {
   return method == Method::sphere ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
 }
 
@@ -115,25 +116,28 @@ constexpr double kAssumedDistanceRelativeSigma = 0.3;
 /// to one frame), instead of a fused value that neither supports.
 constexpr double kDistanceConsistencySigmas = 3.0;
 /// The estimate and the interior orientation it was computed with.
-struct CameraEstimate {
-  ManhattanEstimate estimate;
-  InteriorOrientation io;
+template <typename S = double>
+struct BasicCameraEstimate {
+  BasicManhattanEstimate<S> estimate;
+  BasicInteriorOrientation<S> io;
   bool principal_point_given = false;  ///< false: the image centre
   DistanceSource principal_distance_source = DistanceSource::given;
   /// Standard deviation of c (pixels): 0 when given, else that of its
   /// source. estimate.covariance includes its effect on the rotation.
-  double principal_distance_sigma = 0;
+  S principal_distance_sigma = 0;
   std::string principal_distance_note;  ///< how c was found, or why it was not
 };
+using CameraEstimate = BasicCameraEstimate<double>;
 
 namespace detail {
 
 /// The scale of the first guess of c: the larger image side, or without a
 /// size the larger side of the box the segments span.
-inline double image_scale(const std::optional<ImageSize>& size, const std::vector<Segment>& segments) {
+template <typename S = double>
+S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegment<S>>& segments) {
   if (size) return std::max(size->width, size->height);
-  Eigen::AlignedBox2d box;
-  for (const Segment& s : segments) {
+  Eigen::AlignedBox<S, 2> box;
+  for (const BasicSegment<S>& s : segments) {
     box.extend(s.start);
     box.extend(s.end);
   }
@@ -145,20 +149,21 @@ inline double image_scale(const std::optional<ImageSize>& size, const std::vecto
 /// of the refinement from the estimate's rotation with c ± σc. (A first
 /// order propagation that treats c as known to σc, independent of the
 /// rotation's own errors.)
-inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::vector<Segment>& segments,
-                                               const InteriorOrientation& io, double sigma,
+template <typename S = double>
+void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
+                                               const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
                                                const RefinementOptions& options) {
   if (!e.ok() || !(sigma > 0)) return;
-  const NoiseModel model(options);
-  const double h = std::min(sigma, 0.5 * io.principal_distance);
-  auto refined_at = [&](double c) {
-    const InteriorOrientation shifted{io.principal_point, c};
-    const std::vector<Observation> obs =
+  const NoiseModel<S> model(options);
+  const S h = std::min(sigma, 0.5 * io.principal_distance);
+  auto refined_at = [&](S c) {
+    const BasicInteriorOrientation<S> shifted{io.principal_point, c};
+    const std::vector<Observation<S>> obs =
         prepare(segments, shifted, GroupingOptions().min_length, "legoland::estimate_camera");
-    return Rotationd::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
+    return Rotation<S>::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
   };
-  const Rotationd plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
-  const Eigen::Vector3d j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
+  const Rotation<S> plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
+  const Vector3<S> j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
   e.covariance += sigma * sigma * j * j.transpose();
 }
 
@@ -179,8 +184,8 @@ inline void add_principal_distance_uncertainty(ManhattanEstimate& e, const std::
 /// positive, and for a bad principal point or distance. `calibration`
 /// holds the self-calibration's options; its noise model
 /// (calibration.refinement) should be the estimator's.
-template <class Estimator>
-CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
+template <typename S, class Estimator>
+BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& segments, const std::optional<ImageSize>& size,
                                     const CameraPrior& prior, Estimator&& estimator,
                                     const SelfCalibrationOptions& calibration = SelfCalibrationOptions()) {
   const char* where = "legoland::estimate_camera";
@@ -188,12 +193,12 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
     throw invalid_input(std::string(where) + ": the image size " + std::to_string(size->width) + "×" +
                         std::to_string(size->height) + " is not positive");
   }
-  CameraEstimate result;
+  BasicCameraEstimate<S> result;
   if (prior.principal_point) {
     result.io.principal_point = *prior.principal_point;
     result.principal_point_given = true;
   } else if (size) {
-    result.io.principal_point = Eigen::Vector2d((size->width - 1) / 2.0, (size->height - 1) / 2.0);
+    result.io.principal_point = Vector2<S>((size->width - 1) / 2.0, (size->height - 1) / 2.0);
   } else {
     throw invalid_input(std::string(where) + ": without the image size the principal point must be given");
   }
@@ -216,13 +221,13 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   // c from the vanishing points alone, from the same start with a prior or
   // without (so that a wrong prior cannot lead the iteration astray, and
   // the two are independent when fused).
-  const double scale = kInitialDistanceRatio * detail::image_scale(size, segments);
+  const S scale = kInitialDistanceRatio * detail::image_scale(size, segments);
   result.io.principal_distance = scale;
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
   result.principal_distance_note = info.message;
   // result.estimate is the one at result.io's c; another c needs its own
-  auto estimate_at = [&](double c) {
+  auto estimate_at = [&](S c) {
     if (c == result.io.principal_distance) return;
     result.io.principal_distance = c;
     result.estimate = estimator(segments, result.io);
@@ -248,7 +253,7 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
   } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
     // Consistent: the inverse-variance weighted mean. Without a prior the
     // source says which of the two tells more.
-    const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
+    const S wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
     estimate_at((wv * info.value + wp * q.value) / (wv + wp));
     result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
     result.principal_distance_source = p ? DistanceSource::exif_and_vanishing_points
@@ -258,8 +263,8 @@ CameraEstimate estimate_camera_with(const std::vector<Segment>& segments, const 
                                         detail::number_text(weak.sigma) + " px";
     }
   } else {
-    const InteriorOrientation at_prior{result.io.principal_point, q.value};
-    ManhattanEstimate e = estimator(segments, at_prior);
+    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, q.value};
+    BasicManhattanEstimate<S> e = estimator(segments, at_prior);
     if (detail::total_support(e) > detail::total_support(result.estimate)) {
       result.estimate = std::move(e);
       result.io = at_prior;
@@ -330,9 +335,10 @@ inline JointDistance joint_principal_distance(const std::vector<DistancePrior>& 
 }
 
 /// estimate_camera_with the estimator `method` with its default options.
-inline CameraEstimate estimate_camera(const std::vector<Segment>& segments, const std::optional<ImageSize>& size,
+template <typename S = double>
+BasicCameraEstimate<S> estimate_camera(const std::vector<BasicSegment<S>>& segments, const std::optional<ImageSize>& size,
                                       const CameraPrior& prior = CameraPrior(), Method method = Method::grouping) {
-  return estimate_camera_with(segments, size, prior, [method](const std::vector<Segment>& s, const InteriorOrientation& io) {
+  return estimate_camera_with(segments, size, prior, [method](const std::vector<BasicSegment<S>>& s, const BasicInteriorOrientation<S>& io) {
     return estimate_by(method, s, io);
   });
 }

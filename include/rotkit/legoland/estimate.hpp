@@ -45,29 +45,32 @@ inline const char* to_string(Status s) {
 /// A vanishing direction outside the Manhattan frame with support of its own
 /// (Atlanta world: a second building, a fence, a path), found among the
 /// segments the frame leaves to the background.
-struct OtherDirection {
-  Eigen::Vector3d direction;        ///< unit, camera frame
-  Eigen::Vector3d vanishing_point;  ///< K d, homogeneous with w ≥ 0 (w = 0: at infinity)
+template <typename S = double>
+struct BasicOtherDirection {
+  Vector3<S> direction;        ///< unit, camera frame
+  Vector3<S> vanishing_point;  ///< K d, homogeneous with w ≥ 0 (w = 0: at infinity)
   std::vector<int> segments;        ///< indices of its segments in the input
-  double log10_nfa;                 ///< its evidence against random directions (≤ 0 to be reported)
+  S log10_nfa;                 ///< its evidence against random directions (≤ 0 to be reported)
   /// Angles (degrees) to the frame's three directions, in the order of the
   /// rotation's columns.
-  std::array<double, 3> angle_to_frame_deg;
+  std::array<S, 3> angle_to_frame_deg;
 };
+using OtherDirection = BasicOtherDirection<double>;
 
 /// A Manhattan estimate: the rotation whose columns are the three
 /// scene directions in the camera frame, reported as the representative of
 /// its octahedral class closest to the identity.
-struct ManhattanEstimate {
+template <typename S = double>
+struct BasicManhattanEstimate {
   Status status = Status::too_few_segments;
   std::string message;
-  Rotationd rotation;
+  Rotation<S> rotation;
   /// Covariance of the left error δ (R̂ = exp([δ]×) R, camera frame), scaled
   /// by the estimated variance factor; invariant under the octahedral
   /// ambiguity. NaN when there is no estimate.
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Matrix3<S> covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   /// K r_k for the columns r_k, homogeneous with w ≥ 0 (w = 0: at infinity).
-  std::array<Eigen::Vector3d, 3> vanishing_points{};
+  std::array<Vector3<S>, 3> vanishing_points{};
   /// Per input segment: 0 background (or unusable), k = 1..3 column k.
   std::vector<int> labels;
   /// Directions with at least two segments.
@@ -75,20 +78,21 @@ struct ManhattanEstimate {
   /// Diagnostics: segments per direction, and the estimated standard
   /// deviation of unit weight (≈ 1 when the a-priori noise model fits).
   std::array<int, 3> support{{0, 0, 0}};
-  double sigma0 = std::numeric_limits<double>::quiet_NaN();
+  S sigma0 = std::numeric_limits<S>::quiet_NaN();
   /// The evidence (false_alarms.hpp): log10 of the number of false alarms of
   /// the frame, the expected number of frames as well supported in as many
   /// random segments; ok needs ≤ RefinementOptions::max_log10_nfa. Set for
   /// ok and no_structure, NaN otherwise. And each direction's alone.
-  double log10_nfa = std::numeric_limits<double>::quiet_NaN();
-  std::array<double, 3> direction_log10_nfa{{std::numeric_limits<double>::quiet_NaN(),
-                                             std::numeric_limits<double>::quiet_NaN(),
-                                             std::numeric_limits<double>::quiet_NaN()}};
+  S log10_nfa = std::numeric_limits<S>::quiet_NaN();
+  std::array<S, 3> direction_log10_nfa{{std::numeric_limits<S>::quiet_NaN(),
+                                             std::numeric_limits<S>::quiet_NaN(),
+                                             std::numeric_limits<S>::quiet_NaN()}};
   /// Well-supported vanishing directions outside the frame, best first.
-  std::vector<OtherDirection> other_directions;
+  std::vector<BasicOtherDirection<S>> other_directions;
 
   bool ok() const { return status == Status::ok; }
 };
+using ManhattanEstimate = BasicManhattanEstimate<double>;
 
 /// Options of the classification and the refinement, shared by both estimators.
 struct RefinementOptions {

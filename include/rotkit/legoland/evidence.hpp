@@ -27,20 +27,21 @@ namespace detail {
 /// truncated quadratic Σ min(z², t²), giving every inlier the same reward,
 /// cannot tell. Ranking by it cut the failures of both estimators on the
 /// synthetic protocol by a third.
-inline double evidence_cost(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model,
-                            double prior) {
-  const double k = prior * std::sqrt(kPi / 2) / (3 * (1 - prior));
-  double cost = 0;
-  for (const Observation& o : obs) {
-    double best = 0;
+template <typename S = double>
+S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
+                            detail::NonDeduced<S> prior) {
+  const S k = prior * std::sqrt(kPi / 2) / (3 * (1 - prior));
+  S cost = 0;
+  for (const Observation<S>& o : obs) {
+    S best = 0;
     for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d d = r.col(j);
-      double res, var;
+      const Vector3<S> d = r.col(j);
+      S res, var;
       model.residual(o, d, res, var);
-      const double slope = NoiseModel::turn_slope(o, d);
+      const S slope = NoiseModel<S>::turn_slope(o, d);
       if (!(slope > 0)) continue;
-      const double sigma_theta = std::sqrt(var) / slope;
-      const double gain = 2 * std::log(k / sigma_theta) - res * res / var;
+      const S sigma_theta = std::sqrt(var) / slope;
+      const S gain = 2 * std::log(k / sigma_theta) - res * res / var;
       if (gain > best) best = gain;
     }
     cost -= best;
@@ -51,14 +52,15 @@ inline double evidence_cost(const std::vector<Observation>& obs, const Eigen::Ma
 /// Label (1..3, or 0) of each observation for the directions = columns of R
 /// (the admissible direction with the smallest |z| ≤ t), and the
 /// truncated-quadratic (MSAC) cost Σ min(z², t²) of that labelling.
-inline double classify(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model,
+template <typename S = double>
+S classify(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
                        std::vector<int>& labels) {
   labels.assign(obs.size(), 0);
-  double cost = 0;
+  S cost = 0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    double best = model.threshold2;
+    S best = model.threshold2;
     for (int k = 0; k < 3; ++k) {
-      const double z2 = model.z2(obs[i], r.col(k));
+      const S z2 = model.z2(obs[i], r.col(k));
       if (z2 <= best && admissible(obs[i], r.col(k))) {
         best = z2;
         labels[i] = k + 1;

@@ -51,26 +51,28 @@ namespace detail {
 /// The angle in the image, in [0, π/2], between a segment and the line from
 /// its midpoint to the vanishing point of d (a finite point or one at
 /// infinity); π/2 when that point is the midpoint itself.
-inline double image_angle(const Observation& o, const Eigen::Vector3d& d) {
+template <typename S = double>
+S image_angle(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d) {
   // rays (x − x0, y − y0, c): the vanishing point is (c d_x, c d_y, d_z) in
   // homogeneous coordinates about the principal point
-  const double c = o.a.z();
-  const Eigen::Vector2d mid = 0.5 * (o.a + o.b).head<2>();
-  const Eigen::Vector2d towards(c * d.x() - mid.x() * d.z(), c * d.y() - mid.y() * d.z());
-  const Eigen::Vector2d along = (o.b - o.a).head<2>();
-  const double cross = std::abs(along.x() * towards.y() - along.y() * towards.x());
-  const double dot = std::abs(along.dot(towards));
+  const S c = o.a.z();
+  const Vector2<S> mid = 0.5 * (o.a + o.b).template head<2>();
+  const Vector2<S> towards(c * d.x() - mid.x() * d.z(), c * d.y() - mid.y() * d.z());
+  const Vector2<S> along = (o.b - o.a).template head<2>();
+  const S cross = std::abs(along.x() * towards.y() - along.y() * towards.x());
+  const S dot = std::abs(along.dot(towards));
   if (!(cross > 0) && !(dot > 0)) return kHalfPi;
   return std::atan2(cross, dot);
 }
 
 /// f/b of the header: how much likelier the segment's angle to the
 /// vanishing point of d is along d than at random; 0 when inadmissible.
-inline double direction_likelihood_ratio(const Observation& o, const Eigen::Vector3d& d, const NoiseModel& model) {
+template <typename S = double>
+S direction_likelihood_ratio(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d, const NoiseModel<S>& model) {
   if (!admissible(o, d)) return 0;
-  const double sigma = model.angular_sigma(o, d);
+  const S sigma = model.angular_sigma(o, d);
   if (!(sigma > 0) || !std::isfinite(sigma)) return 0;
-  const double z = image_angle(o, d) / sigma;
+  const S z = image_angle(o, d) / sigma;
   return std::sqrt(kHalfPi) / sigma * std::exp(-0.5 * z * z);
 }
 
@@ -81,10 +83,10 @@ constexpr std::array<double, 16> kInlierFractions{{0.9, 0.75, 0.5, 0.35, 0.25, 0
 /// One segment's terms of the Bayes factor: per structure direction its
 /// likelihood ratio ρ (f/b) and information J Jᵀ / var r about the
 /// structure's parameters (D of them).
-template <int D>
+template <typename S, int D>
 struct SegmentEvidence {
-  std::array<double, 3> ratio{{0, 0, 0}};
-  std::array<Eigen::Matrix<double, D, D>, 3> information;
+  std::array<S, 3> ratio{{0, 0, 0}};
+  std::array<Eigen::Matrix<S, D, D>, 3> information;
 };
 
 /// log10 NFA = −log10 B from the segments' terms, `directions` of them per
@@ -92,70 +94,72 @@ struct SegmentEvidence {
 /// space. For each γ the Laplace factor uses the information weighted by
 /// each term's posterior responsibility, w = (γ/m) ρ / Λ: a segment that
 /// the mixture explains as background does not narrow the peak.
-template <int D>
-double log10_nfa_of(const std::vector<SegmentEvidence<D>>& terms, int directions, double log_volume) {
-  double top = -std::numeric_limits<double>::infinity();
-  std::array<double, kInlierFractions.size()> logs{};
+template <typename S, int D>
+S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, detail::NonDeduced<S> log_volume) {
+  S top = -std::numeric_limits<S>::infinity();
+  std::array<S, kInlierFractions.size()> logs{};
   for (std::size_t g = 0; g < kInlierFractions.size(); ++g) {
-    const double share = kInlierFractions[g] / directions;
-    double log_likelihood = 0;
-    Eigen::Matrix<double, D, D> information = Eigen::Matrix<double, D, D>::Zero();
-    for (const SegmentEvidence<D>& t : terms) {
-      double along = 0;
+    const S share = kInlierFractions[g] / directions;
+    S log_likelihood = 0;
+    Eigen::Matrix<S, D, D> information = Eigen::Matrix<S, D, D>::Zero();
+    for (const SegmentEvidence<S, D>& t : terms) {
+      S along = 0;
       for (int k = 0; k < directions; ++k) along += share * t.ratio[std::size_t(k)];
-      const double lambda = (1 - kInlierFractions[g]) + along;
+      const S lambda = (1 - kInlierFractions[g]) + along;
       log_likelihood += std::log(lambda);
       for (int k = 0; k < directions; ++k) {
-        const double w = share * t.ratio[std::size_t(k)] / lambda;
+        const S w = share * t.ratio[std::size_t(k)] / lambda;
         if (w > 1e-6) information.noalias() += w * t.information[std::size_t(k)];
       }
     }
-    const double det = information.determinant();
-    const double log_b = det > 0 && std::isfinite(det)
+    const S det = information.determinant();
+    const S log_b = det > 0 && std::isfinite(det)
                              ? log_likelihood + 0.5 * D * std::log(2 * kPi) - 0.5 * std::log(det) - log_volume
-                             : -std::numeric_limits<double>::infinity();
+                             : -std::numeric_limits<S>::infinity();
     logs[g] = log_b;
     top = std::max(top, log_b);
   }
-  if (!std::isfinite(top)) return std::numeric_limits<double>::infinity();
-  double sum = 0;
-  for (double l : logs) sum += std::exp(l - top);
-  return -(top + std::log(sum / double(kInlierFractions.size()))) / std::log(10.0);
+  if (!std::isfinite(top)) return std::numeric_limits<S>::infinity();
+  S sum = 0;
+  for (S l : logs) sum += std::exp(l - top);
+  return -(top + std::log(sum / S(kInlierFractions.size()))) / std::log(10.0);
 }
 
 /// log10 NFA = −log10 B of a Manhattan frame (the columns of r) on the
 /// observations. +∞ when no γ gives a determined peak.
-inline double frame_log10_nfa(const std::vector<Observation>& obs, const Eigen::Matrix3d& r, const NoiseModel& model) {
-  std::vector<SegmentEvidence<3>> terms(obs.size());
+template <typename S = double>
+S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model) {
+  std::vector<SegmentEvidence<S, 3>> terms(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d d = r.col(k);
+      const Vector3<S> d = r.col(k);
       terms[i].ratio[std::size_t(k)] = direction_likelihood_ratio(obs[i], d, model);
-      double res, var;
+      S res, var;
       model.residual(obs[i], d, res, var);
-      const Eigen::Vector3d j = d.cross(obs[i].n);  // ∂r/∂δ for the left error δ
+      const Vector3<S> j = d.cross(obs[i].n);  // ∂r/∂δ for the left error δ
       terms[i].information[std::size_t(k)] = j * j.transpose() / var;
     }
   }
-  return log10_nfa_of<3>(terms, 3, std::log(kPi * kPi / 3));
+  return log10_nfa_of<S, 3>(terms, 3, S(std::log(kPi * kPi / 3)));
 }
 
 /// log10 NFA of one vanishing direction d: the integral over the sphere of
 /// directions, V = 2π (a direction and its opposite are one).
-inline double direction_log10_nfa(const std::vector<Observation>& obs, const Eigen::Vector3d& d,
-                                  const NoiseModel& model) {
-  Eigen::Matrix<double, 3, 2> t;
+template <typename S = double>
+S direction_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Vector3<S>>& d,
+                                  const NoiseModel<S>& model) {
+  Eigen::Matrix<S, 3, 2> t;
   t.col(0) = d.unitOrthogonal();
   t.col(1) = d.cross(t.col(0));
-  std::vector<SegmentEvidence<2>> terms(obs.size());
+  std::vector<SegmentEvidence<S, 2>> terms(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     terms[i].ratio[0] = direction_likelihood_ratio(obs[i], d, model);
-    double res, var;
+    S res, var;
     model.residual(obs[i], d, res, var);
-    const Eigen::Vector2d j = t.transpose() * obs[i].n;  // ∂r/∂(tangent step of d)
+    const Vector2<S> j = t.transpose() * obs[i].n;  // ∂r/∂(tangent step of d)
     terms[i].information[0] = j * j.transpose() / var;
   }
-  return log10_nfa_of<2>(terms, 1, std::log(2 * kPi));
+  return log10_nfa_of<S, 2>(terms, 1, S(std::log(2 * kPi)));
 }
 
 }  // namespace detail

@@ -33,17 +33,19 @@ namespace legoland {
 namespace detail {
 
 /// A refined candidate and its evidence (evidence_cost, lower is better).
+template <typename S = double>
 struct Mode {
-  Refined refined;
-  double evidence;
+  Refined<S> refined;
+  S evidence;
 };
 
 /// A candidate rotation of a search, refined on the scoring segments, with
 /// its evidence (0 when the refinement failed).
-inline Mode refined_mode(const std::vector<Observation>& scoring, const Eigen::Matrix3d& r0, const NoiseModel& model,
+template <typename S = double>
+Mode<S> refined_mode(const std::vector<Observation<S>>& scoring, const detail::NonDeduced<Matrix3<S>>& r0, const NoiseModel<S>& model,
                          const RefinementOptions& options) {
-  Refined refined = refine(scoring, r0, model, options);
-  const double evidence = refined.ok ? evidence_cost(scoring, refined.r, model, options.inlier_prior) : 0.0;
+  Refined<S> refined = refine(scoring, r0, model, options);
+  const S evidence = refined.ok ? evidence_cost(scoring, refined.r, model, options.inlier_prior) : 0.0;
   return {std::move(refined), evidence};
 }
 
@@ -55,50 +57,51 @@ inline Mode refined_mode(const std::vector<Observation>& scoring, const Eigen::M
 /// segments are classified at it, and its covariance is the best optimum's
 /// plus the weighted spread of the optima about the mean — the uncertainty a
 /// single optimum would hide.
-inline Refined combine_modes(const std::vector<Mode>& modes, const std::vector<Observation>& obs,
-                             const NoiseModel& model, double window = 6.0) {
-  const Mode* best = nullptr;
-  for (const Mode& m : modes) {
+template <typename S = double>
+Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& obs,
+                             const NoiseModel<S>& model, detail::NonDeduced<S> window = 6.0) {
+  const Mode<S>* best = nullptr;
+  for (const Mode<S>& m : modes) {
     if (m.refined.ok && (!best || m.evidence < best->evidence)) best = &m;
   }
-  if (!best) return modes.empty() ? Refined{} : modes.front().refined;
-  const auto& octahedral = FiniteGroup<double>::octahedral();
-  const Rotationd b = Rotationd::from_matrix(best->refined.r);
-  std::vector<Rotationd> rotations;
-  std::vector<double> weights;
-  for (const Mode& m : modes) {
-    const double excess = m.evidence - best->evidence;
+  if (!best) return modes.empty() ? Refined<S>{} : modes.front().refined;
+  const auto& octahedral = FiniteGroup<S>::octahedral();
+  const Rotation<S> b = Rotation<S>::from_matrix(best->refined.r);
+  std::vector<Rotation<S>> rotations;
+  std::vector<S> weights;
+  for (const Mode<S>& m : modes) {
+    const S excess = m.evidence - best->evidence;
     if (!m.refined.ok || excess > window) continue;
-    const Rotationd r = b * octahedral.reduce(b.inverse() * Rotationd::from_matrix(m.refined.r)).rotation;
+    const Rotation<S> r = b * octahedral.reduce(b.inverse() * Rotation<S>::from_matrix(m.refined.r)).rotation;
     if (b.angle_to(r) > 6 * kDegree) continue;
     bool seen = false;
-    for (const Rotationd& q : rotations) seen = seen || q.angle_to(r) < 0.2 * kDegree;
+    for (const Rotation<S>& q : rotations) seen = seen || q.angle_to(r) < 0.2 * kDegree;
     if (seen) continue;
     rotations.push_back(r);
     weights.push_back(std::exp(-0.5 * excess));
   }
-  Refined out = best->refined;
+  Refined<S> out = best->refined;
   if (rotations.size() < 2) return out;
   // Their chordal mean, the rotation closest to Σ w R (3.2.1): all lie within
   // 6° of the best, so the sum is far from rank-deficient. (The same optimum
   // as mean_chordal, without its 4×4 eigensolver, the costliest template of
   // a legoland translation unit to compile.)
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  double total = 0;
+  Matrix3<S> sum = Matrix3<S>::Zero();
+  S total = 0;
   for (std::size_t k = 0; k < rotations.size(); ++k) {
     sum += weights[k] * rotations[k].as_matrix();
     total += weights[k];
   }
-  const Rotationd mean = orthonormalize(sum);
+  const Rotation<S> mean = orthonormalize(sum);
   out.r = mean.as_matrix();
   out.cost = classify(obs, out.r, model, out.labels);
   out.support = {{0, 0, 0}};
   for (int l : out.labels) {
     if (l > 0) ++out.support[std::size_t(l - 1)];
   }
-  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+  Matrix3<S> spread = Matrix3<S>::Zero();
   for (std::size_t k = 0; k < rotations.size(); ++k) {
-    const Eigen::Vector3d d = (rotations[k] * mean.inverse()).as_rotation_vector();
+    const Vector3<S> d = (rotations[k] * mean.inverse()).as_rotation_vector();
     spread += weights[k] * d * d.transpose();
   }
   out.covariance += spread / total;
@@ -108,9 +111,10 @@ inline Refined combine_modes(const std::vector<Mode>& modes, const std::vector<O
 /// The estimate from a refinement: R reduced to the central cell of the
 /// octahedral group, labels renumbered to the reduced columns, vanishing
 /// points, status.
-inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observation>& obs,
-                                std::size_t segment_count, const InteriorOrientation& io) {
-  ManhattanEstimate e;
+template <typename S = double>
+BasicManhattanEstimate<S> finish(const Refined<S>& refined, const std::vector<Observation<S>>& obs,
+                                std::size_t segment_count, const BasicInteriorOrientation<S>& io) {
+  BasicManhattanEstimate<S> e;
   e.labels.assign(segment_count, 0);
   int found = 0;
   for (int s : refined.support) found += s >= 2 ? 1 : 0;
@@ -121,10 +125,10 @@ inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observ
                            : "the supported directions do not determine the rotation";
     return e;
   }
-  const auto reduction = FiniteGroup<double>::octahedral().reduce(Rotationd::from_matrix(refined.r));
+  const auto reduction = FiniteGroup<S>::octahedral().reduce(Rotation<S>::from_matrix(refined.r));
   e.rotation = reduction.rotation;
   // Column j of R G is ±column π(j) of R: old label π(j) becomes j.
-  const Eigen::Matrix3d g = FiniteGroup<double>::octahedral().elements()[reduction.element].as_matrix();
+  const Matrix3<S> g = FiniteGroup<S>::octahedral().elements()[reduction.element].as_matrix();
   int renumber[4] = {0, 0, 0, 0};
   for (int j = 0; j < 3; ++j) {
     Eigen::Index old;
@@ -154,10 +158,11 @@ inline ManhattanEstimate finish(const Refined& refined, const std::vector<Observ
 /// frame chance explains as well becomes no_structure (its rotation,
 /// covariance and labels withdrawn). An estimate that stands is given the
 /// other directions among its background segments.
-inline void check_against_chance(ManhattanEstimate& e, const std::vector<Observation>& obs, const NoiseModel& model,
-                                 const RefinementOptions& options, const InteriorOrientation& io) {
+template <typename S = double>
+void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& obs, const NoiseModel<S>& model,
+                                 const RefinementOptions& options, const BasicInteriorOrientation<S>& io) {
   if (!e.ok()) return;
-  const Eigen::Matrix3d r = e.rotation.as_matrix();
+  const Matrix3<S> r = e.rotation.as_matrix();
   e.log10_nfa = frame_log10_nfa(obs, r, model);
   for (int k = 0; k < 3; ++k) e.direction_log10_nfa[std::size_t(k)] = direction_log10_nfa(obs, r.col(k), model);
   if (!(e.log10_nfa <= options.max_log10_nfa)) {
@@ -168,14 +173,14 @@ inline void check_against_chance(ManhattanEstimate& e, const std::vector<Observa
         << e.log10_nfa << " > 10^" << options.max_log10_nfa;
     e.status = Status::no_structure;
     e.message = out.str();
-    e.rotation = Rotationd::identity();
-    e.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
+    e.rotation = Rotation<S>::identity();
+    e.covariance.setConstant(std::numeric_limits<S>::quiet_NaN());
     e.vanishing_points = {};
     std::fill(e.labels.begin(), e.labels.end(), 0);
     return;
   }
-  std::vector<Observation> background;
-  for (const Observation& o : obs) {
+  std::vector<Observation<S>> background;
+  for (const Observation<S>& o : obs) {
     if (e.labels[std::size_t(o.index)] == 0) background.push_back(o);
   }
   e.other_directions =
@@ -187,21 +192,23 @@ inline void check_against_chance(ManhattanEstimate& e, const std::vector<Observa
 /// combined modes and, when there are more segments, the winner refined
 /// again on all of them, checked against chance on the longest. Ranking on the longest
 /// keeps a flood of short clutter from outvoting the structure.
-inline ManhattanEstimate finish_search(const std::vector<Mode>& modes, const std::vector<Observation>& scoring,
-                                       const std::vector<Observation>& obs, const NoiseModel& model,
+template <typename S = double>
+BasicManhattanEstimate<S> finish_search(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& scoring,
+                                       const std::vector<Observation<S>>& obs, const NoiseModel<S>& model,
                                        const RefinementOptions& options, std::size_t segment_count,
-                                       const InteriorOrientation& io) {
-  const Refined best = combine_modes(modes, scoring, model);
+                                       const BasicInteriorOrientation<S>& io) {
+  const Refined<S> best = combine_modes(modes, scoring, model);
   // labels go by each observation's index, so either list serves
-  ManhattanEstimate e = scoring.size() < obs.size() ? finish(refine(obs, best.r, model, options), obs, segment_count, io)
+  BasicManhattanEstimate<S> e = scoring.size() < obs.size() ? finish(refine(obs, best.r, model, options), obs, segment_count, io)
                                                     : finish(best, scoring, segment_count, io);
   check_against_chance(e, scoring, model, options, io);
   return e;
 }
 
 /// An estimate without an answer.
-inline ManhattanEstimate no_estimate(Status status, const std::string& message, std::size_t segment_count) {
-  ManhattanEstimate e;
+template <typename S = double>
+BasicManhattanEstimate<S> no_estimate(Status status, const std::string& message, std::size_t segment_count) {
+  BasicManhattanEstimate<S> e;
   e.status = status;
   e.message = message;
   e.labels.assign(segment_count, 0);
@@ -218,10 +225,11 @@ inline std::string number_text(double x) {
 
 /// The early answer of both searches: too_few_segments when fewer than 4 of
 /// the segments are usable (at least min_length px), else nothing.
-inline std::optional<ManhattanEstimate> too_few_segments(const std::vector<Observation>& obs, double min_length,
+template <typename S = double>
+std::optional<BasicManhattanEstimate<S>> too_few_segments(const std::vector<Observation<S>>& obs, detail::NonDeduced<S> min_length,
                                                          std::size_t segment_count) {
   if (obs.size() >= 4) return std::nullopt;
-  return no_estimate(Status::too_few_segments,
+  return no_estimate<S>(Status::too_few_segments,
                      "need at least 4 segments of at least " + number_text(min_length) + " px, got " +
                          std::to_string(obs.size()),
                      segment_count);
@@ -229,9 +237,10 @@ inline std::optional<ManhattanEstimate> too_few_segments(const std::vector<Obser
 
 /// What a search's hypothesis generator hands back: the refined candidate
 /// modes, or (`none` set) the estimate that says why there are none.
+template <typename S = double>
 struct Hypotheses {
-  std::vector<Mode> modes;
-  std::optional<ManhattanEstimate> none;
+  std::vector<Mode<S>> modes;
+  std::optional<BasicManhattanEstimate<S>> none;
 };
 
 /// The skeleton that the grouping (4.2) and the sphere clustering (4.3)
@@ -240,15 +249,15 @@ struct Hypotheses {
 /// `generate(scoring, model)` makes and refines hypotheses on the
 /// `scoring_count` longest, the `scoring` segments; finish_search ranks
 /// them, refines the winner on all segments and checks it against chance.
-template <class Generate>
-ManhattanEstimate search_manhattan_frame(const std::vector<Segment>& segments, const InteriorOrientation& io,
-                                         double min_length, int scoring_count, const RefinementOptions& refinement,
+template <typename S, class Generate>
+BasicManhattanEstimate<S> search_manhattan_frame(const std::vector<BasicSegment<S>>& segments, const BasicInteriorOrientation<S>& io,
+                                         detail::NonDeduced<S> min_length, int scoring_count, const RefinementOptions& refinement,
                                          const char* where, Generate&& generate) {
-  const std::vector<Observation> obs = prepare(segments, io, min_length, where);
+  const std::vector<Observation<S>> obs = prepare(segments, io, min_length, where);
   if (auto few = too_few_segments(obs, min_length, segments.size())) return *few;
-  const NoiseModel model(refinement);
-  const std::vector<Observation> scoring = longest(obs, scoring_count);
-  Hypotheses hypotheses = generate(scoring, model);
+  const NoiseModel<S> model(refinement);
+  const std::vector<Observation<S>> scoring = longest(obs, scoring_count);
+  Hypotheses<S> hypotheses = generate(scoring, model);
   if (hypotheses.none) return std::move(*hypotheses.none);
   return finish_search(hypotheses.modes, scoring, obs, model, refinement, segments.size(), io);
 }

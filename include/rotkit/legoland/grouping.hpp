@@ -195,12 +195,13 @@ class CircularDensity {
 /// atan2 to about 1e-5 rad (a degree-11 odd polynomial for atan on [0, 1]
 /// and octant symmetry): far below the histogram's resolution, and several
 /// times cheaper than std::atan2.
-inline double fast_atan2(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double big = std::max(ax, ay), small = std::min(ax, ay);
+template <typename S = double>
+S fast_atan2(S y, S x) {
+  const S ax = std::abs(x), ay = std::abs(y);
+  const S big = std::max(ax, ay), small = std::min(ax, ay);
   if (big == 0) return 0;
-  const double t = small / big, t2 = t * t;
-  double a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 +
+  const S t = small / big, t2 = t * t;
+  S a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 +
                                                                         t2 * (0.05265332 - t2 * 0.01172120)))));
   if (ay > ax) a = 1.57079632679489662 - a;
   if (x < 0) a = kPi - a;
@@ -209,7 +210,8 @@ inline double fast_atan2(double y, double x) {
 
 /// Orthonormal basis (e1, e2) of the plane ⊥ unit axis: the role of the first
 /// two rows of the paper's R_r and R_1 (eqs. 24, 30).
-inline void plane_basis(const Eigen::Vector3d& axis, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
+template <typename S = double>
+void plane_basis(const Vector3<S>& axis, Vector3<S>& e1, Vector3<S>& e2) {
   e1 = axis.unitOrthogonal();
   e2 = axis.cross(e1);
 }
@@ -221,36 +223,37 @@ inline void plane_basis(const Eigen::Vector3d& axis, Eigen::Vector3d& e1, Eigen:
 /// its candidate N(axis × n_i) (erratum 6) an interval of half-width
 /// t σ / |axis × n_i|, σ² the variance of segment i plus, when the axis is
 /// the normal of segment `skip`, that of `skip`, at the candidate.
-inline std::vector<Eigen::Vector3d> circle_peaks(const std::vector<Observation>& obs, const Eigen::Vector3d& axis,
-                                                 double period, const std::vector<char>& excluded, int skip,
-                                                 const NoiseModel& model, const GroupingOptions& options,
-                                                 double min_votes, int count) {
-  Eigen::Vector3d e1, e2;
+template <typename S = double>
+std::vector<Vector3<S>> circle_peaks(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Vector3<S>>& axis,
+                                                 detail::NonDeduced<S> period, const std::vector<char>& excluded, int skip,
+                                                 const NoiseModel<S>& model, const GroupingOptions& options,
+                                                 detail::NonDeduced<S> min_votes, int count) {
+  Vector3<S> e1, e2;
   plane_basis(axis, e1, e2);
   CircularDensity density(period, options.bin_deg * kDegree);
-  const double min_sin = std::sin(options.min_plane_angle_deg * kDegree);
-  const double max_half = 0.5 * options.max_interval_deg * kDegree;
-  const double t = std::sqrt(model.threshold2);
+  const S min_sin = std::sin(options.min_plane_angle_deg * kDegree);
+  const S max_half = 0.5 * options.max_interval_deg * kDegree;
+  const S t = std::sqrt(model.threshold2);
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (int(i) == skip || excluded[i]) continue;
-    const Eigen::Vector3d c = axis.cross(obs[i].n);
-    const double sin_angle = c.norm();
+    const Vector3<S> c = axis.cross(obs[i].n);
+    const S sin_angle = c.norm();
     if (!(sin_angle > min_sin)) continue;
-    const Eigen::Vector3d d = c / sin_angle;
+    const Vector3<S> d = c / sin_angle;
     if (!admissible(obs[i], d) || (skip >= 0 && !admissible(obs[std::size_t(skip)], d))) continue;
-    double r, var;
+    S r, var;
     model.residual(obs[i], d, r, var);
     if (skip >= 0) {
-      double r_axis, var_axis;
+      S r_axis, var_axis;
       model.residual(obs[std::size_t(skip)], d, r_axis, var_axis);
       var += var_axis;
     }
-    const double half = t * std::sqrt(var) / sin_angle;
+    const S half = t * std::sqrt(var) / sin_angle;
     if (half > max_half) continue;  // too vague to vote
     density.add(fast_atan2(d.dot(e2), d.dot(e1)), half);
   }
-  std::vector<Eigen::Vector3d> directions;
-  for (double angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
+  std::vector<Vector3<S>> directions;
+  for (S angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
     directions.push_back(std::cos(angle) * e1 + std::sin(angle) * e2);
   }
   return directions;
@@ -258,17 +261,19 @@ inline std::vector<Eigen::Vector3d> circle_peaks(const std::vector<Observation>&
 
 /// A frame proposed by the histograms, its evidence (lower is better) and
 /// the try of the first vanishing point it came from.
+template <typename S = double>
 struct Hypothesis {
-  Eigen::Matrix3d r;
-  double cost;
+  Matrix3<S> r;
+  S cost;
   int from_try;
 };
 
 /// The hypotheses of the grouping search (4.2.3–4.2.4) on the scoring
 /// segments (the longest, longest first).
+template <typename S = double>
 class GroupingSearch {
  public:
-  GroupingSearch(const std::vector<Observation>& scoring, const NoiseModel& model, const GroupingOptions& options)
+  GroupingSearch(const std::vector<Observation<S>>& scoring, const NoiseModel<S>& model, const GroupingOptions& options)
       : scoring_(scoring), model_(model), options_(options), none_(scoring.size(), 0), in_first_(scoring.size(), 0) {}
 
   /// 4.2.3 for segment j (try t): the candidates for the first vanishing
@@ -276,7 +281,7 @@ class GroupingSearch {
   void try_first(int j, int t) {
     const auto firsts = circle_peaks(scoring_, scoring_[std::size_t(j)].n, kPi, none_, j, model_, options_,
                                      options_.min_first_votes, options_.peaks_per_histogram);
-    for (const Eigen::Vector3d& p1 : firsts) {
+    for (const Vector3<S>& p1 : firsts) {
       if (!second_stage(p1, t)) ++first_only_;
     }
   }
@@ -284,12 +289,12 @@ class GroupingSearch {
   /// 4.2.4 from a first vanishing point p1 (refined on its supporters, which
   /// are then left out): the second and third on the circle ⊥ p1, mod π/2.
   /// Adds a hypothesis per peak; false when there is none.
-  bool second_stage(Eigen::Vector3d p1, int from_try) {
+  bool second_stage(Vector3<S> p1, int from_try) {
     std::vector<int> labels(scoring_.size(), 0);
     for (std::size_t i = 0; i < scoring_.size(); ++i) {
       labels[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1) ? 1 : 0;
     }
-    Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
+    Matrix3<S> frame = Matrix3<S>::Identity();
     frame.col(0) = p1;
     p1 = directions_alone(scoring_, labels, frame, model_).directions.col(0);
     for (std::size_t i = 0; i < scoring_.size(); ++i) {
@@ -297,11 +302,11 @@ class GroupingSearch {
     }
     const auto seconds = circle_peaks(scoring_, p1, kHalfPi, in_first_, -1, model_, options_,
                                       options_.min_second_votes, options_.peaks_per_histogram);
-    for (const Eigen::Vector3d& p2 : seconds) {
-      Eigen::Matrix3d r;
+    for (const Vector3<S>& p2 : seconds) {
+      Matrix3<S> r;
       r << p1, p2, p1.cross(p2);  // eqs. 33 and 21
-      r = orthonormalize<double>(r).as_matrix();
-      const double cost = evidence_cost(scoring_, r, model_, options_.refinement.inlier_prior);
+      r = orthonormalize<S>(r).as_matrix();
+      const S cost = evidence_cost(scoring_, r, model_, options_.refinement.inlier_prior);
       hypotheses_.push_back({r, cost, from_try});
       if (cost < hypotheses_[best_].cost) best_ = hypotheses_.size() - 1;
     }
@@ -312,12 +317,12 @@ class GroupingSearch {
   /// (agreement within 1° modulo the octahedral group).
   bool confirmed() const {
     if (hypotheses_.empty()) return false;
-    const auto& octahedral = FiniteGroup<double>::octahedral();
-    const Rotationd best_rotation = Rotationd::from_matrix(hypotheses_[best_].r);
+    const auto& octahedral = FiniteGroup<S>::octahedral();
+    const Rotation<S> best_rotation = Rotation<S>::from_matrix(hypotheses_[best_].r);
     std::vector<int> confirming;
-    for (const Hypothesis& h : hypotheses_) {
+    for (const Hypothesis<S>& h : hypotheses_) {
       if (std::find(confirming.begin(), confirming.end(), h.from_try) == confirming.end() &&
-          octahedral.distance(best_rotation, Rotationd::from_matrix(h.r)) < kDegree) {
+          octahedral.distance(best_rotation, Rotation<S>::from_matrix(h.r)) < kDegree) {
         confirming.push_back(h.from_try);
       }
     }
@@ -333,23 +338,23 @@ class GroupingSearch {
   /// mod π/2) then competes on the evidence of all three.
   void complete_best(int from_try) {
     if (hypotheses_.empty()) return;
-    const Eigen::Matrix3d frame = hypotheses_[best_].r;
+    const Matrix3<S> frame = hypotheses_[best_].r;
     for (int k = 0; k < 3; ++k) second_stage(frame.col(k), from_try);
   }
 
   /// The best `count` distinct hypotheses (1° apart modulo the octahedral
   /// group), each refined on the scoring segments.
-  std::vector<Mode> refined_modes(int count) const {
-    std::vector<Hypothesis> sorted = hypotheses_;
-    std::sort(sorted.begin(), sorted.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.cost < b.cost; });
-    const auto& octahedral = FiniteGroup<double>::octahedral();
-    std::vector<Mode> modes;
-    std::vector<Rotationd> refined_from;
-    for (const Hypothesis& h : sorted) {
+  std::vector<Mode<S>> refined_modes(int count) const {
+    std::vector<Hypothesis<S>> sorted = hypotheses_;
+    std::sort(sorted.begin(), sorted.end(), [](const Hypothesis<S>& a, const Hypothesis<S>& b) { return a.cost < b.cost; });
+    const auto& octahedral = FiniteGroup<S>::octahedral();
+    std::vector<Mode<S>> modes;
+    std::vector<Rotation<S>> refined_from;
+    for (const Hypothesis<S>& h : sorted) {
       if (int(refined_from.size()) >= count) break;
-      const Rotationd rot = Rotationd::from_matrix(h.r);
+      const Rotation<S> rot = Rotation<S>::from_matrix(h.r);
       bool seen = false;
-      for (const Rotationd& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
+      for (const Rotation<S>& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
       if (seen) continue;
       refined_from.push_back(rot);
       modes.push_back(refined_mode(scoring_, h.r, model_, options_.refinement));
@@ -362,11 +367,11 @@ class GroupingSearch {
   int first_only() const { return first_only_; }
 
  private:
-  const std::vector<Observation>& scoring_;
-  const NoiseModel& model_;
+  const std::vector<Observation<S>>& scoring_;
+  const NoiseModel<S>& model_;
   const GroupingOptions& options_;
   std::vector<char> none_, in_first_;
-  std::vector<Hypothesis> hypotheses_;
+  std::vector<Hypothesis<S>> hypotheses_;
   std::size_t best_ = 0;
   int first_only_ = 0;
 };
@@ -378,13 +383,14 @@ class GroupingSearch {
 /// answer (fewer than four usable segments, no pronounced peak, only one
 /// direction). Throws invalid_input for non-finite segments or a bad
 /// interior orientation.
-inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segments, const InteriorOrientation& io,
+template <typename S = double>
+BasicManhattanEstimate<S> estimate_by_grouping(const std::vector<BasicSegment<S>>& segments, const BasicInteriorOrientation<S>& io,
                                               const GroupingOptions& options = GroupingOptions()) {
   const char* where = "legoland::estimate_by_grouping";
   options.validate(where);
-  using detail::Hypotheses;
-  auto generate = [&](const std::vector<detail::Observation>& scoring, const detail::NoiseModel& model) {
-    detail::GroupingSearch search(scoring, model, options);
+  using Hypotheses = detail::Hypotheses<S>;
+  auto generate = [&](const std::vector<detail::Observation<S>>& scoring, const detail::NoiseModel<S>& model) {
+    detail::GroupingSearch<S> search(scoring, model, options);
     const int tries = std::min<int>(options.max_first_tries, int(scoring.size()));
     for (int t = 0; t < tries; ++t) {
       search.try_first(t, t);  // scoring holds the segments longest first
@@ -394,11 +400,11 @@ inline ManhattanEstimate estimate_by_grouping(const std::vector<Segment>& segmen
     if (search.empty()) {
       return Hypotheses{{},
                         search.first_only() > 0
-                            ? detail::no_estimate(Status::one_direction_only,
+                            ? detail::no_estimate<S>(Status::one_direction_only,
                                                   "found a first vanishing point but no second: the rotation about "
                                                   "it is free",
                                                   segments.size())
-                            : detail::no_estimate(Status::no_pronounced_peak,
+                            : detail::no_estimate<S>(Status::no_pronounced_peak,
                                                   "no candidate segment produced a pronounced histogram peak",
                                                   segments.size())};
     }

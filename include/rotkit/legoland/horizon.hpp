@@ -24,17 +24,20 @@ namespace rotkit {
 namespace legoland {
 
 /// The horizon of an estimate in an image.
-struct Horizon {
+template <typename S = double>
+struct BasicHorizon {
   /// [a, b, c] with a x + b y + c = 0, scaled so that a² + b² = 1 and b ≥ 0.
-  Eigen::Vector3d line = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Vector3<S> line = Vector3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   int vertical = -1;  ///< the rotation's column taken as vertical (0–2)
   /// 1σ of the horizon's y at x = 0 and x = width − 1 (pixels); NaN where the
   /// horizon is (nearly) vertical in the image.
-  std::array<double, 2> sigma{{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()}};
+  std::array<S, 2> sigma{{std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::quiet_NaN()}};
 };
+using Horizon = BasicHorizon<double>;
 
 /// The rotation's column most like the image's vertical: the largest |y|.
-inline int vertical_column(const Eigen::Matrix3d& r) {
+template <typename S = double>
+int vertical_column(const Matrix3<S>& r) {
   Eigen::Index up;
   r.row(1).cwiseAbs().maxCoeff(&up);
   return int(up);
@@ -42,49 +45,52 @@ inline int vertical_column(const Eigen::Matrix3d& r) {
 
 /// The vanishing line of the planes perpendicular to direction d (camera
 /// frame), normalised as Horizon::line.
-inline Eigen::Vector3d vanishing_line(const Eigen::Vector3d& d, const InteriorOrientation& io) {
-  const double c = io.principal_distance, x0 = io.principal_point.x(), y0 = io.principal_point.y();
-  Eigen::Vector3d l(d.x(), d.y(), c * d.z() - x0 * d.x() - y0 * d.y());
-  const double n = l.head<2>().norm();
+template <typename S = double>
+Vector3<S> vanishing_line(const detail::NonDeduced<Vector3<S>>& d, const BasicInteriorOrientation<S>& io) {
+  const S c = io.principal_distance, x0 = io.principal_point.x(), y0 = io.principal_point.y();
+  Vector3<S> l(d.x(), d.y(), c * d.z() - x0 * d.x() - y0 * d.y());
+  const S n = l.template head<2>().norm();
   if (n > 0) l /= n;
   if (l.y() < 0) l = -l;
   return l;
 }
 
 /// The height y of a line at column x (NaN for a vertical line).
-inline double line_height(const Eigen::Vector3d& l, double x) {
-  return std::abs(l.y()) > 1e-12 ? -(l.x() * x + l.z()) / l.y() : std::numeric_limits<double>::quiet_NaN();
+template <typename S = double>
+S line_height(const Vector3<S>& l, detail::NonDeduced<S> x) {
+  return std::abs(l.y()) > 1e-12 ? -(l.x() * x + l.z()) / l.y() : std::numeric_limits<S>::quiet_NaN();
 }
 
 /// The horizon of an ok estimate in an image of `width` columns, with its
 /// band from the estimate's covariance and `principal_distance_sigma` (0:
 /// c known). An estimate without a rotation has no horizon (NaN).
-inline Horizon horizon(const ManhattanEstimate& e, const InteriorOrientation& io, double width,
-                       double principal_distance_sigma = 0) {
-  Horizon h;
+template <typename S = double>
+BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> width,
+                       detail::NonDeduced<S> principal_distance_sigma = 0) {
+  BasicHorizon<S> h;
   if (!e.ok()) return h;
-  const Eigen::Matrix3d r = e.rotation.as_matrix();
+  const Matrix3<S> r = e.rotation.as_matrix();
   h.vertical = vertical_column(r);
-  const Eigen::Vector3d d = r.col(h.vertical);
+  const Vector3<S> d = r.col(h.vertical);
   h.line = vanishing_line(d, io);
   // First-order propagation by central differences: the left error δ turns
   // d into exp([δ]×) d; c moves K.
-  const std::array<double, 2> xs{{0.0, width - 1}};
-  const double step = 1e-6, c_step = 1e-6 * io.principal_distance;
+  const std::array<S, 2> xs{{0.0, width - 1}};
+  const S step = 1e-6, c_step = 1e-6 * io.principal_distance;
   for (std::size_t i = 0; i < 2; ++i) {
-    Eigen::Vector3d j_delta;
+    Vector3<S> j_delta;
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(k);
-      const Eigen::Vector3d plus = Eigen::AngleAxisd(step, axis) * d, minus = Eigen::AngleAxisd(-step, axis) * d;
+      const Vector3<S> axis = Vector3<S>::Unit(k);
+      const Vector3<S> plus = Eigen::AngleAxis<S>(step, axis) * d, minus = Eigen::AngleAxis<S>(-step, axis) * d;
       j_delta(k) = (line_height(vanishing_line(plus, io), xs[i]) - line_height(vanishing_line(minus, io), xs[i])) /
                    (2 * step);
     }
-    InteriorOrientation more = io, less = io;
+    BasicInteriorOrientation<S> more = io, less = io;
     more.principal_distance += c_step;
     less.principal_distance -= c_step;
-    const double j_c =
+    const S j_c =
         (line_height(vanishing_line(d, more), xs[i]) - line_height(vanishing_line(d, less), xs[i])) / (2 * c_step);
-    const double variance = j_delta.dot(e.covariance * j_delta) + j_c * j_c * principal_distance_sigma *
+    const S variance = j_delta.dot(e.covariance * j_delta) + j_c * j_c * principal_distance_sigma *
                                                                       principal_distance_sigma;
     h.sigma[i] = std::sqrt(std::max(0.0, variance));
   }

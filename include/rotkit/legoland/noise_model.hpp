@@ -45,43 +45,45 @@ constexpr double kHalfPi = kPi / 2;
 
 
 /// A usable segment, prepared once.
+template <typename S = double>
 struct Observation {
-  Eigen::Vector3d n;  // unit normal of the interpretation plane
-  Eigen::Vector3d a;  // ray of the start point (x − x0, y − y0, c)
-  Eigen::Vector3d b;  // ray of the end point
-  Eigen::Vector3d along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
-  Eigen::Vector3d along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
-  double inv_m2;      // 1 / |a × b|²
-  double length;      // pixels
+  Vector3<S> n;  // unit normal of the interpretation plane
+  Vector3<S> a;  // ray of the start point (x − x0, y − y0, c)
+  Vector3<S> b;  // ray of the end point
+  Vector3<S> along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
+  Vector3<S> along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
+  S inv_m2;      // 1 / |a × b|²
+  S length;      // pixels
   int index;          // position in the input
   /// The segment's own covariance (Segment::covariance) and its image
   /// normal ν, when it has one; else the isotropic endpoint σ applies.
   bool has_covariance = false;
-  Eigen::Vector2d nu = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d cross_covariance = Eigen::Matrix2d::Zero();
+  Vector2<S> nu = Vector2<S>::Zero();
+  Matrix2<S> cross_covariance = Matrix2<S>::Zero();
 };
 
 /// The usable segments (finite, at least `min_length` long), in input order.
 /// Throws for non-finite coordinates and a bad interior orientation.
-inline std::vector<Observation> prepare(const std::vector<Segment>& segments, const InteriorOrientation& io,
-                                        double min_length, const char* where) {
+template <typename S = double>
+std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments, const BasicInteriorOrientation<S>& io,
+                                        detail::NonDeduced<S> min_length, const char* where) {
   check_interior_orientation(io, where);
-  std::vector<Observation> obs;
+  std::vector<Observation<S>> obs;
   obs.reserve(segments.size());
   for (std::size_t i = 0; i < segments.size(); ++i) {
-    const Segment& s = segments[i];
+    const BasicSegment<S>& s = segments[i];
     if (!s.start.allFinite() || !s.end.allFinite()) {
       std::ostringstream out;
       out << "segment " << i << " has a non-finite coordinate";
       rotkit::detail::fail(where, out.str());
     }
-    const double length = s.length();
+    const S length = s.length();
     if (!(length >= min_length) || length == 0) continue;
-    Observation o;
+    Observation<S> o;
     o.a = ray(s.start, io);
     o.b = ray(s.end, io);
-    const Eigen::Vector3d m = o.a.cross(o.b);
-    const double m2 = m.squaredNorm();
+    const Vector3<S> m = o.a.cross(o.b);
+    const S m2 = m.squaredNorm();
     if (!(m2 > 0) || !std::isfinite(m2)) continue;
     o.n = m / std::sqrt(m2);
     o.along_a = o.n.cross(o.a) / o.a.norm();
@@ -90,18 +92,18 @@ inline std::vector<Observation> prepare(const std::vector<Segment>& segments, co
     o.length = length;
     o.index = int(i);
     if (s.covariance) {
-      const Eigen::Matrix2d& c = *s.covariance;
+      const Matrix2<S>& c = *s.covariance;
       // |c01|² ≤ c00 c11 up to the rounding of a covariance computed in double
-      constexpr double roundoff = 8 * std::numeric_limits<double>::epsilon();
+      constexpr S roundoff = 8 * std::numeric_limits<S>::epsilon();
       if (!c.allFinite() || !(c(0, 0) >= 0) || !(c(1, 1) >= 0) || c(0, 1) != c(1, 0) ||
           c(0, 1) * c(0, 1) > c(0, 0) * c(1, 1) * (1 + roundoff)) {
         std::ostringstream out;
         out << "segment " << i << " has a covariance that is not symmetric positive semi-definite";
         rotkit::detail::fail(where, out.str());
       }
-      const Eigen::Vector2d t = (s.end - s.start) / length;
+      const Vector2<S> t = (s.end - s.start) / length;
       o.has_covariance = true;
-      o.nu = Eigen::Vector2d(-t.y(), t.x());
+      o.nu = Vector2<S>(-t.y(), t.x());
       o.cross_covariance = c;
     }
     obs.push_back(o);
@@ -110,17 +112,18 @@ inline std::vector<Observation> prepare(const std::vector<Segment>& segments, co
 }
 
 /// The noise model in the units of r = n·d.
+template <typename S = double>
 struct NoiseModel {
-  double sigma2;  // endpoint σ² (pixels²)
-  double covariance_scale;  // factor of a segment's own covariance
-  double floor2;  // sin²(σ_model)
-  double threshold2;
+  S sigma2;  // endpoint σ² (pixels²)
+  S covariance_scale;  // factor of a segment's own covariance
+  S floor2;  // sin²(σ_model)
+  S threshold2;
   /// E[z² | |z| ≤ t] for z ~ N(0, 1): the inliers are the residuals within
   /// the threshold t, so Σ z² over them falls short of its untruncated
   /// expectation by this factor, 1 − 2tφ(t)/(2Φ(t) − 1) (0.973 for t = 3).
   /// The variance factor divides by it; without, the covariance was 7 %
   /// optimistic on the synthetic protocol (mean NEES 3.37 for 3.11).
-  double truncation;
+  S truncation;
 
   explicit NoiseModel(const RefinementOptions& o)
       : sigma2(o.endpoint_sigma * o.endpoint_sigma),
@@ -129,34 +132,34 @@ struct NoiseModel {
         threshold2(o.inlier_threshold * o.inlier_threshold),
         truncation(truncated_second_moment(o.inlier_threshold)) {}
 
-  static double positive_scale(double k) {
+  static S positive_scale(S k) {
     rotkit::detail::require_option(k > 0 && std::isfinite(k), "legoland::RefinementOptions",
                                    "RefinementOptions::covariance_scale", k, "finite and positive");
     return k;
   }
 
-  static double truncated_second_moment(double t) {
+  static S truncated_second_moment(S t) {
     if (!(t > 0)) return 1;
-    const double density = std::exp(-0.5 * t * t) / std::sqrt(2 * kPi);
-    const double mass = std::erf(t / std::sqrt(2.0));
+    const S density = std::exp(-0.5 * t * t) / std::sqrt(2 * kPi);
+    const S mass = std::erf(t / std::sqrt(2.0));
     return mass > 0 ? std::max(1 - 2 * t * density / mass, 1e-3) : 1;
   }
 
   /// r = n·d and its variance.
-  void residual(const Observation& o, const Eigen::Vector3d& d, double& r, double& var) const {
+  void residual(const Observation<S>& o, const Vector3<S>& d, S& r, S& var) const {
     r = o.n.dot(d);
-    const double bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
-    const double ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
+    const S bx = o.b.y() * d.z() - o.b.z() * d.y(), by = o.b.z() * d.x() - o.b.x() * d.z();
+    const S ax = d.y() * o.a.z() - d.z() * o.a.y(), ay = d.z() * o.a.x() - d.x() * o.a.z();
     if (o.has_covariance) {
-      const double us = o.nu.x() * bx + o.nu.y() * by, ue = o.nu.x() * ax + o.nu.y() * ay;
-      const Eigen::Matrix2d& c = o.cross_covariance;
+      const S us = o.nu.x() * bx + o.nu.y() * by, ue = o.nu.x() * ax + o.nu.y() * ay;
+      const Matrix2<S>& c = o.cross_covariance;
       var = covariance_scale * (us * us * c(0, 0) + 2 * us * ue * c(0, 1) + ue * ue * c(1, 1)) * o.inv_m2 + floor2;
     } else {
       var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
     }
   }
-  double z2(const Observation& o, const Eigen::Vector3d& d) const {
-    double r, var;
+  S z2(const Observation<S>& o, const Vector3<S>& d) const {
+    S r, var;
     residual(o, d, r, var);
     return r * r / var;
   }
@@ -164,22 +167,22 @@ struct NoiseModel {
   /// |dr/dθ| for a turn of the segment about its midpoint by θ: its endpoints
   /// move by ∓(L/2) dθ along the image normal ν, and dr = (dp_s·(b × d)_xy +
   /// dp_e·(d × a)_xy) / |m| (the propagation of residual()).
-  static double turn_slope(const Observation& o, const Eigen::Vector3d& d) {
-    const Eigen::Vector2d t = (o.b - o.a).head<2>().normalized();
-    const Eigen::Vector2d nu(-t.y(), t.x());
-    const Eigen::Vector2d bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
-    const Eigen::Vector2d da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
+  static S turn_slope(const Observation<S>& o, const Vector3<S>& d) {
+    const Vector2<S> t = (o.b - o.a).template head<2>().normalized();
+    const Vector2<S> nu(-t.y(), t.x());
+    const Vector2<S> bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
+    const Vector2<S> da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
     return 0.5 * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
   }
 
   /// σ_θ = √(var r) / |dr/dθ|: the segment's angular precision in the image
   /// (radians) towards the vanishing point of d; +∞ where r does not depend
   /// on the turn.
-  double angular_sigma(const Observation& o, const Eigen::Vector3d& d) const {
-    double r, var;
+  S angular_sigma(const Observation<S>& o, const Vector3<S>& d) const {
+    S r, var;
     residual(o, d, r, var);
-    const double slope = turn_slope(o, d);
-    return slope > 0 ? std::sqrt(var) / slope : std::numeric_limits<double>::infinity();
+    const S slope = turn_slope(o, d);
+    return slope > 0 ? std::sqrt(var) / slope : std::numeric_limits<S>::infinity();
   }
 };
 
@@ -188,31 +191,34 @@ struct NoiseModel {
 /// segment whose extent covers the point (d or −d strictly between the end
 /// rays, beyond a margin of 0.003 in the sines, ~0.2°) is not along d —
 /// such a line only passes through the point by chance.
-inline bool admissible(const Observation& o, const Eigen::Vector3d& d) {
+template <typename S = double>
+bool admissible(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d) {
   // sines of the angles from a to d and from d to b, signed about the normal
-  const double s = d.dot(o.along_a), t = d.dot(o.along_b);
-  constexpr double margin = 0.003;
+  const S s = d.dot(o.along_a), t = d.dot(o.along_b);
+  constexpr S margin = 0.003;
   return !((s > margin && t > margin) || (s < -margin && t < -margin));
 }
 
 /// The vanishing direction of a group of segments alone (erratum 8): the
 /// unit p minimising Σ w_i (n_i·p)², i.e. the eigenvector of the smallest
 /// eigenvalue of its information Σ w_i n_i n_iᵀ, signed like `like`.
-inline Eigen::Vector3d group_vanishing_direction(const Eigen::Matrix3d& information, const Eigen::Vector3d& like) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+template <typename S = double>
+Vector3<S> group_vanishing_direction(const Matrix3<S>& information, const NonDeduced<Vector3<S>>& like) {
+  Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig;
   eig.computeDirect(information);
-  const Eigen::Vector3d v = eig.eigenvectors().col(0);
-  return v.dot(like) < 0 ? Eigen::Vector3d(-v) : v;
+  const Vector3<S> v = eig.eigenvectors().col(0);
+  return v.dot(like) < 0 ? Vector3<S>(-v) : v;
 }
 
 /// The `count` longest observations, longest first (stable for equal lengths).
-inline std::vector<Observation> longest(const std::vector<Observation>& obs, int count) {
+template <typename S = double>
+std::vector<Observation<S>> longest(const std::vector<Observation<S>>& obs, int count) {
   std::vector<std::size_t> order(obs.size());
   std::iota(order.begin(), order.end(), std::size_t(0));
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return obs[a].length > obs[b].length; });
   const std::size_t kept = std::min<std::size_t>(order.size(), std::size_t(std::max(1, count)));
-  std::vector<Observation> out;
+  std::vector<Observation<S>> out;
   out.reserve(kept);
   for (std::size_t v = 0; v < kept; ++v) out.push_back(obs[order[v]]);
   return out;

@@ -34,8 +34,9 @@ namespace legoland {
 namespace detail {
 
 /// The segments of `pool` consistent with direction d (|z| ≤ t, admissible).
-inline std::vector<std::size_t> consistent_with(const std::vector<Observation>& pool, const Eigen::Vector3d& d,
-                                                const NoiseModel& model) {
+template <typename S = double>
+std::vector<std::size_t> consistent_with(const std::vector<Observation<S>>& pool, const detail::NonDeduced<Vector3<S>>& d,
+                                                const NoiseModel<S>& model) {
   std::vector<std::size_t> members;
   for (std::size_t i = 0; i < pool.size(); ++i) {
     if (model.z2(pool[i], d) <= model.threshold2 && admissible(pool[i], d)) members.push_back(i);
@@ -46,12 +47,13 @@ inline std::vector<std::size_t> consistent_with(const std::vector<Observation>& 
 /// The vanishing direction of a group alone: the smallest eigenvector of
 /// Σ n_i n_iᵀ / var r_i (variances at d), signed like d; d itself for fewer
 /// than two members.
-inline Eigen::Vector3d group_direction(const std::vector<Observation>& pool, const std::vector<std::size_t>& members,
-                                       const Eigen::Vector3d& d, const NoiseModel& model) {
+template <typename S = double>
+Vector3<S> group_direction(const std::vector<Observation<S>>& pool, const std::vector<std::size_t>& members,
+                                       const detail::NonDeduced<Vector3<S>>& d, const NoiseModel<S>& model) {
   if (members.size() < 2) return d;
-  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  Matrix3<S> information = Matrix3<S>::Zero();
   for (std::size_t i : members) {
-    double r, var;
+    S r, var;
     model.residual(pool[i], d, r, var);
     information.noalias() += pool[i].n * pool[i].n.transpose() / var;
   }
@@ -61,30 +63,31 @@ inline Eigen::Vector3d group_direction(const std::vector<Observation>& pool, con
 /// The candidate of try segment j: the most covered point of the circle
 /// ⊥ n_j by the arcs of the other segments of the pool (mod π), by a sweep
 /// over the sorted arc ends. Returns false when no two arcs overlap.
-inline bool densest_on_circle(const std::vector<Observation>& pool, std::size_t j, const NoiseModel& model,
-                              Eigen::Vector3d& candidate) {
-  const Eigen::Vector3d& axis = pool[j].n;
-  const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
-  const double t = std::sqrt(model.threshold2);
-  const double min_sin = std::sin(kDegree);           // planes meeting at < 1° fix nothing
-  const double max_half = 10 * kDegree;               // vaguer arcs carry no information
-  std::vector<std::pair<double, int>> ends;           // (angle, +1 opens / −1 closes)
+template <typename S = double>
+bool densest_on_circle(const std::vector<Observation<S>>& pool, std::size_t j, const NoiseModel<S>& model,
+                              Vector3<S>& candidate) {
+  const Vector3<S>& axis = pool[j].n;
+  const Vector3<S> e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
+  const S t = std::sqrt(model.threshold2);
+  const S min_sin = std::sin(kDegree);           // planes meeting at < 1° fix nothing
+  const S max_half = 10 * kDegree;               // vaguer arcs carry no information
+  std::vector<std::pair<S, int>> ends;           // (angle, +1 opens / −1 closes)
   for (std::size_t i = 0; i < pool.size(); ++i) {
     if (i == j) continue;
-    const Eigen::Vector3d c = axis.cross(pool[i].n);
-    const double s = c.norm();
+    const Vector3<S> c = axis.cross(pool[i].n);
+    const S s = c.norm();
     if (!(s > min_sin)) continue;
-    const Eigen::Vector3d d = c / s;
+    const Vector3<S> d = c / s;
     if (!admissible(pool[i], d) || !admissible(pool[j], d)) continue;
-    double ri, vi, rj, vj;
+    S ri, vi, rj, vj;
     model.residual(pool[i], d, ri, vi);
     model.residual(pool[j], d, rj, vj);
-    const double half = t * std::sqrt(vi + vj) / s;
+    const S half = t * std::sqrt(vi + vj) / s;
     if (half > max_half) continue;
-    double angle = std::atan2(d.dot(e2), d.dot(e1));
+    S angle = std::atan2(d.dot(e2), d.dot(e1));
     angle -= kPi * std::floor(angle / kPi);  // mod π: d and −d are one direction
     // an arc that crosses 0 is split in two
-    const double lo = angle - half, hi = angle + half;
+    const S lo = angle - half, hi = angle + half;
     if (lo < 0) {
       ends.emplace_back(lo + kPi, +1);
       ends.emplace_back(kPi, -1);
@@ -103,7 +106,7 @@ inline bool densest_on_circle(const std::vector<Observation>& pool, std::size_t 
   // closes sort before opens at the same angle: touching arcs do not overlap
   std::sort(ends.begin(), ends.end());
   int depth = 0, best = 0;
-  double at = 0;
+  S at = 0;
   for (std::size_t k = 0; k < ends.size(); ++k) {
     depth += ends[k].second;
     if (depth > best && k + 1 < ends.size()) {
@@ -120,16 +123,17 @@ inline bool densest_on_circle(const std::vector<Observation>& pool, std::size_t 
 /// (LSD breaks long lines) share its interpretation plane and are consistent
 /// with every direction in it, so at least two of the planes must differ
 /// beyond their precision, |n_i × n_j| > t √(var r_i + var r_j).
-inline bool determined(const std::vector<Observation>& pool, const std::vector<std::size_t>& members,
-                       const Eigen::Vector3d& d, const NoiseModel& model) {
+template <typename S = double>
+bool determined(const std::vector<Observation<S>>& pool, const std::vector<std::size_t>& members,
+                       const detail::NonDeduced<Vector3<S>>& d, const NoiseModel<S>& model) {
   if (members.size() < 2) return false;
-  const Observation& first = pool[members.front()];
-  double r, var_first;
+  const Observation<S>& first = pool[members.front()];
+  S r, var_first;
   model.residual(first, d, r, var_first);
   // the member whose plane is farthest from the first one's
-  double widest = 0, var_widest = 0;
+  S widest = 0, var_widest = 0;
   for (std::size_t i : members) {
-    const double sine = first.n.cross(pool[i].n).norm();
+    const S sine = first.n.cross(pool[i].n).norm();
     if (sine > widest) {
       widest = sine;
       model.residual(pool[i], d, r, var_widest);
@@ -143,15 +147,16 @@ inline bool determined(const std::vector<Observation>& pool, const std::vector<s
 /// background at the time it is found and more than `separation` from the
 /// directions in `known` and from each other. `tries`: the longest segments
 /// tried as the first of a pair.
-inline std::vector<OtherDirection> find_other_directions(std::vector<Observation> background,
-                                                         const Eigen::Matrix3d& frame, const NoiseModel& model,
-                                                         const InteriorOrientation& io, int max_count,
-                                                         double max_log10_nfa, int tries = 16,
-                                                         double separation = 2 * kDegree) {
-  std::vector<OtherDirection> found;
-  std::vector<Eigen::Vector3d> known = {frame.col(0), frame.col(1), frame.col(2)};
-  auto is_known = [&](const Eigen::Vector3d& d) {
-    for (const Eigen::Vector3d& k : known) {
+template <typename S = double>
+std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observation<S>> background,
+                                                         const detail::NonDeduced<Matrix3<S>>& frame, const NoiseModel<S>& model,
+                                                         const BasicInteriorOrientation<S>& io, int max_count,
+                                                         detail::NonDeduced<S> max_log10_nfa, int tries = 16,
+                                                         detail::NonDeduced<S> separation = 2 * kDegree) {
+  std::vector<BasicOtherDirection<S>> found;
+  std::vector<Vector3<S>> known = {frame.col(0), frame.col(1), frame.col(2)};
+  auto is_known = [&](const Vector3<S>& d) {
+    for (const Vector3<S>& k : known) {
       if (std::abs(k.dot(d)) > std::cos(separation)) return true;
     }
     return false;
@@ -164,10 +169,10 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
     // the tries' candidates, ranked by their consistent segments; only the
     // best determined one is scored against chance
     std::vector<std::size_t> members;
-    Eigen::Vector3d best_direction = Eigen::Vector3d::Zero();
+    Vector3<S> best_direction = Vector3<S>::Zero();
     const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
     for (std::size_t t = 0; t < count; ++t) {
-      Eigen::Vector3d d;
+      Vector3<S> d;
       if (!densest_on_circle(background, order[t], model, d)) continue;
       std::vector<std::size_t> consistent = consistent_with(background, d, model);
       for (int round = 0; round < 2; ++round) {
@@ -179,9 +184,9 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
       best_direction = d;
     }
     if (members.size() < 3) break;
-    const double best_nfa = direction_log10_nfa(background, best_direction, model);
+    const S best_nfa = direction_log10_nfa(background, best_direction, model);
     if (!(best_nfa <= max_log10_nfa)) break;
-    OtherDirection other;
+    BasicOtherDirection<S> other;
     other.direction = best_direction;
     other.vanishing_point = vanishing_point_from_direction(best_direction, io);
     other.log10_nfa = best_nfa;
@@ -193,7 +198,7 @@ inline std::vector<OtherDirection> find_other_directions(std::vector<Observation
     }
     found.push_back(other);
     known.push_back(best_direction);
-    std::vector<Observation> rest;
+    std::vector<Observation<S>> rest;
     std::size_t next = 0;
     for (std::size_t i = 0; i < background.size(); ++i) {
       if (next < members.size() && members[next] == i) {

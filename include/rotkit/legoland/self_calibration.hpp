@@ -91,13 +91,15 @@ namespace detail {
 /// computed with, and its 3×3 covariance in the direction's tangent plane
 /// (σ̂0² (Σ w (n·t_a)(n·t_b))⁻¹ in the eigenbasis t_a, t_b of the group's
 /// information).
+template <typename S = double>
 struct FreePoint {
-  Eigen::Vector3d direction;
-  Eigen::Matrix3d covariance;
+  Vector3<S> direction;
+  Matrix3<S> covariance;
 };
 
-inline bool free_point(const std::vector<Observation>& obs, const std::vector<int>& labels, int k,
-                       const Eigen::Vector3d& d0, const NoiseModel& model, FreePoint& out) {
+template <typename S = double>
+bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& labels, int k,
+                       const detail::NonDeduced<Vector3<S>>& d0, const NoiseModel<S>& model, FreePoint<S>& out) {
   // The group of the constrained estimate seeds the point; then the point is
   // refitted to the segments consistent with it alone (|z| ≤ the inlier
   // threshold, admissible) among the group and the background, so that a
@@ -105,23 +107,23 @@ inline bool free_point(const std::vector<Observation>& obs, const std::vector<in
   // does not bias the point; segments of the other groups stay theirs.
   std::vector<char> member(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) member[i] = labels[i] == k + 1;
-  Eigen::Vector3d d = d0;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  Vector3<S> d = d0;
+  Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig;
   int count = 0;
   for (int round = 0; round < 6; ++round) {
-    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    Matrix3<S> m = Matrix3<S>::Zero();
     count = 0;
     for (std::size_t i = 0; i < obs.size(); ++i) {
       if (!member[i]) continue;
-      double r, var;
+      S r, var;
       model.residual(obs[i], d, r, var);
       m.noalias() += obs[i].n * obs[i].n.transpose() / var;
       ++count;
     }
     if (count < 2) return false;
     eig.computeDirect(m);
-    const Eigen::Vector3d v = eig.eigenvectors().col(0);
-    d = v.dot(d) < 0 ? Eigen::Vector3d(-v) : v;
+    const Vector3<S> v = eig.eigenvectors().col(0);
+    d = v.dot(d) < 0 ? Vector3<S>(-v) : v;
     bool changed = false;
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const bool in = (labels[i] == 0 || labels[i] == k + 1) && model.z2(obs[i], d) <= model.threshold2 &&
@@ -131,15 +133,15 @@ inline bool free_point(const std::vector<Observation>& obs, const std::vector<in
     }
     if (!changed) break;
   }
-  const Eigen::Vector3d ta = eig.eigenvectors().col(1), tb = eig.eigenvectors().col(2);
+  const Vector3<S> ta = eig.eigenvectors().col(1), tb = eig.eigenvectors().col(2);
   // residual variance factor of the group (≥ 1 so a lucky fit is not trusted more)
-  double sum = 0;
+  S sum = 0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (member[i]) sum += model.z2(obs[i], d);
   }
-  const double s02 = count > 2 ? std::max(1.0, sum / double(count - 2)) : 1.0;
+  const S s02 = count > 2 ? std::max(1.0, sum / S(count - 2)) : 1.0;
   // in the eigenbasis the information is diagonal: λ1, λ2 along ta, tb
-  const double la = eig.eigenvalues()(1), lb = eig.eigenvalues()(2);
+  const S la = eig.eigenvalues()(1), lb = eig.eigenvalues()(2);
   if (!(la > 0) || !(lb > 0)) return false;
   out.direction = d;
   out.covariance = s02 * (ta * ta.transpose() / la + tb * tb.transpose() / lb);
@@ -147,10 +149,11 @@ inline bool free_point(const std::vector<Observation>& obs, const std::vector<in
 }
 
 /// The principal distance fitted to free vanishing directions.
+template <typename S = double>
 struct DistanceFit {
   bool ok = false;
-  double value = 0;  ///< c (pixels)
-  double sigma = 0;  ///< its standard deviation (pixels)
+  S value = 0;  ///< c (pixels)
+  S sigma = 0;  ///< its standard deviation (pixels)
   int finite = 0;    ///< directions used whose vanishing point is finite (they tell c)
 };
 
@@ -168,9 +171,10 @@ struct DistanceFit {
 /// |c error|/σ_c went from 1.02 to 0.86). Not ok when fewer than two
 /// directions, or when c is not observable (no two finite points: N's
 /// Schur complement for t vanishes).
-inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points, const std::array<bool, 3>& have,
-                                          Eigen::Matrix3d r, double c0, double direction_sigma) {
-  DistanceFit fit;
+template <typename S = double>
+DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
+                                          Matrix3<S> r, detail::NonDeduced<S> c0, detail::NonDeduced<S> direction_sigma) {
+  DistanceFit<S> fit;
   int used = 0;
   for (std::size_t k = 0; k < 3; ++k) {
     if (!have[k]) continue;
@@ -178,55 +182,55 @@ inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points
     if (std::abs(points[k].direction.z()) > LegolandTolerances::finite_vanishing_point()) ++fit.finite;
   }
   if (used < 2 || fit.finite < 2) return fit;
-  const double sd2 = direction_sigma * direction_sigma;
-  double t = 0;  // ln(c / c0)
-  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
-  double misclosure = 0;  // Σ ρᵀ W ρ
+  const S sd2 = direction_sigma * direction_sigma;
+  S t = 0;  // ln(c / c0)
+  Matrix4<S> normal = Matrix4<S>::Zero();
+  S misclosure = 0;  // Σ ρᵀ W ρ
   for (int it = 0; it < 20; ++it) {
-    const double scale = std::exp(-t);  // s = c0 / c
+    const S scale = std::exp(-t);  // s = c0 / c
     normal.setZero();
     misclosure = 0;
-    Eigen::Vector4d gradient = Eigen::Vector4d::Zero();
+    Vector4<S> gradient = Vector4<S>::Zero();
     for (std::size_t k = 0; k < 3; ++k) {
       if (!have[k]) continue;
-      const Eigen::Vector3d& p = points[k].direction;
-      const Eigen::Vector3d u(scale * p.x(), scale * p.y(), p.z());
-      const double length = u.norm();
-      const Eigen::Vector3d d = u / length;
-      const Eigen::Matrix3d project = Eigen::Matrix3d::Identity() - d * d.transpose();
-      const Eigen::Matrix3d jacobian = project * Eigen::Vector3d(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
-      const Eigen::Vector3d d_t = project * Eigen::Vector3d(-scale * p.x(), -scale * p.y(), 0) / length;
-      Eigen::Matrix<double, 3, 2> tangent;
+      const Vector3<S>& p = points[k].direction;
+      const Vector3<S> u(scale * p.x(), scale * p.y(), p.z());
+      const S length = u.norm();
+      const Vector3<S> d = u / length;
+      const Matrix3<S> project = Matrix3<S>::Identity() - d * d.transpose();
+      const Matrix3<S> jacobian = project * Vector3<S>(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
+      const Vector3<S> d_t = project * Vector3<S>(-scale * p.x(), -scale * p.y(), 0) / length;
+      Eigen::Matrix<S, 3, 2> tangent;
       tangent.col(0) = d.unitOrthogonal();
       tangent.col(1) = d.cross(tangent.col(0));
-      const Eigen::Matrix2d cov = tangent.transpose() * jacobian * points[k].covariance * jacobian.transpose() * tangent +
-                                  sd2 * Eigen::Matrix2d::Identity();
-      const Eigen::Matrix2d weight = cov.inverse();
-      const Eigen::Vector3d x = r.col(int(k));
-      const Eigen::Vector2d rho = tangent.transpose() * x;
-      Eigen::Matrix<double, 2, 4> j;
-      j.leftCols<3>() = -tangent.transpose() * skew(x);
+      const Matrix2<S> cov = tangent.transpose() * jacobian * points[k].covariance * jacobian.transpose() * tangent +
+                                  sd2 * Matrix2<S>::Identity();
+      const Matrix2<S> weight = cov.inverse();
+      const Vector3<S> x = r.col(int(k));
+      const Vector2<S> rho = tangent.transpose() * x;
+      Eigen::Matrix<S, 2, 4> j;
+      j.template leftCols<3>() = -tangent.transpose() * skew(x);
       j.col(3) = -tangent.transpose() * d_t;
       normal.noalias() += j.transpose() * weight * j;
       gradient.noalias() += j.transpose() * weight * rho;
       misclosure += rho.dot(weight * rho);
     }
-    const Eigen::LDLT<Eigen::Matrix4d> ldlt(normal);
+    const Eigen::LDLT<Matrix4<S>> ldlt(normal);
     if (ldlt.info() != Eigen::Success) return fit;
-    const Eigen::Vector4d step = -ldlt.solve(gradient);
+    const Vector4<S> step = -ldlt.solve(gradient);
     if (!step.allFinite()) return fit;
-    r = Rotationd::from_rotation_vector(step.head<3>()).as_matrix() * r;
+    r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * r;
     t += std::clamp(step(3), -0.5, 0.5);  // at most a factor e^0.5 per step
     if (step.norm() < LegolandTolerances::gauss_newton_step()) break;
   }
   // Var t = 1 / (N_tt − N_tδ N_δδ⁻¹ N_δt), the Schur complement
-  const Eigen::Matrix3d rotation_block = normal.topLeftCorner<3, 3>();
-  const Eigen::Vector3d coupling = normal.topRightCorner<3, 1>();
-  const double information = normal(3, 3) - coupling.dot(rotation_block.ldlt().solve(coupling));
+  const Matrix3<S> rotation_block = normal.template topLeftCorner<3, 3>();
+  const Vector3<S> coupling = normal.template topRightCorner<3, 1>();
+  const S information = normal(3, 3) - coupling.dot(rotation_block.ldlt().solve(coupling));
   if (!(information > LegolandTolerances::singular_relative() * normal(3, 3))) return fit;
   fit.value = c0 * std::exp(t);
   const int redundancy = 2 * used - 4;
-  const double variance_factor = redundancy > 0 ? std::max(1.0, misclosure / redundancy) : 1.0;
+  const S variance_factor = redundancy > 0 ? std::max(1.0, misclosure / redundancy) : 1.0;
   fit.sigma = fit.value * std::sqrt(variance_factor / information);
   fit.ok = std::isfinite(fit.value) && std::isfinite(fit.sigma);
   return fit;
@@ -234,14 +238,14 @@ inline DistanceFit fit_principal_distance(const std::array<FreePoint, 3>& points
 
 /// The fixed-point iteration from one start: estimate at c, c from the free
 /// points, until c settles. `range` is the c the plausibility bounds refer to.
-template <class Estimator>
-ManhattanEstimate calibrate_from(const std::vector<Segment>& segments, InteriorOrientation& io, Estimator& estimator,
+template <typename S, class Estimator>
+BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& segments, BasicInteriorOrientation<S>& io, Estimator& estimator,
                                  PrincipalDistanceEstimate& info, const SelfCalibrationOptions& options,
-                                 double range, const char* where) {
-  const NoiseModel model(options.refinement);
+                                 detail::NonDeduced<S> range, const char* where) {
+  const NoiseModel<S> model(options.refinement);
   info = PrincipalDistanceEstimate{};
-  info.sigma = std::numeric_limits<double>::quiet_NaN();
-  ManhattanEstimate estimate;
+  info.sigma = std::numeric_limits<S>::quiet_NaN();
+  BasicManhattanEstimate<S> estimate;
   for (int it = 0; it < options.max_iterations; ++it) {
     estimate = estimator(segments, io);
     ++info.iterations;
@@ -249,11 +253,11 @@ ManhattanEstimate calibrate_from(const std::vector<Segment>& segments, InteriorO
       info.message = "no estimate at c = " + std::to_string(io.principal_distance) + ": " + estimate.message;
       break;
     }
-    const std::vector<Observation> obs = prepare(segments, io, 0.0, where);
+    const std::vector<Observation<S>> obs = prepare(segments, io, 0.0, where);
     std::vector<int> labels(obs.size());
     for (std::size_t i = 0; i < obs.size(); ++i) labels[i] = estimate.labels[std::size_t(obs[i].index)];
-    const Eigen::Matrix3d r = estimate.rotation.as_matrix();
-    std::array<FreePoint, 3> points;
+    const Matrix3<S> r = estimate.rotation.as_matrix();
+    std::array<FreePoint<S>, 3> points;
     std::array<bool, 3> have{};
     // A group starved by a wrong c (a handful of segments that happen to fit
     // the bent direction) would pull c towards where it is: it takes part
@@ -263,13 +267,13 @@ ManhattanEstimate calibrate_from(const std::vector<Segment>& segments, InteriorO
       have[std::size_t(k)] = estimate.support[std::size_t(k)] >= std::max(4, largest / 4) &&
                              free_point(obs, labels, k, r.col(k), model, points[std::size_t(k)]);
     }
-    const DistanceFit fit = fit_principal_distance(points, have, r, io.principal_distance,
+    const DistanceFit<S> fit = fit_principal_distance(points, have, r, io.principal_distance,
                                                    std::sin(options.refinement.direction_sigma_deg * kDegree));
     if (!fit.ok) {
       info.message = "fewer than two finite vanishing points of orthogonal directions: c cannot be estimated";
       break;
     }
-    const double c = fit.value;
+    const S c = fit.value;
     if (!(c >= options.min_ratio * range && c <= options.max_ratio * range)) {
       info.message = "the vanishing points give an implausible c = " + std::to_string(c) + " px";
       break;
@@ -289,7 +293,8 @@ ManhattanEstimate calibrate_from(const std::vector<Segment>& segments, InteriorO
   return estimate;
 }
 
-inline int total_support(const ManhattanEstimate& e) {
+template <typename S = double>
+int total_support(const BasicManhattanEstimate<S>& e) {
   return e.ok() ? e.support[0] + e.support[1] + e.support[2] : -1;
 }
 
@@ -308,22 +313,22 @@ inline int total_support(const ManhattanEstimate& e) {
 /// finite free vanishing points pair up (e.g. two directions with one point
 /// at infinity), the initial value is kept and info.message says why.
 /// Throws invalid_input for bad options, interior orientation or segments.
-template <class Estimator>
-ManhattanEstimate estimate_with_principal_distance(const std::vector<Segment>& segments, InteriorOrientation& io,
+template <typename S, class Estimator>
+BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<BasicSegment<S>>& segments, BasicInteriorOrientation<S>& io,
                                                    Estimator&& estimator, PrincipalDistanceEstimate& info,
                                                    const SelfCalibrationOptions& options = SelfCalibrationOptions()) {
   const char* where = "legoland::estimate_with_principal_distance";
   options.validate(where);
   detail::check_interior_orientation(io, where);
-  const double initial = io.principal_distance;
-  ManhattanEstimate best;
+  const S initial = io.principal_distance;
+  BasicManhattanEstimate<S> best;
   PrincipalDistanceEstimate best_info;
   int calls = 0;
   bool have_best = false;
-  for (const double ratio : options.start_ratios) {
-    InteriorOrientation start{io.principal_point, ratio * initial};
+  for (const S ratio : options.start_ratios) {
+    BasicInteriorOrientation<S> start{io.principal_point, ratio * initial};
     PrincipalDistanceEstimate run;
-    ManhattanEstimate e = detail::calibrate_from(segments, start, estimator, run, options, initial, where);
+    BasicManhattanEstimate<S> e = detail::calibrate_from(segments, start, estimator, run, options, initial, where);
     calls += run.iterations;
     if (!run.estimated) {
       // c stays where it started: only the run from the initial value counts

@@ -109,19 +109,21 @@ struct SphereOptions {
 namespace detail {
 
 /// The quaternion of a rotation matrix with columns (e1, e2, e3), as wxyz.
-inline Eigen::Vector4d wxyz_of_frame(const Eigen::Vector3d& e1, const Eigen::Vector3d& e2, const Eigen::Vector3d& e3) {
-  Eigen::Matrix3d m;
+template <typename S = double>
+Vector4<S> wxyz_of_frame(const Vector3<S>& e1, const Vector3<S>& e2, const Vector3<S>& e3) {
+  Matrix3<S> m;
   m << e1, e2, e3;
-  const Eigen::Quaterniond q = Rotationd::from_matrix(orthonormalize<double>(m).as_matrix()).quaternion();
-  return Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+  const Quaternion<S> q = Rotation<S>::from_matrix(orthonormalize<S>(m).as_matrix()).quaternion();
+  return Vector4<S>(q.w(), q.x(), q.y(), q.z());
 }
 
 /// Hamilton product of quaternions given as (w, x, y, z).
-inline Eigen::Vector4d multiply(const Eigen::Vector4d& p, const Eigen::Vector4d& q) {
-  const Eigen::Vector3d pv = p.tail<3>(), qv = q.tail<3>();
-  Eigen::Vector4d r;
+template <typename S = double>
+Vector4<S> multiply(const Vector4<S>& p, const Vector4<S>& q) {
+  const Vector3<S> pv = p.template tail<3>(), qv = q.template tail<3>();
+  Vector4<S> r;
   r(0) = p(0) * q(0) - pv.dot(qv);
-  r.tail<3>() = p(0) * qv + q(0) * pv + pv.cross(qv);
+  r.template tail<3>() = p(0) * qv + q(0) * pv + pv.cross(qv);
   return r;
 }
 
@@ -133,47 +135,48 @@ inline Eigen::Vector4d multiply(const Eigen::Vector4d& p, const Eigen::Vector4d&
 /// B(φ) = A(φ) e_k, A0 = q_F q_P, A1 = q_F e_z q_P: a few multiply-adds per
 /// line. The line in u = v/w: rotate the basis so that B has w = 0; then
 /// u = A_v/A_w + τ B_v/A_w.
-inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d& n, int k, double step,
+template <typename S = double>
+void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, S step,
                                  bool full_circle) {
-  const Eigen::Vector3d e1 = n.unitOrthogonal();
-  const Eigen::Vector4d qf = wxyz_of_frame(e1, n.cross(e1), n);
+  const Vector3<S> e1 = n.unitOrthogonal();
+  const Vector4<S> qf = wxyz_of_frame(e1, n.cross(e1), n);
   // P_k: e_x → e_x, e_y → e_x (−90° about z), e_z → e_x (+90° about y)
-  const double h = std::sqrt(0.5);
-  const Eigen::Vector4d qp = k == 0 ? Eigen::Vector4d(1, 0, 0, 0)
-                                    : (k == 1 ? Eigen::Vector4d(h, 0, 0, -h) : Eigen::Vector4d(h, 0, h, 0));
-  const Eigen::Vector4d ez(0, 0, 0, 1);
-  Eigen::Vector4d ek = Eigen::Vector4d::Zero();
+  const S h = std::sqrt(0.5);
+  const Vector4<S> qp = k == 0 ? Vector4<S>(1, 0, 0, 0)
+                                    : (k == 1 ? Vector4<S>(h, 0, 0, -h) : Vector4<S>(h, 0, h, 0));
+  const Vector4<S> ez(0, 0, 0, 1);
+  Vector4<S> ek = Vector4<S>::Zero();
   ek(1 + k) = 1;
-  const Eigen::Vector4d a0 = multiply(qf, qp), a1 = multiply(multiply(qf, ez), qp);
-  const Eigen::Vector4d b0 = multiply(a0, ek), b1 = multiply(a1, ek);
-  const double span = full_circle ? 2 * kPi : kPi;
+  const Vector4<S> a0 = multiply(qf, qp), a1 = multiply(multiply(qf, ez), qp);
+  const Vector4<S> b0 = multiply(a0, ek), b1 = multiply(a1, ek);
+  const S span = full_circle ? 2 * kPi : kPi;
   const int samples = std::max(8, int(std::ceil(span / step)));
-  const double half_step = 0.5 * span / samples;
+  const S half_step = 0.5 * span / samples;
   // (cos, sin) of φ/2 by the angle-addition recurrence, renormalised now and
   // then against drift.
-  const double cd = std::cos(half_step), sd = std::sin(half_step);
-  double c = 1, si = 0;
+  const S cd = std::cos(half_step), sd = std::sin(half_step);
+  S c = 1, si = 0;
   for (int s = 0; s < samples; ++s) {
     if (s % 64 == 63) {
-      const double n = 1 / std::sqrt(c * c + si * si);
+      const S n = 1 / std::sqrt(c * c + si * si);
       c *= n;
       si *= n;
     }
-    const double aw = c * a0(0) + si * a1(0), bw = c * b0(0) + si * b1(0);
-    const double rho2 = aw * aw + bw * bw;
+    const S aw = c * a0(0) + si * a1(0), bw = c * b0(0) + si * b1(0);
+    const S rho2 = aw * aw + bw * bw;
     if (rho2 > 1e-24) {  // else the whole circle lies at w = 0: at infinity
       // rotate the span so that B has w = 0: A' = aw A + bw B, B' = −bw A + aw B
       // (both scaled by ρ); then u = A'_v/ρ² + τ B'_v/ρ²
-      const double inv = 1 / rho2;
-      Eigen::Vector3d point, direction;
+      const S inv = 1 / rho2;
+      Vector3<S> point, direction;
       for (int j = 1; j <= 3; ++j) {
-        const double av = c * a0(j) + si * a1(j), bv = c * b0(j) + si * b1(j);
+        const S av = c * a0(j) + si * a1(j), bv = c * b0(j) + si * b1(j);
         point(j - 1) = (aw * av + bw * bv) * inv;
         direction(j - 1) = (aw * bv - bw * av) * inv;
       }
       acc.add_line(point, direction);
     }
-    const double cn = c * cd - si * sd;
+    const S cn = c * cd - si * sd;
     si = si * cd + c * sd;
     c = cn;
   }
@@ -182,13 +185,14 @@ inline void draw_segment_surface(GnomonicAccumulator& acc, const Eigen::Vector3d
 /// 4.3 before the refinement: each voter draws its three surfaces into the
 /// (empty) accumulator, the votes are smoothed, and the peaks are found on
 /// the smoothed values and placed by the raw votes (maximum_near).
-inline std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumulator& acc,
-                                                                   const std::vector<Observation>& voters,
+template <typename S = double>
+std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumulator& acc,
+                                                                   const std::vector<Observation<S>>& voters,
                                                                    const SphereOptions& options) {
   // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
   // central cell reaches |u|² = 0.37.
-  const double step = options.sampling_step * acc.cell_size() * 2 / 1.37;
-  for (const Observation& o : voters) {
+  const S step = options.sampling_step * acc.cell_size() * 2 / 1.37;
+  for (const Observation<S>& o : voters) {
     acc.begin_voter();
     for (int k = 0; k < 3; ++k) draw_segment_surface(acc, o.n, k, step, options.full_circle);
   }
@@ -206,18 +210,19 @@ inline std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumu
 /// estimate_by_grouping); status says why when there is no answer. Throws
 /// invalid_input for non-finite segments, a bad interior orientation or
 /// bad options.
-inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment>& segments,
-                                                       const InteriorOrientation& io,
+template <typename S = double>
+BasicManhattanEstimate<S> estimate_by_sphere_clustering(const std::vector<BasicSegment<S>>& segments,
+                                                       const BasicInteriorOrientation<S>& io,
                                                        const SphereOptions& options = SphereOptions()) {
   const char* where = "legoland::estimate_by_sphere_clustering";
   options.validate(where);
-  using detail::Hypotheses;
-  auto generate = [&](const std::vector<detail::Observation>& scoring, const detail::NoiseModel& model) {
+  using Hypotheses = detail::Hypotheses<S>;
+  auto generate = [&](const std::vector<detail::Observation<S>>& scoring, const detail::NoiseModel<S>& model) {
     GnomonicAccumulator acc(options.grid, options.margin, options.rasterizer);
     const std::vector<GnomonicAccumulator::Peak> peaks = detail::vote_and_find_peaks(acc, scoring, options);
     if (peaks.empty()) {
       return Hypotheses{{},
-                        detail::no_estimate(Status::no_pronounced_peak,
+                        detail::no_estimate<S>(Status::no_pronounced_peak,
                                             "the accumulator has no peak of at least " +
                                                 detail::number_text(options.min_peak_votes) + " votes",
                                             segments.size())};
@@ -226,15 +231,15 @@ inline ManhattanEstimate estimate_by_sphere_clustering(const std::vector<Segment
     // starts nudged by ±¾ and ±1½ cells along each axis: a peak is good to
     // about a cell, and an optimum's basin can be narrower.
     Hypotheses out;
-    const double nudge = 0.75 * acc.cell_size();
+    const S nudge = 0.75 * acc.cell_size();
     for (std::size_t rank = 0; rank < peaks.size(); ++rank) {
       const int starts =
           int(rank) < options.multistart_peaks ? std::min(13, std::max(1, options.starts_per_peak)) : 1;
       for (int start = 0; start < starts; ++start) {
-        Eigen::Vector3d u = peaks[rank].u;
+        Vector3<S> u = peaks[rank].u;
         if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
         out.modes.push_back(
-            detail::refined_mode(scoring, Rotationd::from_cayley(u).as_matrix(), model, options.refinement));
+            detail::refined_mode(scoring, Rotation<S>::from_cayley(u).as_matrix(), model, options.refinement));
       }
     }
     return out;

@@ -23,16 +23,17 @@ namespace detail {
 
 /// The pixel of a homogeneous vanishing point; throws when it is at infinity
 /// (|w| below 1e-12 of |(x, y)|, i.e. beyond 1e12 pixels).
-inline Eigen::Vector2d finite_point(const Eigen::Vector3d& v, int index, const char* where) {
+template <typename S = double>
+Vector2<S> finite_point(const Vector3<S>& v, int index, const char* where) {
   rotkit::detail::require_finite(v, where, "vanishing point");
-  const double scale = std::max(std::abs(v.x()), std::abs(v.y()));
+  const S scale = std::max(std::abs(v.x()), std::abs(v.y()));
   if (!(std::abs(v.z()) > LegolandTolerances::at_infinity_relative() * scale) || v.z() == 0) {
     std::ostringstream out;
     out << "vanishing point " << index << " is at infinity (w = " << v.z()
         << "): the principal point needs three finite vanishing points";
     rotkit::detail::fail(where, out.str());
   }
-  return v.head<2>() / v.z();
+  return v.template head<2>() / v.z();
 }
 
 }  // namespace detail
@@ -43,10 +44,11 @@ inline Eigen::Vector2d finite_point(const Eigen::Vector3d& v, int index, const c
 /// belongs to v_k; d1 and d2 point forward (z ≥ 0), d3 takes the sign that
 /// makes the frame right-handed. Throws for non-finite input and for two
 /// vanishing points with the same direction.
-inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const Eigen::Vector3d& v2,
-                                                const Eigen::Vector3d& v3, const InteriorOrientation& io) {
+template <typename S = double>
+Rotation<S> rotation_from_vanishing_points(const detail::NonDeduced<Vector3<S>>& v1, const detail::NonDeduced<Vector3<S>>& v2,
+                                                const detail::NonDeduced<Vector3<S>>& v3, const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::rotation_from_vanishing_points";
-  const std::array<Eigen::Vector3d, 3> d = {direction_from_vanishing_point(v1, io),
+  const std::array<Vector3<S>, 3> d = {direction_from_vanishing_point(v1, io),
                                             direction_from_vanishing_point(v2, io),
                                             direction_from_vanishing_point(v3, io)};
   for (int i = 0; i < 3; ++i) {
@@ -58,25 +60,26 @@ inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const
       }
     }
   }
-  Eigen::Matrix3d m;
+  Matrix3<S> m;
   m << d[0], d[1], d[2];
   if (m.determinant() < 0) m.col(2) = -m.col(2);
-  return orthonormalize<double>(m);
+  return orthonormalize<S>(m);
 }
 
 /// From two orthogonal vanishing points; the third direction is d1 × d2.
 /// orthonormalize([d1, d2, d1 × d2]) shares the error of d1·d2 ≠ 0 between
 /// the two columns.
-inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const Eigen::Vector3d& v2,
-                                                const InteriorOrientation& io) {
+template <typename S = double>
+Rotation<S> rotation_from_vanishing_points(const detail::NonDeduced<Vector3<S>>& v1, const detail::NonDeduced<Vector3<S>>& v2,
+                                                const BasicInteriorOrientation<S>& io) {
   const char* where = "legoland::rotation_from_vanishing_points";
-  const Eigen::Vector3d d1 = direction_from_vanishing_point(v1, io);
-  const Eigen::Vector3d d2 = direction_from_vanishing_point(v2, io);
-  const Eigen::Vector3d d3 = d1.cross(d2);
+  const Vector3<S> d1 = direction_from_vanishing_point(v1, io);
+  const Vector3<S> d2 = direction_from_vanishing_point(v2, io);
+  const Vector3<S> d3 = d1.cross(d2);
   if (!(d3.norm() > LegolandTolerances::parallel_directions())) rotkit::detail::fail(where, "vanishing points 1 and 2 give the same direction");
-  Eigen::Matrix3d m;
+  Matrix3<S> m;
   m << d1, d2, d3.normalized();
-  return orthonormalize<double>(m);
+  return orthonormalize<S>(m);
 }
 
 /// Principal point and principal distance from three finite vanishing points
@@ -88,45 +91,47 @@ inline Rotationd rotation_from_vanishing_points(const Eigen::Vector3d& v1, const
 /// c² = −(p_i − p)·(p_j − p), equal for all pairs at the orthocentre.
 /// Throws for a point at infinity, collinear points (a degenerate
 /// triangle), and a triangle that is not acute (c² ≤ 0: no real solution).
-inline InteriorOrientation interior_orientation_from_vanishing_points(const Eigen::Vector3d& v1,
-                                                                      const Eigen::Vector3d& v2,
-                                                                      const Eigen::Vector3d& v3) {
+template <typename S = double>
+BasicInteriorOrientation<S> interior_orientation_from_vanishing_points(const Vector3<S>& v1,
+                                                                      const Vector3<S>& v2,
+                                                                      const Vector3<S>& v3) {
   const char* where = "legoland::interior_orientation_from_vanishing_points";
-  const Eigen::Vector2d q1 = detail::finite_point(v1, 1, where), q2 = detail::finite_point(v2, 2, where),
+  const Vector2<S> q1 = detail::finite_point(v1, 1, where), q2 = detail::finite_point(v2, 2, where),
                         q3 = detail::finite_point(v3, 3, where);
-  const Eigen::Vector2d centre = (q1 + q2 + q3) / 3;
-  const Eigen::Vector2d p1 = q1 - centre, p2 = q2 - centre, p3 = q3 - centre;
-  const double size = std::max({p1.norm(), p2.norm(), p3.norm()});
-  const Eigen::Vector2d e1 = p2 - p1, e2 = p3 - p1;
-  const double twice_area = e1.x() * e2.y() - e1.y() * e2.x();
+  const Vector2<S> centre = (q1 + q2 + q3) / 3;
+  const Vector2<S> p1 = q1 - centre, p2 = q2 - centre, p3 = q3 - centre;
+  const S size = std::max({p1.norm(), p2.norm(), p3.norm()});
+  const Vector2<S> e1 = p2 - p1, e2 = p3 - p1;
+  const S twice_area = e1.x() * e2.y() - e1.y() * e2.x();
   if (!(std::abs(twice_area) > LegolandTolerances::singular_relative() * size * size)) {
     rotkit::detail::fail(where, "the three vanishing points are collinear: the principal point is not determined");
   }
-  const Eigen::Vector3d x(p1.x(), p2.x(), p3.x()), y(p1.y(), p2.y(), p3.y());
-  const Eigen::Vector3d c(p2.dot(p3), p3.dot(p1), p1.dot(p2));
-  const Eigen::Vector3d ones = Eigen::Vector3d::Ones();
-  const Eigen::Vector3d dx = ones.cross(x), dy = ones.cross(y);
-  const Eigen::Vector2d p(-c.dot(dy) / x.dot(dy), -c.dot(dx) / y.dot(dx));
-  const double c2 = -((p1 - p).dot(p2 - p) + (p2 - p).dot(p3 - p) + (p3 - p).dot(p1 - p)) / 3;
+  const Vector3<S> x(p1.x(), p2.x(), p3.x()), y(p1.y(), p2.y(), p3.y());
+  const Vector3<S> c(p2.dot(p3), p3.dot(p1), p1.dot(p2));
+  const Vector3<S> ones = Vector3<S>::Ones();
+  const Vector3<S> dx = ones.cross(x), dy = ones.cross(y);
+  const Vector2<S> p(-c.dot(dy) / x.dot(dy), -c.dot(dx) / y.dot(dx));
+  const S c2 = -((p1 - p).dot(p2 - p) + (p2 - p).dot(p3 - p) + (p3 - p).dot(p1 - p)) / 3;
   if (!(c2 > 0)) {
     std::ostringstream out;
     out << "the vanishing-point triangle is not acute (c² = " << c2
         << " ≤ 0): no real principal distance fits these vanishing points";
     rotkit::detail::fail(where, out.str());
   }
-  return InteriorOrientation{p + centre, std::sqrt(c2)};
+  return BasicInteriorOrientation<S>{p + centre, std::sqrt(c2)};
 }
 
 /// Principal distance from two finite vanishing points of orthogonal
 /// directions and a known principal point p: c² = −(p1 − p)·(p2 − p).
 /// Throws for a point at infinity and when c² ≤ 0 (the points are not on
 /// opposite sides of p as orthogonal directions must be).
-inline double principal_distance_from_vanishing_points(const Eigen::Vector3d& v1, const Eigen::Vector3d& v2,
-                                                       const Eigen::Vector2d& principal_point) {
+template <typename S = double>
+S principal_distance_from_vanishing_points(const Vector3<S>& v1, const Vector3<S>& v2,
+                                                       const Vector2<S>& principal_point) {
   const char* where = "legoland::principal_distance_from_vanishing_points";
   rotkit::detail::require_finite(principal_point, where, "principal point");
-  const Eigen::Vector2d p1 = detail::finite_point(v1, 1, where), p2 = detail::finite_point(v2, 2, where);
-  const double c2 = -(p1 - principal_point).dot(p2 - principal_point);
+  const Vector2<S> p1 = detail::finite_point(v1, 1, where), p2 = detail::finite_point(v2, 2, where);
+  const S c2 = -(p1 - principal_point).dot(p2 - principal_point);
   if (!(c2 > 0)) {
     std::ostringstream out;
     out << "c² = " << c2 << " ≤ 0: these vanishing points cannot belong to orthogonal directions "
@@ -137,8 +142,9 @@ inline double principal_distance_from_vanishing_points(const Eigen::Vector3d& v1
 }
 
 /// The homogeneous vanishing points K r_k of the columns r_k of R (w ≥ 0).
-inline std::array<Eigen::Vector3d, 3> vanishing_points_of(const Rotationd& r, const InteriorOrientation& io) {
-  const Eigen::Matrix3d m = r.as_matrix();
+template <typename S = double>
+std::array<Vector3<S>, 3> vanishing_points_of(const Rotation<S>& r, const BasicInteriorOrientation<S>& io) {
+  const Matrix3<S> m = r.as_matrix();
   return {vanishing_point_from_direction(m.col(0), io), vanishing_point_from_direction(m.col(1), io),
           vanishing_point_from_direction(m.col(2), io)};
 }

@@ -8,7 +8,7 @@ ROTKIT_HEADER_ALONE("rotkit/legoland/evidence.hpp") {
   const rotkit::legoland::InteriorOrientation& io = rotkit_test::identity_frame_camera;
   const std::vector<rotkit::legoland::Segment> segments = rotkit_test::identity_frame_segments();
   const auto obs = rotkit::legoland::detail::prepare(segments, io, 10.0, "alone");
-  const rotkit::legoland::detail::NoiseModel model{rotkit::legoland::RefinementOptions()};
+  const rotkit::legoland::detail::NoiseModel<double> model{rotkit::legoland::RefinementOptions()};
   // the identity frame labels every segment by the axis it was drawn along,
   // and explains them better than a frame turned away
   std::vector<int> labels;

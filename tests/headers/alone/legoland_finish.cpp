@@ -9,10 +9,10 @@ ROTKIT_HEADER_ALONE("rotkit/legoland/finish.hpp") {
   const std::vector<rotkit::legoland::Segment> segments = rotkit_test::identity_frame_segments();
   const auto obs = rotkit::legoland::detail::prepare(segments, io, 10.0, "alone");
   const rotkit::legoland::RefinementOptions options;
-  const rotkit::legoland::detail::NoiseModel model(options);
+  const rotkit::legoland::detail::NoiseModel<double> model(options);
   // one refined candidate at the truth finishes as an estimate of it
   const auto refined = rotkit::legoland::detail::refine(obs, Eigen::Matrix3d::Identity(), model, options);
-  const std::vector<rotkit::legoland::detail::Mode> modes{
+  const std::vector<rotkit::legoland::detail::Mode<double>> modes{
       {refined, rotkit::legoland::detail::evidence_cost(obs, refined.r, model, options.inlier_prior)}};
   const auto e = rotkit::legoland::detail::finish_search(modes, obs, obs, model, options, segments.size(), io);
   const auto few = rotkit::legoland::detail::too_few_segments({}, 10.0, 0);
