@@ -33,6 +33,30 @@ add_library(rotkit::legoland ALIAS rotkit_legoland)
 set_target_properties(rotkit_legoland PROPERTIES EXPORT_NAME legoland)
 target_link_libraries(rotkit_legoland INTERFACE rotkit)
 
+# The precompiled mode: legoland's double versions compiled once
+# (src/legoland/), for projects that call legoland from many files. Linking
+# rotkit::legoland_precompiled defines ROTKIT_LEGOLAND_PRECOMPILED, which
+# declares those instantiations extern in the headers.
+option(ROTKIT_BUILD_PRECOMPILED "Build rotkit::legoland_precompiled (legoland's double versions, compiled once)" ON)
+if(ROTKIT_BUILD_PRECOMPILED)
+  add_library(rotkit_legoland_precompiled STATIC
+    src/legoland/camera.cpp src/legoland/vanishing_points.cpp src/legoland/grouping.cpp
+    src/legoland/sphere_clustering.cpp src/legoland/camera_estimate.cpp src/legoland/horizon.cpp)
+  add_library(rotkit::legoland_precompiled ALIAS rotkit_legoland_precompiled)
+  set_target_properties(rotkit_legoland_precompiled PROPERTIES EXPORT_NAME legoland_precompiled
+    POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(rotkit_legoland_precompiled PUBLIC rotkit_legoland)
+  target_compile_definitions(rotkit_legoland_precompiled PUBLIC ROTKIT_LEGOLAND_PRECOMPILED)
+  if(NOT PROJECT_IS_TOP_LEVEL)
+    set_target_properties(rotkit_legoland_precompiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built when linked
+  endif()
+  # rotkit's own tests, programs and benchmarks use it: each of their files
+  # would otherwise instantiate the estimators again.
+  set(ROTKIT_LEGOLAND_LINK rotkit::legoland_precompiled)
+else()
+  set(ROTKIT_LEGOLAND_LINK rotkit::legoland)
+endif()
+
 set(ROTKIT_HAVE_OPENCV OFF)
 if(ROTKIT_WITH_OPENCV)
   find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs ximgproc)
@@ -74,6 +98,9 @@ endif()
 # --- the project's own targets: warnings as errors, optional sanitizers ----
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(RotkitProjectOptions)
+if(TARGET rotkit_legoland_precompiled)
+  rotkit_project_target(rotkit_legoland_precompiled)
+endif()
 
 # Examples first: the tests exercise the rotkit-legoland program.
 if(ROTKIT_BUILD_EXAMPLES)
@@ -99,6 +126,10 @@ if(ROTKIT_INSTALL)
   install(DIRECTORY include/rotkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(TARGETS rotkit rotkit_legoland EXPORT rotkitTargets)
   install(EXPORT rotkitTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  if(TARGET rotkit_legoland_precompiled)
+    install(TARGETS rotkit_legoland_precompiled EXPORT rotkitPrecompiledTargets)
+    install(EXPORT rotkitPrecompiledTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})
+  endif()
   if(ROTKIT_HAVE_OPENCV)
     install(TARGETS rotkit_opencv EXPORT rotkitOpenCVTargets)
     install(EXPORT rotkitOpenCVTargets NAMESPACE rotkit:: DESTINATION ${ROTKIT_CMAKE_DIR})

@@ -16,7 +16,7 @@ endif()
 # wheel for the running interpreter.
 nanobind_add_module(_core STABLE_ABI NB_STATIC NB_SUPPRESS_WARNINGS NOMINSIZE
   src/module.cpp src/rotation.cpp src/estimators.cpp src/legoland.cpp)
-target_link_libraries(_core PRIVATE rotkit::image_record)
+target_link_libraries(_core PRIVATE rotkit::image_record ${ROTKIT_LEGOLAND_LINK})
 target_include_directories(_core PRIVATE src)
 rotkit_project_target(_core)
 

@@ -56,13 +56,14 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_self_calibration.cpp
     legoland/test_camera_estimate.cpp
     legoland/test_segments_file.cpp
-  LIBRARIES rotkit::legoland)
+    legoland/test_float.cpp
+  LIBRARIES ${ROTKIT_LEGOLAND_LINK})
 
 # --- OpenCV: detection and overlays; the command line as users run it -------
 if(ROTKIT_HAVE_OPENCV)
   set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp
                            legoland/test_demo_scene.cpp)
-  set(opencv_test_libraries rotkit::opencv)
+  set(opencv_test_libraries rotkit::opencv ${ROTKIT_LEGOLAND_LINK})
   if(ROTKIT_HAVE_IMAGE_RECORD)
     list(APPEND opencv_test_sources legoland/test_exif.cpp legoland/test_image_record.cpp)
     list(APPEND opencv_test_libraries rotkit::image_record)
@@ -134,22 +135,22 @@ if(ROTKIT_BUILD_HEADER_TESTS)
     if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/headers/alone/${stem}.cpp")
       message(FATAL_ERROR "public header ${header} has no test of its own: add tests/headers/alone/${stem}.cpp")
     endif()
-    set(libraries rotkit::legoland)
+    set(libraries ${ROTKIT_LEGOLAND_LINK})
     if(header STREQUAL "rotkit/legoland/opencv.hpp" OR header STREQUAL "rotkit/legoland/demo_scene.hpp")
       if(NOT ROTKIT_HAVE_OPENCV)
         continue()
       endif()
-      set(libraries rotkit::opencv)
+      set(libraries rotkit::opencv ${ROTKIT_LEGOLAND_LINK})
     elseif(header STREQUAL "rotkit/legoland/exif.hpp")
       if(NOT TARGET rotkit::exif)
         continue()
       endif()
-      set(libraries rotkit::exif)
+      set(libraries rotkit::exif ${ROTKIT_LEGOLAND_LINK})
     elseif(header STREQUAL "rotkit/legoland/image_record.hpp")
       if(NOT ROTKIT_HAVE_IMAGE_RECORD)
         continue()
       endif()
-      set(libraries rotkit::image_record)
+      set(libraries rotkit::image_record ${ROTKIT_LEGOLAND_LINK})
     endif()
     rotkit_add_tests(rotkit_header_${stem}
       SOURCES headers/alone/${stem}.cpp $<TARGET_OBJECTS:rotkit_header_alone_test>

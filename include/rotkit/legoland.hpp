@@ -1,7 +1,10 @@
 #pragma once
 // rotkit::legoland — umbrella header: a camera's rotation from the straight
 // lines of one image of a Manhattan ("legoland") scene (Förstner 1999, sec. 4).
-// Eigen only; double. The conventions: the README's "Conventions".
+// Eigen only; templated on the scalar (double the tested default; the
+// precompiled mode, rotkit::legoland_precompiled from src/legoland/,
+// compiles the double versions once).
+// The conventions: the README's "Conventions".
 
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"

@@ -114,9 +114,7 @@ rotkit::Rotationd rotation_of(const json& j) {
   return rotkit::Rotationd::from_matrix(m);
 }
 
-double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) {
-  return rotkit::FiniteGroup<double>::octahedral().distance(a, b) / kDegree;
-}
+double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) { return rotkit_test::frame_error_deg(a, b); }
 
 std::string segments_text(const std::vector<rotkit::legoland::Segment>& segments, const std::string& eol = "\n") {
   std::string text;

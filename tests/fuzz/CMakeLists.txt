@@ -8,7 +8,7 @@ set(ROTKIT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=
 
 function(rotkit_add_fuzzer name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE rotkit::legoland)
+  target_link_libraries(${name} PRIVATE ${ROTKIT_LEGOLAND_LINK})
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   rotkit_project_target(${name})
   target_compile_options(${name} PRIVATE ${ROTKIT_FUZZ_FLAGS})

@@ -22,10 +22,6 @@ namespace {
 
 using rotkit::kDegree;
 
-double error_deg(const ManhattanEstimate& e, const Scene& s) {
-  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree : 180.0;
-}
-
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) / kDegree;
 }

@@ -137,9 +137,9 @@ TEST_CASE("the overlay colours segments by label and keeps the picture's size", 
 namespace {
 
 /// The angle (degrees) between an estimate and the scene's truth, modulo
-/// the octahedral ambiguity, and its NEES.
+/// the octahedral ambiguity.
 double error_deg(const ManhattanEstimate& e, const rotkit::legoland::demo::DemoScene& scene) {
-  return rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / rotkit::kDegree;
+  return rotkit_test::frame_error_deg(e.rotation, scene.rotation);
 }
 
 }  // namespace

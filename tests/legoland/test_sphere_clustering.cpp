@@ -23,10 +23,6 @@ namespace {
 
 using rotkit::kDegree;
 
-double error_deg(const ManhattanEstimate& e, const Scene& s) {
-  return e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, s.rotation) / kDegree : 180.0;
-}
-
 /// The noise model of the synthetic scenes, exactly pinhole and Manhattan:
 /// no direction deviates (the defaults allow for real buildings), and the
 /// model floor only covers the linearisation of the noise model (0.05°; 0

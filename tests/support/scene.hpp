@@ -4,6 +4,8 @@
 // and clipped to the image; endpoint noise; background segments. Seeded.
 
 #include <rotkit/constants.hpp>
+#include <rotkit/groups.hpp>
+#include <rotkit/legoland/estimate.hpp>
 #include <rotkit/legoland/camera.hpp>
 #include <rotkit/rotation.hpp>
 
@@ -194,6 +196,18 @@ inline Scene make_structureless(std::mt19937_64& rng, int count,
     s.labels.push_back(0);
   }
   return s;
+}
+
+/// The angle (degrees) between two Manhattan frames, modulo the octahedral
+/// ambiguity (a frame's columns are its directions, each up to sign and order).
+inline double frame_error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) {
+  return rotkit::FiniteGroup<double>::octahedral().distance(a, b) / rotkit::kDegree;
+}
+
+/// The error (degrees) of an estimate against a scene's truth; 180 when it
+/// has no rotation.
+inline double error_deg(const rotkit::legoland::ManhattanEstimate& e, const Scene& s) {
+  return e.ok() ? frame_error_deg(e.rotation, s.rotation) : 180.0;
 }
 
 }  // namespace rotkit_test

@@ -147,3 +147,19 @@ Vector3<S> vanishing_point_from_direction(const detail::NonDeduced<Vector3<S>>& 
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_CAMERA_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template Vector3<double> direction<double>(const Vector2<double>&, const InteriorOrientation&); \
+  EXTERN template Vector3<double> normal<double>(const Segment&, const InteriorOrientation&); \
+  EXTERN template Vector3<double> direction_from_vanishing_point<double>(const Vector3<double>&, const InteriorOrientation&); \
+  EXTERN template Vector3<double> vanishing_point_from_direction<double>(const Vector3<double>&, const InteriorOrientation&); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_CAMERA_INSTANTIATIONS(extern)
+#endif

@@ -135,13 +135,13 @@ namespace detail {
 /// size the larger side of the box the segments span.
 template <typename S = double>
 S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegment<S>>& segments) {
-  if (size) return std::max(size->width, size->height);
+  if (size) return S(std::max(size->width, size->height));
   Eigen::AlignedBox<S, 2> box;
   for (const BasicSegment<S>& s : segments) {
     box.extend(s.start);
     box.extend(s.end);
   }
-  return box.isEmpty() ? 1.0 : std::max(1.0, box.sizes().maxCoeff());
+  return box.isEmpty() ? S(1) : std::max(S(1), box.sizes().maxCoeff());
 }
 
 /// Adds c's uncertainty to the rotation's covariance: Σ += σc² J Jᵀ with
@@ -155,7 +155,7 @@ void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std:
                                                const RefinementOptions& options) {
   if (!e.ok() || !(sigma > 0)) return;
   const NoiseModel<S> model(options);
-  const S h = std::min(sigma, 0.5 * io.principal_distance);
+  const S h = std::min<S>(sigma, S(0.5) * io.principal_distance);
   auto refined_at = [&](S c) {
     const BasicInteriorOrientation<S> shifted{io.principal_point, c};
     const std::vector<Observation<S>> obs =
@@ -195,7 +195,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   }
   BasicCameraEstimate<S> result;
   if (prior.principal_point) {
-    result.io.principal_point = *prior.principal_point;
+    result.io.principal_point = prior.principal_point->template cast<S>();
     result.principal_point_given = true;
   } else if (size) {
     result.io.principal_point = Vector2<S>((size->width - 1) / 2.0, (size->height - 1) / 2.0);
@@ -203,13 +203,13 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
     throw invalid_input(std::string(where) + ": without the image size the principal point must be given");
   }
   if (prior.principal_distance) {
-    result.io.principal_distance = *prior.principal_distance;
+    result.io.principal_distance = S(*prior.principal_distance);
     detail::check_interior_orientation(result.io, where);
     if (!(prior.principal_distance_sigma >= 0) || !std::isfinite(prior.principal_distance_sigma)) {
       throw invalid_input(std::string(where) + ": the σ of a given principal distance must be finite and ≥ 0");
     }
     result.estimate = estimator(segments, result.io);
-    result.principal_distance_sigma = prior.principal_distance_sigma;
+    result.principal_distance_sigma = S(prior.principal_distance_sigma);
     detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
                                               calibration.refinement);
     return result;
@@ -221,7 +221,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   // c from the vanishing points alone, from the same start with a prior or
   // without (so that a wrong prior cannot lead the iteration astray, and
   // the two are independent when fused).
-  const S scale = kInitialDistanceRatio * detail::image_scale(size, segments);
+  const S scale = S(kInitialDistanceRatio) * detail::image_scale(size, segments);
   result.io.principal_distance = scale;
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
@@ -247,15 +247,15 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   if (!info.estimated) {
     // The vanishing points cannot tell c: the prior, or the assumed c (the
     // start, whose estimate is already there).
-    estimate_at(q.value);
+    estimate_at(S(q.value));
     result.principal_distance_source = prior_source;
-    result.principal_distance_sigma = q.sigma;
+    result.principal_distance_sigma = S(q.sigma);
   } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
     // Consistent: the inverse-variance weighted mean. Without a prior the
     // source says which of the two tells more.
-    const S wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
-    estimate_at((wv * info.value + wp * q.value) / (wv + wp));
-    result.principal_distance_sigma = std::sqrt(1 / (wv + wp));
+    const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
+    estimate_at(S((wv * info.value + wp * q.value) / (wv + wp)));
+    result.principal_distance_sigma = S(std::sqrt(1 / (wv + wp)));
     result.principal_distance_source = p ? DistanceSource::exif_and_vanishing_points
                                          : (wv >= wp ? DistanceSource::vanishing_points : DistanceSource::assumed);
     if (!p) {
@@ -263,18 +263,18 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
                                         detail::number_text(weak.sigma) + " px";
     }
   } else {
-    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, q.value};
+    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, S(q.value)};
     BasicManhattanEstimate<S> e = estimator(segments, at_prior);
     if (detail::total_support(e) > detail::total_support(result.estimate)) {
       result.estimate = std::move(e);
       result.io = at_prior;
       result.principal_distance_source = prior_source;
-      result.principal_distance_sigma = q.sigma;
+      result.principal_distance_sigma = S(q.sigma);
       result.principal_distance_note = "the vanishing points' c " + detail::number_text(info.value) + " px disagrees with the " +
                                        (p ? "prior" : "assumed c") + " and explains fewer segments";
     } else {
       result.principal_distance_source = DistanceSource::vanishing_points;
-      result.principal_distance_sigma = info.sigma;
+      result.principal_distance_sigma = S(info.sigma);
       result.principal_distance_note += std::string("; the ") + (p ? "prior " : "assumed c ") +
                                         detail::number_text(q.value) + " px disagrees";
     }
@@ -345,3 +345,17 @@ BasicCameraEstimate<S> estimate_camera(const std::vector<BasicSegment<S>>& segme
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_CAMERA_ESTIMATE_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template ManhattanEstimate estimate_by<double>(Method, const std::vector<Segment>&, const InteriorOrientation&); \
+  EXTERN template CameraEstimate estimate_camera<double>(const std::vector<Segment>&, const std::optional<ImageSize>&, const CameraPrior&, Method); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_CAMERA_ESTIMATE_INSTANTIATIONS(extern)
+#endif

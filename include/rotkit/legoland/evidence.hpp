@@ -30,7 +30,7 @@ namespace detail {
 template <typename S = double>
 S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
                             detail::NonDeduced<S> prior) {
-  const S k = prior * std::sqrt(kPi / 2) / (3 * (1 - prior));
+  const S k = prior * std::sqrt(pi<S>() / 2) / (3 * (1 - prior));
   S cost = 0;
   for (const Observation<S>& o : obs) {
     S best = 0;

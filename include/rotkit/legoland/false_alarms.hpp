@@ -61,7 +61,7 @@ S image_angle(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d) 
   const Vector2<S> along = (o.b - o.a).template head<2>();
   const S cross = std::abs(along.x() * towards.y() - along.y() * towards.x());
   const S dot = std::abs(along.dot(towards));
-  if (!(cross > 0) && !(dot > 0)) return kHalfPi;
+  if (!(cross > 0) && !(dot > 0)) return pi<S>() / 2;
   return std::atan2(cross, dot);
 }
 
@@ -73,7 +73,7 @@ S direction_likelihood_ratio(const Observation<S>& o, const detail::NonDeduced<V
   const S sigma = model.angular_sigma(o, d);
   if (!(sigma > 0) || !std::isfinite(sigma)) return 0;
   const S z = image_angle(o, d) / sigma;
-  return std::sqrt(kHalfPi) / sigma * std::exp(-0.5 * z * z);
+  return std::sqrt(pi<S>() / 2) / sigma * std::exp(S(-0.5) * z * z);
 }
 
 /// The grid of γ, the prior fraction of segments along the structure.
@@ -99,13 +99,13 @@ S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, 
   S top = -std::numeric_limits<S>::infinity();
   std::array<S, kInlierFractions.size()> logs{};
   for (std::size_t g = 0; g < kInlierFractions.size(); ++g) {
-    const S share = kInlierFractions[g] / directions;
+    const S share = S(kInlierFractions[g]) / S(directions);
     S log_likelihood = 0;
     Eigen::Matrix<S, D, D> information = Eigen::Matrix<S, D, D>::Zero();
     for (const SegmentEvidence<S, D>& t : terms) {
       S along = 0;
       for (int k = 0; k < directions; ++k) along += share * t.ratio[std::size_t(k)];
-      const S lambda = (1 - kInlierFractions[g]) + along;
+      const S lambda = (1 - S(kInlierFractions[g])) + along;
       log_likelihood += std::log(lambda);
       for (int k = 0; k < directions; ++k) {
         const S w = share * t.ratio[std::size_t(k)] / lambda;
@@ -114,7 +114,7 @@ S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, 
     }
     const S det = information.determinant();
     const S log_b = det > 0 && std::isfinite(det)
-                             ? log_likelihood + 0.5 * D * std::log(2 * kPi) - 0.5 * std::log(det) - log_volume
+                             ? log_likelihood + S(0.5 * D) * std::log(2 * pi<S>()) - S(0.5) * std::log(det) - log_volume
                              : -std::numeric_limits<S>::infinity();
     logs[g] = log_b;
     top = std::max(top, log_b);
@@ -122,7 +122,7 @@ S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, 
   if (!std::isfinite(top)) return std::numeric_limits<S>::infinity();
   S sum = 0;
   for (S l : logs) sum += std::exp(l - top);
-  return -(top + std::log(sum / S(kInlierFractions.size()))) / std::log(10.0);
+  return -(top + std::log(sum / S(kInlierFractions.size()))) / std::log(S(10));
 }
 
 /// log10 NFA = −log10 B of a Manhattan frame (the columns of r) on the

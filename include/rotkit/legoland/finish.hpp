@@ -45,7 +45,7 @@ template <typename S = double>
 Mode<S> refined_mode(const std::vector<Observation<S>>& scoring, const detail::NonDeduced<Matrix3<S>>& r0, const NoiseModel<S>& model,
                          const RefinementOptions& options) {
   Refined<S> refined = refine(scoring, r0, model, options);
-  const S evidence = refined.ok ? evidence_cost(scoring, refined.r, model, options.inlier_prior) : 0.0;
+  const S evidence = refined.ok ? evidence_cost(scoring, refined.r, model, S(options.inlier_prior)) : S(0);
   return {std::move(refined), evidence};
 }
 
@@ -78,7 +78,7 @@ Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Ob
     for (const Rotation<S>& q : rotations) seen = seen || q.angle_to(r) < 0.2 * kDegree;
     if (seen) continue;
     rotations.push_back(r);
-    weights.push_back(std::exp(-0.5 * excess));
+    weights.push_back(std::exp(S(-0.5) * excess));
   }
   Refined<S> out = best->refined;
   if (rotations.size() < 2) return out;
@@ -184,7 +184,7 @@ void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observ
     if (e.labels[std::size_t(o.index)] == 0) background.push_back(o);
   }
   e.other_directions =
-      find_other_directions(background, r, model, io, options.max_other_directions, options.max_log10_nfa);
+      find_other_directions(background, r, model, io, options.max_other_directions, S(options.max_log10_nfa));
 }
 
 /// The estimate of a search whose candidates were refined and ranked on

@@ -201,10 +201,11 @@ S fast_atan2(S y, S x) {
   const S big = std::max(ax, ay), small = std::min(ax, ay);
   if (big == 0) return 0;
   const S t = small / big, t2 = t * t;
-  S a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 +
-                                                                        t2 * (0.05265332 - t2 * 0.01172120)))));
-  if (ay > ax) a = 1.57079632679489662 - a;
-  if (x < 0) a = kPi - a;
+  S a = t * (S(0.99997726) +
+               t2 * (S(-0.33262347) +
+                     t2 * (S(0.19354346) + t2 * (S(-0.11643287) + t2 * (S(0.05265332) - t2 * S(0.01172120))))));
+  if (ay > ax) a = pi<S>() / 2 - a;
+  if (x < 0) a = pi<S>() - a;
   return y < 0 ? -a : a;
 }
 
@@ -231,8 +232,8 @@ std::vector<Vector3<S>> circle_peaks(const std::vector<Observation<S>>& obs, con
   Vector3<S> e1, e2;
   plane_basis(axis, e1, e2);
   CircularDensity density(period, options.bin_deg * kDegree);
-  const S min_sin = std::sin(options.min_plane_angle_deg * kDegree);
-  const S max_half = 0.5 * options.max_interval_deg * kDegree;
+  const S min_sin = S(std::sin(options.min_plane_angle_deg * kDegree));
+  const S max_half = S(0.5 * options.max_interval_deg * kDegree);
   const S t = std::sqrt(model.threshold2);
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (int(i) == skip || excluded[i]) continue;
@@ -253,7 +254,7 @@ std::vector<Vector3<S>> circle_peaks(const std::vector<Observation<S>>& obs, con
     density.add(fast_atan2(d.dot(e2), d.dot(e1)), half);
   }
   std::vector<Vector3<S>> directions;
-  for (S angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
+  for (const double angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
     directions.push_back(std::cos(angle) * e1 + std::sin(angle) * e2);
   }
   return directions;
@@ -279,8 +280,8 @@ class GroupingSearch {
   /// 4.2.3 for segment j (try t): the candidates for the first vanishing
   /// point on the circle ⊥ n_j (mod π), each completed by second_stage.
   void try_first(int j, int t) {
-    const auto firsts = circle_peaks(scoring_, scoring_[std::size_t(j)].n, kPi, none_, j, model_, options_,
-                                     options_.min_first_votes, options_.peaks_per_histogram);
+    const auto firsts = circle_peaks(scoring_, scoring_[std::size_t(j)].n, pi<S>(), none_, j, model_, options_,
+                                     S(options_.min_first_votes), options_.peaks_per_histogram);
     for (const Vector3<S>& p1 : firsts) {
       if (!second_stage(p1, t)) ++first_only_;
     }
@@ -300,13 +301,13 @@ class GroupingSearch {
     for (std::size_t i = 0; i < scoring_.size(); ++i) {
       in_first_[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1);
     }
-    const auto seconds = circle_peaks(scoring_, p1, kHalfPi, in_first_, -1, model_, options_,
-                                      options_.min_second_votes, options_.peaks_per_histogram);
+    const auto seconds = circle_peaks(scoring_, p1, pi<S>() / 2, in_first_, -1, model_, options_,
+                                      S(options_.min_second_votes), options_.peaks_per_histogram);
     for (const Vector3<S>& p2 : seconds) {
       Matrix3<S> r;
       r << p1, p2, p1.cross(p2);  // eqs. 33 and 21
       r = orthonormalize<S>(r).as_matrix();
-      const S cost = evidence_cost(scoring_, r, model_, options_.refinement.inlier_prior);
+      const S cost = evidence_cost(scoring_, r, model_, S(options_.refinement.inlier_prior));
       hypotheses_.push_back({r, cost, from_try});
       if (cost < hypotheses_[best_].cost) best_ = hypotheses_.size() - 1;
     }
@@ -413,9 +414,22 @@ BasicManhattanEstimate<S> estimate_by_grouping(const std::vector<BasicSegment<S>
   };
   // Hypotheses come from and are ranked on the longest segments only; the
   // final refinement uses all.
-  return detail::search_manhattan_frame(segments, io, options.min_length, options.max_scoring_segments,
+  return detail::search_manhattan_frame(segments, io, S(options.min_length), options.max_scoring_segments,
                                         options.refinement, where, generate);
 }
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_GROUPING_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template ManhattanEstimate estimate_by_grouping<double>(const std::vector<Segment>&, const InteriorOrientation&, const GroupingOptions&); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_GROUPING_INSTANTIATIONS(extern)
+#endif

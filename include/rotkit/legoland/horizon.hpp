@@ -76,7 +76,7 @@ BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorO
   // First-order propagation by central differences: the left error δ turns
   // d into exp([δ]×) d; c moves K.
   const std::array<S, 2> xs{{0.0, width - 1}};
-  const S step = 1e-6, c_step = 1e-6 * io.principal_distance;
+  const S step = S(1e-6), c_step = S(1e-6) * io.principal_distance;
   for (std::size_t i = 0; i < 2; ++i) {
     Vector3<S> j_delta;
     for (int k = 0; k < 3; ++k) {
@@ -92,10 +92,23 @@ BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorO
         (line_height(vanishing_line(d, more), xs[i]) - line_height(vanishing_line(d, less), xs[i])) / (2 * c_step);
     const S variance = j_delta.dot(e.covariance * j_delta) + j_c * j_c * principal_distance_sigma *
                                                                       principal_distance_sigma;
-    h.sigma[i] = std::sqrt(std::max(0.0, variance));
+    h.sigma[i] = std::sqrt(std::max(S(0), variance));
   }
   return h;
 }
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_HORIZON_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template Horizon horizon<double>(const ManhattanEstimate&, const InteriorOrientation&, double, double); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_HORIZON_INSTANTIATIONS(extern)
+#endif

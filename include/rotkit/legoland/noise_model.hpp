@@ -126,22 +126,22 @@ struct NoiseModel {
   S truncation;
 
   explicit NoiseModel(const RefinementOptions& o)
-      : sigma2(o.endpoint_sigma * o.endpoint_sigma),
-        covariance_scale(positive_scale(o.covariance_scale)),
-        floor2(std::pow(std::sin(o.model_sigma_deg * kDegree), 2)),
-        threshold2(o.inlier_threshold * o.inlier_threshold),
-        truncation(truncated_second_moment(o.inlier_threshold)) {}
+      : sigma2(S(o.endpoint_sigma * o.endpoint_sigma)),
+        covariance_scale(S(positive_scale(o.covariance_scale))),
+        floor2(S(std::pow(std::sin(o.model_sigma_deg * kDegree), 2))),
+        threshold2(S(o.inlier_threshold * o.inlier_threshold)),
+        truncation(S(truncated_second_moment(o.inlier_threshold))) {}
 
-  static S positive_scale(S k) {
+  static double positive_scale(double k) {
     rotkit::detail::require_option(k > 0 && std::isfinite(k), "legoland::RefinementOptions",
                                    "RefinementOptions::covariance_scale", k, "finite and positive");
     return k;
   }
 
-  static S truncated_second_moment(S t) {
+  static double truncated_second_moment(double t) {
     if (!(t > 0)) return 1;
-    const S density = std::exp(-0.5 * t * t) / std::sqrt(2 * kPi);
-    const S mass = std::erf(t / std::sqrt(2.0));
+    const double density = std::exp(-0.5 * t * t) / std::sqrt(2 * kPi);
+    const double mass = std::erf(t / std::sqrt(2.0));
     return mass > 0 ? std::max(1 - 2 * t * density / mass, 1e-3) : 1;
   }
 
@@ -172,7 +172,7 @@ struct NoiseModel {
     const Vector2<S> nu(-t.y(), t.x());
     const Vector2<S> bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
     const Vector2<S> da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
-    return 0.5 * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
+    return S(0.5) * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
   }
 
   /// σ_θ = √(var r) / |dr/dθ|: the segment's angular precision in the image
@@ -195,7 +195,7 @@ template <typename S = double>
 bool admissible(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d) {
   // sines of the angles from a to d and from d to b, signed about the normal
   const S s = d.dot(o.along_a), t = d.dot(o.along_b);
-  constexpr S margin = 0.003;
+  constexpr S margin = S(0.003);
   return !((s > margin && t > margin) || (s < -margin && t < -margin));
 }
 

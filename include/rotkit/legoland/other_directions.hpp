@@ -69,8 +69,8 @@ bool densest_on_circle(const std::vector<Observation<S>>& pool, std::size_t j, c
   const Vector3<S>& axis = pool[j].n;
   const Vector3<S> e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
   const S t = std::sqrt(model.threshold2);
-  const S min_sin = std::sin(kDegree);           // planes meeting at < 1° fix nothing
-  const S max_half = 10 * kDegree;               // vaguer arcs carry no information
+  const S min_sin = std::sin(degree<S>());         // planes meeting at < 1° fix nothing
+  const S max_half = 10 * degree<S>();         // vaguer arcs carry no information
   std::vector<std::pair<S, int>> ends;           // (angle, +1 opens / −1 closes)
   for (std::size_t i = 0; i < pool.size(); ++i) {
     if (i == j) continue;
@@ -85,7 +85,7 @@ bool densest_on_circle(const std::vector<Observation<S>>& pool, std::size_t j, c
     const S half = t * std::sqrt(vi + vj) / s;
     if (half > max_half) continue;
     S angle = std::atan2(d.dot(e2), d.dot(e1));
-    angle -= kPi * std::floor(angle / kPi);  // mod π: d and −d are one direction
+    angle -= pi<S>() * std::floor(angle / pi<S>());  // mod π: d and −d are one direction
     // an arc that crosses 0 is split in two
     const S lo = angle - half, hi = angle + half;
     if (lo < 0) {
@@ -111,7 +111,7 @@ bool densest_on_circle(const std::vector<Observation<S>>& pool, std::size_t j, c
     depth += ends[k].second;
     if (depth > best && k + 1 < ends.size()) {
       best = depth;
-      at = 0.5 * (ends[k].first + ends[k + 1].first);
+      at = S(0.5) * (ends[k].first + ends[k + 1].first);
     }
   }
   if (best < 2) return false;
@@ -152,7 +152,7 @@ std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observatio
                                                          const detail::NonDeduced<Matrix3<S>>& frame, const NoiseModel<S>& model,
                                                          const BasicInteriorOrientation<S>& io, int max_count,
                                                          detail::NonDeduced<S> max_log10_nfa, int tries = 16,
-                                                         detail::NonDeduced<S> separation = 2 * kDegree) {
+                                                         detail::NonDeduced<S> separation = 2 * degree<S>()) {
   std::vector<BasicOtherDirection<S>> found;
   std::vector<Vector3<S>> known = {frame.col(0), frame.col(1), frame.col(2)};
   auto is_known = [&](const Vector3<S>& d) {
@@ -194,7 +194,7 @@ std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observatio
     std::sort(other.segments.begin(), other.segments.end());
     for (int k = 0; k < 3; ++k) {
       other.angle_to_frame_deg[std::size_t(k)] =
-          std::acos(std::min(1.0, std::abs(frame.col(k).dot(best_direction)))) / kDegree;
+          std::acos(std::min(S(1), std::abs(frame.col(k).dot(best_direction)))) / degree<S>();
     }
     found.push_back(other);
     known.push_back(best_direction);

@@ -16,6 +16,7 @@
 #include <limits>
 #include <vector>
 
+#include "rotkit/detail/cholesky.hpp"
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/evidence.hpp"
@@ -111,9 +112,11 @@ Matrix3<S> gauss_newton(const std::vector<Observation<S>>& obs, const std::vecto
   for (int it = 0; it < iterations; ++it) {
     const NormalEquations<S> eq = normal_equations(obs, labels, r, model);
     const Matrix3<S>& normal = eq.normal;
-    const Eigen::LDLT<Matrix3<S>> ldlt(normal);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > LegolandTolerances::singular_relative() * normal.trace())) break;
-    const Vector3<S> delta = -ldlt.solve(eq.gradient);
+    Vector3<S> delta;
+    if (!rotkit::detail::cholesky_solve<S, 3>(normal, -eq.gradient, delta,
+                                              S(LegolandTolerances::singular_relative()) * normal.trace())) {
+      break;
+    }
     if (!delta.allFinite()) break;
     r = Rotation<S>::from_rotation_vector(delta).as_matrix() * r;
     if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
@@ -179,9 +182,8 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
         normal.noalias() += j.transpose() * weight[k] * j;
         gradient.noalias() += j.transpose() * weight[k] * rho;
       }
-      const Eigen::LDLT<Matrix3<S>> ldlt(normal);
-      if (ldlt.info() != Eigen::Success) return false;
-      const Vector3<S> delta = -ldlt.solve(gradient);
+      Vector3<S> delta;
+      if (!rotkit::detail::cholesky_solve<S, 3>(normal, -gradient, delta)) return false;
       if (!delta.allFinite()) return false;
       q = Rotation<S>::from_rotation_vector(delta).as_matrix() * q;
       if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
@@ -201,11 +203,11 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
     // χ² quantiles at 95 % for the 2m − 3 = 1 or 3 degrees of freedom of m
     // = 2 or 3 directions: within them the directions are orthogonal within
     // their own precision, and the joint estimate stands
-    const S quantile = used == 3 ? 7.815 : 3.841;
+    const S quantile = used == 3 ? S(7.815) : S(3.841);
     if (!fuse_at(0, q, cov, misclosure)) return false;
     if (misclosure <= quantile) return false;
   }
-  if (!fuse_at(std::pow(std::sin(direction_sigma * kDegree), 2), q, cov, misclosure)) return false;
+  if (!fuse_at(S(std::pow(std::sin(direction_sigma * degree<S>()), 2)), q, cov, misclosure)) return false;
   r = orthonormalize<S>(q).as_matrix();
   covariance = cov;
   return true;
@@ -242,9 +244,9 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   };
   {
     Matrix3<S> q = out.r;
-    S tolerance = options.start_tolerance_deg;
+    S tolerance = S(options.start_tolerance_deg);
     for (int step = 0; step < 3; ++step, tolerance /= 3) {
-      const S coarse = std::sin(tolerance * kDegree);
+      const S coarse = std::sin(tolerance * degree<S>());
       std::vector<int> coarse_labels(obs.size(), 0);
       for (std::size_t i = 0; i < obs.size(); ++i) {
         S best = coarse;
@@ -283,11 +285,11 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   for (int s : out.support) found += s >= 2 ? 1 : 0;
   const S third = normal.trace() / 3;
   out.ok = found >= 2 && normal.determinant() > LegolandTolerances::singular_relative() * third * third * third;
-  out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / ((inliers - 3) * model.truncation)) : 1.0;
+  out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / (S(inliers - 3) * model.truncation)) : S(1);
   out.covariance = out.ok ? Matrix3<S>(out.sigma0 * out.sigma0 * normal.inverse())
                           : Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   if (out.ok && options.direction_sigma_deg > 0) {
-    fuse_directions(obs, out.labels, model, out.sigma0, options.direction_sigma_deg,
+    fuse_directions(obs, out.labels, model, out.sigma0, S(options.direction_sigma_deg),
                     options.test_orthogonality, out.r, out.covariance);
   }
   return out;

@@ -22,7 +22,6 @@
 // nearly at infinity, and the orthocentre then moves along with that
 // point's error, so the principal point is kept.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -32,6 +31,7 @@
 #include <vector>
 
 #include "rotkit/constants.hpp"
+#include "rotkit/detail/cholesky.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/noise_model.hpp"
@@ -139,7 +139,7 @@ bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& 
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (member[i]) sum += model.z2(obs[i], d);
   }
-  const S s02 = count > 2 ? std::max(1.0, sum / S(count - 2)) : 1.0;
+  const S s02 = count > 2 ? std::max(S(1), sum / S(count - 2)) : S(1);
   // in the eigenbasis the information is diagonal: λ1, λ2 along ta, tb
   const S la = eig.eigenvalues()(1), lb = eig.eigenvalues()(2);
   if (!(la > 0) || !(lb > 0)) return false;
@@ -215,22 +215,23 @@ DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points,
       gradient.noalias() += j.transpose() * weight * rho;
       misclosure += rho.dot(weight * rho);
     }
-    const Eigen::LDLT<Matrix4<S>> ldlt(normal);
-    if (ldlt.info() != Eigen::Success) return fit;
-    const Vector4<S> step = -ldlt.solve(gradient);
+    Vector4<S> step;
+    if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step)) return fit;
     if (!step.allFinite()) return fit;
     r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * r;
-    t += std::clamp(step(3), -0.5, 0.5);  // at most a factor e^0.5 per step
+    t += std::clamp(step(3), S(-0.5), S(0.5));  // at most a factor e^0.5 per step
     if (step.norm() < LegolandTolerances::gauss_newton_step()) break;
   }
   // Var t = 1 / (N_tt − N_tδ N_δδ⁻¹ N_δt), the Schur complement
   const Matrix3<S> rotation_block = normal.template topLeftCorner<3, 3>();
   const Vector3<S> coupling = normal.template topRightCorner<3, 1>();
-  const S information = normal(3, 3) - coupling.dot(rotation_block.ldlt().solve(coupling));
+  Vector3<S> solved;
+  if (!rotkit::detail::cholesky_solve<S, 3>(rotation_block, coupling, solved)) return fit;
+  const S information = normal(3, 3) - coupling.dot(solved);
   if (!(information > LegolandTolerances::singular_relative() * normal(3, 3))) return fit;
   fit.value = c0 * std::exp(t);
   const int redundancy = 2 * used - 4;
-  const S variance_factor = redundancy > 0 ? std::max(1.0, misclosure / redundancy) : 1.0;
+  const S variance_factor = redundancy > 0 ? std::max(S(1), misclosure / S(redundancy)) : S(1);
   fit.sigma = fit.value * std::sqrt(variance_factor / information);
   fit.ok = std::isfinite(fit.value) && std::isfinite(fit.sigma);
   return fit;
@@ -268,7 +269,7 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
                              free_point(obs, labels, k, r.col(k), model, points[std::size_t(k)]);
     }
     const DistanceFit<S> fit = fit_principal_distance(points, have, r, io.principal_distance,
-                                                   std::sin(options.refinement.direction_sigma_deg * kDegree));
+                                                   S(std::sin(options.refinement.direction_sigma_deg * kDegree)));
     if (!fit.ok) {
       info.message = "fewer than two finite vanishing points of orthogonal directions: c cannot be estimated";
       break;
@@ -325,8 +326,8 @@ BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<Bas
   PrincipalDistanceEstimate best_info;
   int calls = 0;
   bool have_best = false;
-  for (const S ratio : options.start_ratios) {
-    BasicInteriorOrientation<S> start{io.principal_point, ratio * initial};
+  for (const double ratio : options.start_ratios) {
+    BasicInteriorOrientation<S> start{io.principal_point, S(ratio) * initial};
     PrincipalDistanceEstimate run;
     BasicManhattanEstimate<S> e = detail::calibrate_from(segments, start, estimator, run, options, initial, where);
     calls += run.iterations;
@@ -348,7 +349,7 @@ BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<Bas
   info = best_info;
   info.iterations = calls;
   if (!info.estimated) info.value = initial;
-  io.principal_distance = info.value;
+  io.principal_distance = S(info.value);
   return best;
 }
 

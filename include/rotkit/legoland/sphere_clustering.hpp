@@ -141,7 +141,7 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
   const Vector3<S> e1 = n.unitOrthogonal();
   const Vector4<S> qf = wxyz_of_frame(e1, n.cross(e1), n);
   // P_k: e_x → e_x, e_y → e_x (−90° about z), e_z → e_x (+90° about y)
-  const S h = std::sqrt(0.5);
+  const S h = std::sqrt(S(0.5));
   const Vector4<S> qp = k == 0 ? Vector4<S>(1, 0, 0, 0)
                                     : (k == 1 ? Vector4<S>(h, 0, 0, -h) : Vector4<S>(h, 0, h, 0));
   const Vector4<S> ez(0, 0, 0, 1);
@@ -149,9 +149,9 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
   ek(1 + k) = 1;
   const Vector4<S> a0 = multiply(qf, qp), a1 = multiply(multiply(qf, ez), qp);
   const Vector4<S> b0 = multiply(a0, ek), b1 = multiply(a1, ek);
-  const S span = full_circle ? 2 * kPi : kPi;
+  const S span = full_circle ? 2 * pi<S>() : pi<S>();
   const int samples = std::max(8, int(std::ceil(span / step)));
-  const S half_step = 0.5 * span / samples;
+  const S half_step = S(0.5) * span / S(samples);
   // (cos, sin) of φ/2 by the angle-addition recurrence, renormalised now and
   // then against drift.
   const S cd = std::cos(half_step), sd = std::sin(half_step);
@@ -174,7 +174,7 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
         point(j - 1) = (aw * av + bw * bv) * inv;
         direction(j - 1) = (aw * bv - bw * av) * inv;
       }
-      acc.add_line(point, direction);
+      acc.add_line(point.template cast<double>(), direction.template cast<double>());  // the grid is in double
     }
     const S cn = c * cd - si * sd;
     si = si * cd + c * sd;
@@ -191,7 +191,7 @@ std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumulator& 
                                                                    const SphereOptions& options) {
   // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
   // central cell reaches |u|² = 0.37.
-  const S step = options.sampling_step * acc.cell_size() * 2 / 1.37;
+  const S step = S(options.sampling_step * acc.cell_size() * 2 / 1.37);
   for (const Observation<S>& o : voters) {
     acc.begin_voter();
     for (int k = 0; k < 3; ++k) draw_segment_surface(acc, o.n, k, step, options.full_circle);
@@ -231,12 +231,12 @@ BasicManhattanEstimate<S> estimate_by_sphere_clustering(const std::vector<BasicS
     // starts nudged by ±¾ and ±1½ cells along each axis: a peak is good to
     // about a cell, and an optimum's basin can be narrower.
     Hypotheses out;
-    const S nudge = 0.75 * acc.cell_size();
+    const S nudge = S(0.75 * acc.cell_size());
     for (std::size_t rank = 0; rank < peaks.size(); ++rank) {
       const int starts =
           int(rank) < options.multistart_peaks ? std::min(13, std::max(1, options.starts_per_peak)) : 1;
       for (int start = 0; start < starts; ++start) {
-        Vector3<S> u = peaks[rank].u;
+        Vector3<S> u = peaks[rank].u.template cast<S>();
         if (start > 0) u(((start - 1) / 2) % 3) += (start % 2 ? 1 : -1) * nudge * (start > 6 ? 2 : 1);
         out.modes.push_back(
             detail::refined_mode(scoring, Rotation<S>::from_cayley(u).as_matrix(), model, options.refinement));
@@ -245,9 +245,22 @@ BasicManhattanEstimate<S> estimate_by_sphere_clustering(const std::vector<BasicS
     return out;
   };
   // the voters are the longest segments
-  return detail::search_manhattan_frame(segments, io, options.min_length, options.max_voters, options.refinement,
+  return detail::search_manhattan_frame(segments, io, S(options.min_length), options.max_voters, options.refinement,
                                         where, generate);
 }
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_SPHERE_CLUSTERING_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template ManhattanEstimate estimate_by_sphere_clustering<double>(const std::vector<Segment>&, const InteriorOrientation&, const SphereOptions&); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_SPHERE_CLUSTERING_INSTANTIATIONS(extern)
+#endif

@@ -151,3 +151,20 @@ std::array<Vector3<S>, 3> vanishing_points_of(const Rotation<S>& r, const BasicI
 
 }  // namespace legoland
 }  // namespace rotkit
+
+// The precompiled mode (src/legoland/*.cpp): with
+// ROTKIT_LEGOLAND_PRECOMPILED these double versions are declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_VANISHING_POINTS_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template Rotation<double> rotation_from_vanishing_points<double>(const Vector3<double>&, const Vector3<double>&, const Vector3<double>&, const InteriorOrientation&); \
+  EXTERN template Rotation<double> rotation_from_vanishing_points<double>(const Vector3<double>&, const Vector3<double>&, const InteriorOrientation&); \
+  EXTERN template InteriorOrientation interior_orientation_from_vanishing_points<double>(const Vector3<double>&, const Vector3<double>&, const Vector3<double>&); \
+  EXTERN template double principal_distance_from_vanishing_points<double>(const Vector3<double>&, const Vector3<double>&, const Vector2<double>&); \
+  EXTERN template std::array<Vector3<double>, 3> vanishing_points_of<double>(const Rotation<double>&, const InteriorOrientation&); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_VANISHING_POINTS_INSTANTIATIONS(extern)
+#endif

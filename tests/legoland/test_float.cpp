@@ -1,0 +1,92 @@
+// Legoland in float: the estimators, the camera estimate and the horizon
+// instantiate for S = float (as the core does) and agree with double on the
+// same seeded scenes to float's precision of the data.
+
+#include <rotkit/legoland.hpp>
+
+#include <random>
+#include <vector>
+
+#include "support/catch.hpp"
+#include "support/scene.hpp"
+
+using namespace rotkit::legoland;
+using namespace rotkit_test;
+
+namespace {
+
+std::vector<BasicSegment<float>> as_float(const std::vector<Segment>& segments) {
+  std::vector<BasicSegment<float>> out;
+  for (const Segment& s : segments) out.push_back({s.start.cast<float>(), s.end.cast<float>()});
+  return out;
+}
+
+BasicInteriorOrientation<float> as_float(const InteriorOrientation& io) {
+  return {io.principal_point.cast<float>(), float(io.principal_distance)};
+}
+
+rotkit::Rotationd as_double(const rotkit::Rotation<float>& r) {
+  return rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(r.as_matrix().cast<double>()).as_matrix());
+}
+
+/// The paper's protocol scenes are exactly Manhattan: the noise model says so.
+RefinementOptions exact() {
+  RefinementOptions o;
+  o.endpoint_sigma = 0.7;
+  o.model_sigma_deg = 0.05;
+  o.direction_sigma_deg = 0;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("legoland in float agrees with double on seeded scenes", "[legoland][float]") {
+  std::mt19937_64 rng(2026);
+  GroupingOptions grouping;
+  grouping.refinement = exact();
+  SphereOptions sphere;
+  sphere.refinement = exact();
+  int compared = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Scene scene = make_scene(rng);
+    const auto segments = as_float(scene.segments);
+    const auto io = as_float(scene.io);
+    const ManhattanEstimate by_double = estimate_by_grouping(scene.segments, scene.io, grouping);
+    const BasicManhattanEstimate<float> by_float = estimate_by_grouping(segments, io, grouping);
+    const BasicManhattanEstimate<float> sphere_float = estimate_by_sphere_clustering(segments, io, sphere);
+    if (!by_double.ok() || error_deg(by_double, scene) > 2) continue;  // a failure of the scene, not of float
+    ++compared;
+    REQUIRE(by_float.ok());
+    REQUIRE(sphere_float.ok());
+    // float carries the pixels to ~1e-4 px at 640 px; the estimates differ by
+    // far less than their own σ (~0.1–1°)
+    CHECK(frame_error_deg(as_double(by_float.rotation), by_double.rotation) < 0.01);
+    CHECK(frame_error_deg(as_double(sphere_float.rotation), scene.rotation) < 2);
+    CHECK(by_float.covariance.allFinite());
+    CHECK(by_float.labels.size() == segments.size());
+    const BasicHorizon<float> h = horizon(by_float, io, 640.0f);
+    const Horizon hd = horizon(by_double, scene.io, 640.0);
+    CHECK(std::abs(line_height(h.line, 320.0f) - float(line_height(hd.line, 320.0))) < 0.05f);
+  }
+  CHECK(compared >= 15);
+}
+
+TEST_CASE("the camera estimate in float estimates c as double does", "[legoland][float]") {
+  std::mt19937_64 rng(77);
+  SceneOptions o;
+  o.segments_per_direction = 12;
+  int compared = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const Scene scene = make_scene(rng, o);
+    CameraPrior prior;
+    prior.principal_point = scene.io.principal_point;
+    const CameraEstimate d = estimate_camera(scene.segments, ImageSize{o.width, o.height}, prior);
+    const BasicCameraEstimate<float> f = estimate_camera(as_float(scene.segments), ImageSize{o.width, o.height}, prior);
+    if (!d.estimate.ok() || d.principal_distance_source == DistanceSource::assumed) continue;
+    ++compared;
+    REQUIRE(f.estimate.ok());
+    CHECK(f.principal_distance_source == d.principal_distance_source);
+    CHECK(std::abs(double(f.io.principal_distance) - d.io.principal_distance) < 1e-3 * d.io.principal_distance);
+  }
+  CHECK(compared >= 4);
+}
