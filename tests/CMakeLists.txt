@@ -180,9 +180,9 @@ set_tests_properties("packaging: cmake --install" PROPERTIES FIXTURES_SETUP rotk
 set_tests_properties("packaging: find_package(rotkit) on the installed tree" "packaging: add_subdirectory(rotkit)"
   PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
 if(ROTKIT_HAVE_IMAGE_RECORD)
-  add_test(NAME "packaging: find_package(rotkit COMPONENTS opencv image_record)"
+  add_test(NAME "packaging: find_package(rotkit COMPONENTS precompiled opencv image_record)"
     COMMAND "${CMAKE_COMMAND}" -DSOURCE=${consumer} -DBINARY=${pkg}/find_package_opencv -DGENERATOR=${CMAKE_GENERATOR}
             "-DARGS=-DCMAKE_PREFIX_PATH=${pkg}/prefix;-DCONSUMER_WITH_OPENCV=ON" -P "${run_consumer}")
-  set_tests_properties("packaging: find_package(rotkit COMPONENTS opencv image_record)"
+  set_tests_properties("packaging: find_package(rotkit COMPONENTS precompiled opencv image_record)"
     PROPERTIES FIXTURES_REQUIRED rotkit_installed LABELS packaging)
 endif()

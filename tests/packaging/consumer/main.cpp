@@ -4,6 +4,9 @@
 #ifdef CONSUMER_WITH_OPENCV
 #include <rotkit/legoland/image_record.hpp>
 #include <rotkit/legoland/opencv.hpp>
+#ifndef ROTKIT_LEGOLAND_PRECOMPILED
+#error "rotkit::legoland_precompiled should define ROTKIT_LEGOLAND_PRECOMPILED"
+#endif
 #endif
 
 #include <cstdio>
