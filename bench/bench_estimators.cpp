@@ -67,7 +67,7 @@ void BM_align_points(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) {
     const auto& d = sets[i++ % kSets];
-    benchmark::DoNotOptimize(rotkit::align_points<double>(d.x, d.y, {}, false));
+    benchmark::DoNotOptimize(rotkit::align_points<double>(d.x, d.y, {}, rotkit::PointTransform::rigid));
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }

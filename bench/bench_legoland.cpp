@@ -75,7 +75,7 @@ std::vector<Eigen::Vector3d> normals(const rotkit_test::Scene& scene) {
 }
 
 void fill(GnomonicAccumulator& acc, const std::vector<Eigen::Vector3d>& n) {
-  const double step = acc.cell_size() * 2 / 1.37;  // as estimate_by_sphere_clustering
+  const double step = detail::surface_sampling_step(acc);  // as estimate_by_sphere_clustering
   for (const auto& v : n) {
     acc.begin_voter();
     for (int k = 0; k < 3; ++k) detail::draw_segment_surface(acc, v, k, step, true);

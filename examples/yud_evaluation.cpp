@@ -40,7 +40,6 @@
 #include <vector>
 
 #include <rotkit/legoland/exif.hpp>
-#include "rasterizer_option.hpp"
 
 namespace {
 
@@ -285,11 +284,9 @@ struct Settings {
 double horizon_error(const ManhattanEstimate& e, const InteriorOrientation& used, const Image& im,
                      const InteriorOrientation& truth_io) {
   if (!e.ok()) return std::numeric_limits<double>::infinity();
-  ManhattanEstimate truth;
-  truth.status = Status::ok;
-  truth.rotation = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
+  const rotkit::Rotationd truth = rotkit::orthonormalize<double>(im.truth);
   const int w = im.image.cols, h = im.image.rows;
-  const Horizon true_horizon = horizon(truth, truth_io, w), found = horizon(e, used, w);
+  const Horizon true_horizon = horizon(truth, Eigen::Matrix3d::Zero(), truth_io, w), found = horizon(e, used, w);
   const double error = std::max(std::abs(line_height(found.line, 0) - line_height(true_horizon.line, 0)),
                                 std::abs(line_height(found.line, w - 1) - line_height(true_horizon.line, w - 1))) / h;
   return std::isfinite(error) ? error : std::numeric_limits<double>::infinity();
@@ -300,10 +297,9 @@ double horizon_error(const ManhattanEstimate& e, const InteriorOrientation& used
 /// counts c's errors.
 ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const InteriorOrientation& io, const Image& im,
                                    const Settings& settings, Row& row) {
-  auto run = [&](const std::vector<Segment>& s, const InteriorOrientation& i) {
-    return row.method == "grouping" ? estimate_by_grouping(s, i, settings.grouping)
-                                    : estimate_by_sphere_clustering(s, i, settings.sphere);
-  };
+  // one estimator with the swept options, which the self-calibration and
+  // c's uncertainty then share
+  const ManhattanEstimator run{method_from_string(row.method), settings.grouping, settings.sphere};
   if (row.self_calibrated) {
     CameraPrior prior;
     if (!settings.centre_principal_point) prior.principal_point = io.principal_point;
@@ -445,7 +441,7 @@ int main(int argc, char** argv) {
   app.add_option("--lsd-sigma-scale", settings.detector.lsd.sigma_scale, "LSD's Gaussian sigma = sigma_scale / scale (default 0.6)");
   app.add_option("--only", settings.only, "labelled or lsd (default both)");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
-      ->transform(CLI::CheckedTransformer(rasterizers()));
+      ->transform(CLI::CheckedTransformer(rotkit::legoland::rasterizers_by_name()));
   app.add_option("--self-calibrate-from", settings.c_ratio,
                  "estimate the principal distance with the principal point known, starting from this multiple of "
                  "the image width");

@@ -59,6 +59,16 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_float.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK})
 
+# --- the synthetic protocols of the README, on the seeded scenes of support/ --
+# (a program of the tests, not an example: it is built from their support)
+find_package(CLI11 QUIET)
+if(ROTKIT_BUILD_YUD_EVAL AND TARGET CLI11::CLI11)
+  add_executable(rotkit-protocols protocols/rotkit_protocols.cpp)
+  target_link_libraries(rotkit-protocols PRIVATE ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11)
+  target_include_directories(rotkit-protocols PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  rotkit_project_target(rotkit-protocols)
+endif()
+
 # --- OpenCV: detection and overlays; the command line as users run it -------
 if(ROTKIT_HAVE_OPENCV)
   set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp

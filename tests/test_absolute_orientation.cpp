@@ -44,7 +44,7 @@ TEMPLATE_TEST_CASE("align_points recovers a similarity and a rigid motion", "[es
     CHECK(double((a.translation - t).norm()) < tol * 10 * double(s));
     rotkit::Matrix3X<S> rigid(3, n);
     for (int i = 0; i < n; ++i) rigid.col(i) = r * Eigen::Matrix<S, 3, 1>(x.col(i)) + t;
-    const auto b = rotkit::align_points<S>(x, rigid, {}, false);
+    const auto b = rotkit::align_points<S>(x, rigid, {}, rotkit::PointTransform::rigid);
     CHECK_THAT(b.rotation, IsRotationNear(r, tol));
     CHECK(b.scale == S(1));
     CHECK(b.covariance.row(6).isZero());
@@ -101,8 +101,8 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
     xm.col(i) = rotkit_test::draw<3>(g, rng);
     ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + rotkit_test::draw<3>(g, rng) * 1e-3;
   }
-  const auto m = rotkit::align_points<double>(xm, ym, {}, false);
-  const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, false);
+  const auto m = rotkit::align_points<double>(xm, ym, {}, rotkit::PointTransform::rigid);
+  const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, rotkit::PointTransform::rigid);
   CHECK(m.rotation.angle_to(nm.rotation) < 1e-13);
   CHECK_THAT(nm.rms, Catch::Matchers::WithinRel(1e9 * m.rms, 1e-9));
   CHECK_THAT(nm.covariance(0, 0), Catch::Matchers::WithinRel(m.covariance(0, 0), 1e-9));

@@ -201,3 +201,22 @@ TEST_CASE("means reject empty input and bad weights, one rotation has no dispers
 // ---------------------------------------------------------------------------
 // align_directions
 // ---------------------------------------------------------------------------
+
+TEST_CASE("a mean keeps its total weight, and its covariance is sigma^2 / (3 sum w) I", "[estimators][means]") {
+  std::mt19937_64 rng(515);
+  const Rotation<double> centre = random_rotation<double>(rng);
+  std::vector<Rotation<double>> rs;
+  for (int i = 0; i < 40; ++i) rs.push_back(random_small<double>(rng, 0.02) * centre);
+  Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(40, 0.5, 2.0);
+  for (const auto& m : {rotkit::mean_chordal(rs), rotkit::mean_quaternion(rs), rotkit::mean_geodesic(rs),
+                        rotkit::median_l1(rs)}) {
+    CHECK(m.total_weight == 40);
+    CHECK_THAT(m.covariance()(1, 1), Catch::Matchers::WithinRel(m.sigma_angle * m.sigma_angle / 120, 1e-12));
+    CHECK(m.covariance()(0, 1) == 0);
+  }
+  for (const auto& m : {rotkit::mean_chordal(rs, w), rotkit::mean_quaternion(rs, w), rotkit::mean_geodesic(rs, w),
+                        rotkit::median_l1(rs, w)}) {
+    CHECK_THAT(m.total_weight, Catch::Matchers::WithinRel(w.sum(), 1e-14));
+    CHECK_THAT(m.covariance()(2, 2), Catch::Matchers::WithinRel(m.sigma_angle * m.sigma_angle / (3 * w.sum()), 1e-12));
+  }
+}

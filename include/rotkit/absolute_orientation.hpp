@@ -23,6 +23,10 @@
 
 namespace rotkit {
 
+/// The transform align_points fits: a similarity (rotation, translation and
+/// scale, 7 parameters) or a rigid motion (scale 1, 6).
+enum class PointTransform { similarity, rigid };
+
 /// Result of align_points: y_i ≈ scale · R x_i + translation. covariance is
 /// 7×7 of the errors (δ, t̂ − t, ŝ − s), δ the left rotation error of the
 /// estimate (R̂ = exp([δ]×) R_true); when the scale was not estimated it is 1
@@ -96,7 +100,7 @@ PointAlignment<S> align_points_scaled(const Matrix3X<S>& x, const Matrix3X<S>& y
 
 }  // namespace detail
 
-/// Similarity (with_scale) or rigid transform minimising Σ w_i |y_i − (s R x_i + t)|²
+/// Similarity or rigid transform (`transform`) minimising Σ w_i |y_i − (s R x_i + t)|²
 /// (Umeyama 1991, with the determinant fix): centroids give t, the SVD of
 /// the centred cross-covariance gives R, and the scale is tr(D Σ)/Σ w |x̃|².
 /// Covariance from the Jacobian [−s S(R x_i), I, R x_i] of the model, scaled
@@ -105,8 +109,9 @@ PointAlignment<S> align_points_scaled(const Matrix3X<S>& x, const Matrix3X<S>& y
 /// points, bad weights and collinear or coincident points.
 template <typename S>
 PointAlignment<S> align_points(const Matrix3X<S>& x, const Matrix3X<S>& y, const VectorX<S>& weights = VectorX<S>(),
-                               bool with_scale = true) {
+                               PointTransform transform = PointTransform::similarity) {
   const char* where = "align_points";
+  const bool with_scale = transform == PointTransform::similarity;
   if (x.cols() != y.cols()) {
     std::ostringstream out;
     out << "x has " << x.cols() << " points and y has " << y.cols();

@@ -31,10 +31,13 @@ template <typename S>
 struct RotationMean {
   Rotation<S> mean;
   S sigma_angle;
+  /// Σw, the total weight of the rotations averaged (their number when
+  /// unweighted).
+  S total_weight = S(1);
 
   /// Covariance of the mean's left error vector δ, isotropic:
   /// (sigma_angle² / 3) / Σw · I. Sound for small dispersions.
-  Matrix3<S> covariance(S total_weight) const {
+  Matrix3<S> covariance() const {
     return Matrix3<S>::Identity() * (sigma_angle * sigma_angle / (S(3) * total_weight));
   }
 };
@@ -103,7 +106,7 @@ RotationMean<S> mean_chordal(const std::vector<Rotation<S>>& rotations, const Ve
   const Eigen::Index used = detail::count_positive(w);
   const S sigma = used < 2 ? std::numeric_limits<S>::quiet_NaN()
                            : sqrt(max(S(0), S(4) * (total - lambda(3))) / S(used - 1));
-  return {Rotation<S>::from_wxyz(q), sigma};
+  return {Rotation<S>::from_wxyz(q), sigma, total};
 }
 
 /// Quaternion mean of 3.2.2: the normalised sum of the sign-aligned
@@ -138,7 +141,7 @@ RotationMean<S> mean_quaternion(const std::vector<Rotation<S>>& rotations, const
   const Eigen::Index used = detail::count_positive(w);
   const S sigma = used < 2 ? std::numeric_limits<S>::quiet_NaN()
                            : sqrt(max(S(0), S(8) * total * (S(1) - mean_norm)) / S(used - 1));
-  return {Rotation<S>::from_wxyz(sum), sigma};
+  return {Rotation<S>::from_wxyz(sum), sigma, total};
 }
 
 /// Geodesic (Karcher) L2 mean: argmin Σ w_i θ_i², θ_i the angle between R and
@@ -186,7 +189,7 @@ RotationMean<S> mean_geodesic(const std::vector<Rotation<S>>& rotations, const V
     cost = next_cost;
     step = next_step;
   }
-  return {r, detail::sigma_from_angles(rotations, w, r)};
+  return {r, detail::sigma_from_angles(rotations, w, r), total};
 }
 
 /// Geodesic L1 median: argmin Σ w_i θ_i, robust to outliers (breakdown near
@@ -240,7 +243,7 @@ RotationMean<S> median_l1(const std::vector<Rotation<S>>& rotations, const Vecto
       }
     }
   }
-  return {r, sigma};
+  return {r, sigma, w.sum()};
 }
 
 }  // namespace rotkit

@@ -96,8 +96,8 @@ class Rotation {
     // up as NaN in cos(angle/2). Everything else takes the careful path,
     // which normalises or throws.
     // The sine and cosine come first: the check, after the call, then
-    // needs nothing kept across it (measured: 1.12× Eigen's time before,
-    // see bench_representations).
+    // needs nothing kept across it (cheaper by a tenth than the reverse
+    // order, bench_representations).
     using std::cos;
     using std::sin;
     const S half = S(0.5) * angle;

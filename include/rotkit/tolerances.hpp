@@ -133,6 +133,17 @@ struct LegolandTolerances {
   /// plane: its vanishing point is at infinity and does not move with c
   /// (self-calibration counts it as not finite).
   static constexpr double finite_vanishing_point() { return 1e-9; }
+  /// An image line (a, b, c) with a² + b² = 1 whose |b| is below this is
+  /// vertical: its height at a column would be rounding noise.
+  static constexpr double vertical_line() { return 1e-12; }
+  /// A great circle of S³ whose points all have |w| below 1e-12 (ρ² below
+  /// this square) lies at infinity in the gnomonic coordinates u = v/w: it
+  /// draws nothing into a bounded accumulator.
+  static constexpr double circle_at_infinity2() { return 1e-24; }
+  /// The step of the central differences that propagate a covariance
+  /// through a smooth map of rotations and c: 1e-6 (rad, or relative),
+  /// about √ε, where truncation and rounding errors balance.
+  static constexpr double central_difference_step() { return 1e-6; }
 };
 
 }  // namespace rotkit

@@ -69,7 +69,7 @@ void alignments(Bytes& in) {
     }
   }
   try {
-    const auto p = rotkit::align_points(x, y, w, (mode & 4) != 0);
+    const auto p = rotkit::align_points(x, y, w, (mode & 4) != 0 ? rotkit::PointTransform::similarity : rotkit::PointTransform::rigid);
     rotkit_fuzz::require_valid(p.rotation, "align_points rotation");
     rotkit_fuzz::require_finite(p.translation, "align_points translation");
     if (!p.covariance.allFinite()) {

@@ -84,7 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 1: {
         SphereOptions options;
         options.grid = 24;  // small: the property does not depend on it, the fuzzer's speed does
-        options.max_voters = 60;
+        options.max_scoring_segments = 60;
         check(estimate_by_sphere_clustering(s, io, options), s.size(), "sphere clustering");
         break;
       }

@@ -94,11 +94,8 @@ TEST_CASE("c from the vanishing points, with an honest sigma", "[legoland][camer
   exact.refinement.endpoint_sigma = 0.5;
   exact.refinement.model_sigma_deg = 0.02;
   exact.refinement.direction_sigma_deg = 0;
-  SelfCalibrationOptions calibration;
-  calibration.refinement = exact.refinement;
-  auto grouping = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
-    return estimate_by_grouping(s, io, exact);
-  };
+  const SelfCalibrationOptions calibration;
+  const ManhattanEstimator grouping{Method::grouping, exact};
   std::mt19937_64 rng(2);
   std::vector<double> z, z_default, relative, relative_default;
   int from_vanishing_points = 0;
@@ -189,7 +186,7 @@ TEST_CASE("a prior is fused with the vanishing points, one that disagrees does n
     InteriorOrientation start{kCentre, kInitialDistanceRatio * kWidth};
     PrincipalDistanceEstimate vp;
     estimate_with_principal_distance(
-        s, start, [](const std::vector<Segment>& x, const InteriorOrientation& i) { return estimate_by_grouping(x, i); },
+        s, start, ManhattanEstimator{},
         vp);
     if (!vp.estimated) continue;
     // inverse-variance fusion of independent estimates: tighter than
@@ -243,15 +240,12 @@ TEST_CASE("with c free the rotation's covariance is true (Monte Carlo)", "[legol
   exact.refinement.endpoint_sigma = 0.7;
   exact.refinement.model_sigma_deg = 0.02;
   exact.refinement.direction_sigma_deg = 0;
-  auto grouping = [&](const std::vector<Segment>& s, const InteriorOrientation& io) {
-    return estimate_by_grouping(s, io, exact);
-  };
+  const ManhattanEstimator grouping{Method::grouping, exact};
   for (int n = 0; n < 120; ++n) {
     const InteriorOrientation io{kCentre, std::uniform_real_distribution<double>(500, 900)(rng)};
     const Rotationd truth = rotkit_test::random_rotation(rng);
     const std::vector<Segment> s = segments_of(truth.as_matrix(), io, rng, 10, 0.7);
-    SelfCalibrationOptions calibration;
-    calibration.refinement = exact.refinement;
+    const SelfCalibrationOptions calibration;
     const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping, calibration);
     if (!e.estimate.ok() || e.principal_distance_source != DistanceSource::vanishing_points) continue;
     const Eigen::Vector3d d = left_error(e.estimate.rotation, truth);

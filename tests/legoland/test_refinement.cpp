@@ -2,7 +2,7 @@
 // the noise model, convergence, the covariance by Monte Carlo, and the
 // reduction with relabelling.
 
-#include <rotkit/legoland/finish.hpp>
+#include <rotkit/legoland/search.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/refinement.hpp>
 

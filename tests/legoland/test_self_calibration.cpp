@@ -3,6 +3,7 @@
 
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland/grouping.hpp>
+#include <rotkit/legoland/estimator.hpp>
 #include <rotkit/legoland/self_calibration.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>
 
@@ -19,7 +20,7 @@ namespace {
 
 using rotkit::kDegree;
 
-auto grouping = [](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io); };
+const ManhattanEstimator grouping{Method::grouping};
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -76,7 +77,7 @@ TEST_CASE("self-calibration on noise-free data is exact", "[legoland][self_calib
   SelfCalibrationOptions sc;
   sc.tolerance = 1e-12;
   sc.max_iterations = 40;
-  auto method = [&](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io, go); };
+  const ManhattanEstimator method{Method::grouping, go};
   int checked = 0;
   for (int n = 0; n < 20; ++n) {
     const Scene s = make_scene(rng, so);
@@ -143,9 +144,7 @@ TEST_CASE("self-calibration works with the sphere estimator too", "[legoland][se
   so.segments_per_direction = 15;
   so.background_segments = 20;
   so.principal_point_jitter = 0;
-  auto sphere = [](const std::vector<Segment>& s, const InteriorOrientation& io) {
-    return estimate_by_sphere_clustering(s, io);
-  };
+  const ManhattanEstimator sphere{Method::sphere};
   std::vector<double> c_errors;
   for (int n = 0; n < 10; ++n) {
     const Scene s = make_scene(rng, so);
@@ -162,19 +161,39 @@ TEST_CASE("self-calibration options outside their range are invalid input", "[le
   // (before: start_ratios = {} returned too_few_segments with an empty message for good segments)
   std::mt19937_64 rng(78);
   const Scene scene = make_scene(rng, SceneOptions());
-  auto method = [](const std::vector<Segment>& s, const InteriorOrientation& io) { return estimate_by_grouping(s, io); };
+  const ManhattanEstimator method{};
   InteriorOrientation io = scene.io;
   PrincipalDistanceEstimate info;
   SelfCalibrationOptions none;
-  none.start_ratios = {};
+  none.start_ratios.clear();
   CHECK_THROWS_WITH(estimate_with_principal_distance(scene.segments, io, method, info, none),
                     Catch::Contains("start_ratios"));
   SelfCalibrationOptions first;
-  first.start_ratios = {0.7, 1.0};
+  first.start_ratios = std::vector<double>{0.7, 1.0};
   CHECK_THROWS_WITH(estimate_with_principal_distance(scene.segments, io, method, info, first),
                     Catch::Contains("start_ratios[0]"));
   SelfCalibrationOptions range;
   range.min_ratio = 2;
   CHECK_THROWS_AS(estimate_with_principal_distance(scene.segments, io, method, info, range), rotkit::invalid_input);
   CHECK(estimate_with_principal_distance(scene.segments, io, method, info).ok());
+}
+
+TEST_CASE("the self-calibration takes its noise model from the estimator", "[legoland][self_calibration]") {
+  std::mt19937_64 rng(9);
+  SceneOptions so;
+  so.segments_per_direction = 15;
+  so.principal_point_jitter = 0;
+  const Scene s = make_scene(rng, so);
+  ManhattanEstimator vague{Method::grouping};
+  vague.grouping.refinement.endpoint_sigma = 2.0;        // four times the default σ
+  vague.grouping.refinement.direction_sigma_deg = 2.0;  // and 3.3 times σ_direction
+  PrincipalDistanceEstimate a, b;
+  InteriorOrientation io_a{s.io.principal_point, 1.2 * s.io.principal_distance}, io_b = io_a;
+  REQUIRE(estimate_with_principal_distance(s.segments, io_a, grouping, a).ok());
+  REQUIRE(estimate_with_principal_distance(s.segments, io_b, vague, b).ok());
+  REQUIRE(a.estimated);
+  REQUIRE(b.estimated);
+  // the free points' precision, and so σ_c, follow the estimator's noise
+  // model (the same options in SelfCalibrationOptions before gave one σ_c)
+  CHECK(b.sigma > 1.5 * a.sigma);
 }

@@ -38,7 +38,7 @@ SphereOptions options_for(double sigma) {
 /// Votes at the true rotation's cell from each segment's surfaces, full or
 /// half circle.
 int votes_at_truth(const Scene& scene, bool full_circle) {
-  const double step = GnomonicAccumulator(64, 2).cell_size() * 2 / 1.37;
+  const double step = detail::surface_sampling_step(GnomonicAccumulator(64, 2));
   const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
   const Eigen::Vector3d u = rotkit::FiniteGroup<double>::octahedral().reduce(scene.rotation).rotation.as_cayley();
   int votes = 0;

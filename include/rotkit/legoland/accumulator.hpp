@@ -23,6 +23,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "rotkit/detail/checks.hpp"
@@ -40,6 +42,12 @@ enum class Rasterizer {
   /// cell boundaries crossed, about 1.8× Bresenham's cells on average).
   conservative,
 };
+
+/// The rasterizers by their names ("bresenham", "conservative"), as the
+/// command lines of the evaluation programs take them.
+inline std::map<std::string, Rasterizer> rasterizers_by_name() {
+  return {{"bresenham", Rasterizer::bresenham}, {"conservative", Rasterizer::conservative}};
+}
 
 class GnomonicAccumulator {
  public:

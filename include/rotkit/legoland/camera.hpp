@@ -79,6 +79,17 @@ Vector3<S> forward(const Vector3<S>& d) {
   return flip ? Vector3<S>(-d) : d;
 }
 
+/// An orthonormal basis (t1, t2) of the plane ⊥ the unit vector d, as the
+/// columns of a 3×2 matrix; t2 = d × t1, so (t1, t2, d) is right-handed.
+/// The tangent plane of a direction, and the plane of the great circle ⊥ d.
+template <typename S>
+Eigen::Matrix<S, 3, 2> tangent_basis(const Vector3<S>& d) {
+  Eigen::Matrix<S, 3, 2> t;
+  t.col(0) = d.unitOrthogonal();
+  t.col(1) = d.cross(t.col(0));
+  return t;
+}
+
 /// The unnormalised ray (x − x0, y − y0, c) of a pixel.
 template <typename S = double>
 Vector3<S> ray(const NonDeduced<Vector2<S>>& pixel, const BasicInteriorOrientation<S>& io) {

@@ -19,7 +19,8 @@
 #include "rotkit/errors.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/finish.hpp"
+#include "rotkit/legoland/estimator.hpp"
+#include "rotkit/legoland/search.hpp"
 #include "rotkit/legoland/grouping.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/refinement.hpp"
@@ -28,26 +29,6 @@
 
 namespace rotkit {
 namespace legoland {
-
-/// The two estimators: line grouping (paper 4.2) or clustering on the
-/// 3-sphere (paper 4.3).
-enum class Method { grouping, sphere };
-
-inline const char* to_string(Method m) { return m == Method::sphere ? "sphere" : "grouping"; }
-
-/// "grouping" or "sphere"; throws invalid_input otherwise.
-inline Method method_from_string(std::string_view name) {
-  if (name == "grouping") return Method::grouping;
-  if (name == "sphere") return Method::sphere;
-  throw invalid_input("legoland method '" + std::string(name) + "' is neither 'grouping' nor 'sphere'");
-}
-
-/// The estimate of `method` with the interior orientation io.
-template <typename S = double>
-BasicManhattanEstimate<S> estimate_by(Method method, const std::vector<BasicSegment<S>>& segments,
-                                     const BasicInteriorOrientation<S>& io) {
-  return method == Method::sphere ? estimate_by_sphere_clustering(segments, io) : estimate_by_grouping(segments, io);
-}
 
 /// Where the principal distance of a CameraEstimate came from (the names the
 /// JSON record says): given by the caller; the prior alone (the EXIF focal length, when
@@ -151,20 +132,95 @@ S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegme
 /// rotation's own errors.)
 template <typename S = double>
 void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
-                                               const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
-                                               const RefinementOptions& options) {
+                                        const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
+                                        const RefinementOptions& options, double min_length) {
   if (!e.ok() || !(sigma > 0)) return;
   const NoiseModel<S> model(options);
   const S h = std::min<S>(sigma, S(0.5) * io.principal_distance);
   auto refined_at = [&](S c) {
     const BasicInteriorOrientation<S> shifted{io.principal_point, c};
     const std::vector<Observation<S>> obs =
-        prepare(segments, shifted, GroupingOptions().min_length, "legoland::estimate_camera");
+        prepare(segments, shifted, S(min_length), "legoland::estimate_camera");
     return Rotation<S>::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
   };
   const Rotation<S> plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
   const Vector3<S> j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
   e.covariance += sigma * sigma * j * j.transpose();
+}
+
+/// The principal point of a camera estimate: the prior's, else the centre
+/// ((w − 1)/2, (h − 1)/2) of an image of `size` (pixel centres from 0).
+template <typename S>
+void set_principal_point(BasicCameraEstimate<S>& result, const CameraPrior& prior,
+                         const std::optional<ImageSize>& size, const char* where) {
+  if (size && (size->width < 1 || size->height < 1)) {
+    throw invalid_input(std::string(where) + ": the image size " + std::to_string(size->width) + "×" +
+                        std::to_string(size->height) + " is not positive");
+  }
+  if (prior.principal_point) {
+    result.io.principal_point = prior.principal_point->template cast<S>();
+    result.principal_point_given = true;
+  } else if (size) {
+    result.io.principal_point = Vector2<S>(S((size->width - 1) / 2.0), S((size->height - 1) / 2.0));
+  } else {
+    throw invalid_input(std::string(where) + ": without the image size the principal point must be given");
+  }
+}
+
+/// The principal distance of a camera estimate from the vanishing points'
+/// `info` (result.estimate and result.io are at its value) and the prior q
+/// (EXIF when `from_exif`, else the assumed c): the prior alone when the
+/// vanishing points tell nothing; their inverse-variance weighted mean when
+/// the two agree within kDistanceConsistencySigmas; else the one whose
+/// estimate explains more segments (a wrong c cannot fit as many lines to
+/// one frame).
+template <typename S, class Estimator>
+void settle_principal_distance(BasicCameraEstimate<S>& result, const PrincipalDistanceEstimate& info,
+                               const DistancePrior& q, bool from_exif, const std::vector<BasicSegment<S>>& segments,
+                               Estimator& estimator) {
+  const DistanceSource prior_source = from_exif ? DistanceSource::exif : DistanceSource::assumed;
+  // result.estimate is the one at result.io's c; another c needs its own
+  auto estimate_at = [&](S c) {
+    if (c == result.io.principal_distance) return;
+    result.io.principal_distance = c;
+    result.estimate = estimator(segments, result.io);
+  };
+  if (!info.estimated) {
+    // The vanishing points cannot tell c: the prior, or the assumed c (the
+    // start, whose estimate is already there).
+    estimate_at(S(q.value));
+    result.principal_distance_source = prior_source;
+    result.principal_distance_sigma = S(q.sigma);
+  } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
+    // Consistent: the inverse-variance weighted mean. Without a prior the
+    // source says which of the two tells more.
+    const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
+    estimate_at(S((wv * info.value + wp * q.value) / (wv + wp)));
+    result.principal_distance_sigma = S(std::sqrt(1 / (wv + wp)));
+    result.principal_distance_source = from_exif ? DistanceSource::exif_and_vanishing_points
+                                                 : (wv >= wp ? DistanceSource::vanishing_points : DistanceSource::assumed);
+    if (!from_exif) {
+      result.principal_distance_note += "; fused with the assumed c " + number_text(q.value) + " ± " +
+                                        number_text(q.sigma) + " px";
+    }
+  } else {
+    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, S(q.value)};
+    BasicManhattanEstimate<S> e = estimator(segments, at_prior);
+    if (total_support(e) > total_support(result.estimate)) {
+      result.estimate = std::move(e);
+      result.io = at_prior;
+      result.principal_distance_source = prior_source;
+      result.principal_distance_sigma = S(q.sigma);
+      result.principal_distance_note = "the vanishing points' c " + number_text(info.value) +
+                                       " px disagrees with the " + (from_exif ? "prior" : "assumed c") +
+                                       " and explains fewer segments";
+    } else {
+      result.principal_distance_source = DistanceSource::vanishing_points;
+      result.principal_distance_sigma = S(info.sigma);
+      result.principal_distance_note += std::string("; the ") + (from_exif ? "prior " : "assumed c ") +
+                                        number_text(q.value) + " px disagrees";
+    }
+  }
 }
 
 }  // namespace detail
@@ -181,27 +237,17 @@ void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std:
 /// see DistanceSource and kDistanceConsistencySigmas. The rotation's covariance includes c's
 /// uncertainty (none for a c given as exact). Throws invalid_input when
 /// neither a principal point nor a size is given, for a size that is not
-/// positive, and for a bad principal point or distance. `calibration`
-/// holds the self-calibration's options; its noise model
-/// (calibration.refinement) should be the estimator's.
+/// positive, and for a bad principal point or distance. The estimator
+/// (a ManhattanEstimator, or any type like it) owns the noise model and the
+/// minimum length that the self-calibration and c's uncertainty use;
+/// `calibration` holds the self-calibration's own options.
 template <typename S, class Estimator>
 BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& segments, const std::optional<ImageSize>& size,
                                     const CameraPrior& prior, Estimator&& estimator,
                                     const SelfCalibrationOptions& calibration = SelfCalibrationOptions()) {
   const char* where = "legoland::estimate_camera";
-  if (size && (size->width < 1 || size->height < 1)) {
-    throw invalid_input(std::string(where) + ": the image size " + std::to_string(size->width) + "×" +
-                        std::to_string(size->height) + " is not positive");
-  }
   BasicCameraEstimate<S> result;
-  if (prior.principal_point) {
-    result.io.principal_point = prior.principal_point->template cast<S>();
-    result.principal_point_given = true;
-  } else if (size) {
-    result.io.principal_point = Vector2<S>((size->width - 1) / 2.0, (size->height - 1) / 2.0);
-  } else {
-    throw invalid_input(std::string(where) + ": without the image size the principal point must be given");
-  }
+  detail::set_principal_point(result, prior, size, where);
   if (prior.principal_distance) {
     result.io.principal_distance = S(*prior.principal_distance);
     detail::check_interior_orientation(result.io, where);
@@ -211,7 +257,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
     result.estimate = estimator(segments, result.io);
     result.principal_distance_sigma = S(prior.principal_distance_sigma);
     detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
-                                              calibration.refinement);
+                                              estimator.refinement(), estimator.min_length());
     return result;
   }
   const std::optional<DistancePrior>& p = prior.distance_prior;
@@ -226,12 +272,6 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   PrincipalDistanceEstimate info;
   result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
   result.principal_distance_note = info.message;
-  // result.estimate is the one at result.io's c; another c needs its own
-  auto estimate_at = [&](S c) {
-    if (c == result.io.principal_distance) return;
-    result.io.principal_distance = c;
-    result.estimate = estimator(segments, result.io);
-  };
   if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
                           info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
     // The vanishing points tell c no better than the assumption would (e.g.
@@ -242,45 +282,9 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   }
   // Without a prior, the assumption (a normal lens) is one, only weaker.
   const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
-  const DistancePrior& q = p ? *p : weak;
-  const DistanceSource prior_source = p ? DistanceSource::exif : DistanceSource::assumed;
-  if (!info.estimated) {
-    // The vanishing points cannot tell c: the prior, or the assumed c (the
-    // start, whose estimate is already there).
-    estimate_at(S(q.value));
-    result.principal_distance_source = prior_source;
-    result.principal_distance_sigma = S(q.sigma);
-  } else if (std::abs(info.value - q.value) <= kDistanceConsistencySigmas * std::hypot(info.sigma, q.sigma)) {
-    // Consistent: the inverse-variance weighted mean. Without a prior the
-    // source says which of the two tells more.
-    const double wv = 1 / (info.sigma * info.sigma), wp = 1 / (q.sigma * q.sigma);
-    estimate_at(S((wv * info.value + wp * q.value) / (wv + wp)));
-    result.principal_distance_sigma = S(std::sqrt(1 / (wv + wp)));
-    result.principal_distance_source = p ? DistanceSource::exif_and_vanishing_points
-                                         : (wv >= wp ? DistanceSource::vanishing_points : DistanceSource::assumed);
-    if (!p) {
-      result.principal_distance_note += "; fused with the assumed c " + detail::number_text(weak.value) + " ± " +
-                                        detail::number_text(weak.sigma) + " px";
-    }
-  } else {
-    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, S(q.value)};
-    BasicManhattanEstimate<S> e = estimator(segments, at_prior);
-    if (detail::total_support(e) > detail::total_support(result.estimate)) {
-      result.estimate = std::move(e);
-      result.io = at_prior;
-      result.principal_distance_source = prior_source;
-      result.principal_distance_sigma = S(q.sigma);
-      result.principal_distance_note = "the vanishing points' c " + detail::number_text(info.value) + " px disagrees with the " +
-                                       (p ? "prior" : "assumed c") + " and explains fewer segments";
-    } else {
-      result.principal_distance_source = DistanceSource::vanishing_points;
-      result.principal_distance_sigma = S(info.sigma);
-      result.principal_distance_note += std::string("; the ") + (p ? "prior " : "assumed c ") +
-                                        detail::number_text(q.value) + " px disagrees";
-    }
-  }
+  detail::settle_principal_distance(result, info, p ? *p : weak, bool(p), segments, estimator);
   detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
-                                              calibration.refinement);
+                                              estimator.refinement(), estimator.min_length());
   return result;
 }
 
@@ -336,11 +340,10 @@ inline JointDistance joint_principal_distance(const std::vector<DistancePrior>& 
 
 /// estimate_camera_with the estimator `method` with its default options.
 template <typename S = double>
-BasicCameraEstimate<S> estimate_camera(const std::vector<BasicSegment<S>>& segments, const std::optional<ImageSize>& size,
-                                      const CameraPrior& prior = CameraPrior(), Method method = Method::grouping) {
-  return estimate_camera_with(segments, size, prior, [method](const std::vector<BasicSegment<S>>& s, const BasicInteriorOrientation<S>& io) {
-    return estimate_by(method, s, io);
-  });
+BasicCameraEstimate<S> estimate_camera(const std::vector<BasicSegment<S>>& segments,
+                                       const std::optional<ImageSize>& size, const CameraPrior& prior = CameraPrior(),
+                                       Method method = Method::grouping) {
+  return estimate_camera_with(segments, size, prior, ManhattanEstimator{method});
 }
 
 }  // namespace legoland
@@ -352,7 +355,6 @@ BasicCameraEstimate<S> estimate_camera(const std::vector<BasicSegment<S>>& segme
 #define ROTKIT_LEGOLAND_CAMERA_ESTIMATE_INSTANTIATIONS(EXTERN) \
   namespace rotkit { \
   namespace legoland { \
-  EXTERN template ManhattanEstimate estimate_by<double>(Method, const std::vector<Segment>&, const InteriorOrientation&); \
   EXTERN template CameraEstimate estimate_camera<double>(const std::vector<Segment>&, const std::optional<ImageSize>&, const CameraPrior&, Method); \
   } \
   }

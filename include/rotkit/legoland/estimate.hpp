@@ -96,7 +96,8 @@ using ManhattanEstimate = BasicManhattanEstimate<double>;
 
 /// Options of the classification and the refinement, shared by both estimators.
 struct RefinementOptions {
-  /// Endpoint noise σ (pixels, per coordinate) of the noise model above;
+  /// Endpoint noise σ (pixels, per coordinate) of the noise model
+  /// (noise_model.hpp);
   /// 0.5 suits LSD segments of real images (hand-clicked endpoints, ~1).
   double endpoint_sigma = 0.5;
   /// The factor by which a segment's own covariance (Segment::covariance,

@@ -89,6 +89,11 @@ struct SegmentEvidence {
   std::array<Eigen::Matrix<S, D, D>, 3> information;
 };
 
+/// A term whose posterior responsibility w is below this adds nothing
+/// measurable to the Laplace factor's information (it would change its
+/// determinant by less than w of one segment's share) and is skipped.
+constexpr double kMinResponsibility = 1e-6;
+
 /// log10 NFA = −log10 B from the segments' terms, `directions` of them per
 /// segment with the prior γ/directions each, V the volume of the parameter
 /// space. For each γ the Laplace factor uses the information weighted by
@@ -100,16 +105,24 @@ S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, 
   std::array<S, kInlierFractions.size()> logs{};
   for (std::size_t g = 0; g < kInlierFractions.size(); ++g) {
     const S share = S(kInlierFractions[g]) / S(directions);
+    const S background = 1 - S(kInlierFractions[g]);
+    // most segments are along no direction (ρ = 0: far from all, or
+    // inadmissible): their Λ is 1 − γ, whose logarithm is taken once
+    const S log_background = std::log(background);
     S log_likelihood = 0;
     Eigen::Matrix<S, D, D> information = Eigen::Matrix<S, D, D>::Zero();
     for (const SegmentEvidence<S, D>& t : terms) {
       S along = 0;
       for (int k = 0; k < directions; ++k) along += share * t.ratio[std::size_t(k)];
-      const S lambda = (1 - S(kInlierFractions[g])) + along;
+      if (along == 0) {
+        log_likelihood += log_background;
+        continue;
+      }
+      const S lambda = background + along;
       log_likelihood += std::log(lambda);
       for (int k = 0; k < directions; ++k) {
         const S w = share * t.ratio[std::size_t(k)] / lambda;
-        if (w > 1e-6) information.noalias() += w * t.information[std::size_t(k)];
+        if (w > S(kMinResponsibility)) information.noalias() += w * t.information[std::size_t(k)];
       }
     }
     const S det = information.determinant();
@@ -137,7 +150,8 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
       S res, var;
       model.residual(obs[i], d, res, var);
       const Vector3<S> j = d.cross(obs[i].n);  // ∂r/∂δ for the left error δ
-      terms[i].information[std::size_t(k)] = j * j.transpose() / var;
+      terms[i].information[std::size_t(k)].setZero();
+      add_information(terms[i].information[std::size_t(k)], j, var);
     }
   }
   return log10_nfa_of<S, 3>(terms, 3, S(std::log(kPi * kPi / 3)));
@@ -148,16 +162,15 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
 template <typename S = double>
 S direction_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Vector3<S>>& d,
                                   const NoiseModel<S>& model) {
-  Eigen::Matrix<S, 3, 2> t;
-  t.col(0) = d.unitOrthogonal();
-  t.col(1) = d.cross(t.col(0));
+  const Eigen::Matrix<S, 3, 2> t = tangent_basis(Vector3<S>(d));
   std::vector<SegmentEvidence<S, 2>> terms(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     terms[i].ratio[0] = direction_likelihood_ratio(obs[i], d, model);
     S res, var;
     model.residual(obs[i], d, res, var);
     const Vector2<S> j = t.transpose() * obs[i].n;  // ∂r/∂(tangent step of d)
-    terms[i].information[0] = j * j.transpose() / var;
+    terms[i].information[0].setZero();
+    add_information(terms[i].information[0], j, var);
   }
   return log10_nfa_of<S, 2>(terms, 1, S(std::log(2 * kPi)));
 }

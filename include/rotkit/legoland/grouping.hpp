@@ -13,7 +13,7 @@
 //     23), turns π_r into the xy plane (R_r, eq. 24; together eqs. 22, 25),
 //     normalises (eq. 26) and turns the histogram's peak back (eq. 27).
 //     r × n_i = r × (P_r n_i) is that projection turned by 90° within π_r,
-//     so its angle in a basis of π_r (plane_basis, the first two rows of a
+//     so its angle in a basis of π_r (tangent_basis, the first two rows of a
 //     matrix like R_r) is the paper's angle plus 90°: the same histogram,
 //     whose peak is the vanishing point itself rather than a normal ⊥ it.
 //  2. Second and third (4.2.4): with p1, the others lie on the circle ⊥ p1,
@@ -36,7 +36,7 @@
 
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
-#include "rotkit/legoland/finish.hpp"
+#include "rotkit/legoland/search.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -57,10 +57,10 @@ struct GroupingOptions {
   /// threshold), and not at all when that interval is wider than
   /// max_interval_deg: the histogram counts consistent segments.
   double bin_deg = 0.25;
-  double max_interval_deg = 20.0;
+  double max_interval_deg = detail::kMaxIntervalDeg;
   /// t1: a candidate r × n_i counts only when the two interpretation planes
   /// meet at more than this angle (degrees).
-  double min_plane_angle_deg = 1.0;
+  double min_plane_angle_deg = detail::kMinPlaneAngleDeg;
   /// A first (second) vanishing point needs a peak of at least this many
   /// consistent segments beside the candidate segment (a group of k segments
   /// gives k − 1; for the second point both remaining groups count).
@@ -209,14 +209,6 @@ S fast_atan2(S y, S x) {
   return y < 0 ? -a : a;
 }
 
-/// Orthonormal basis (e1, e2) of the plane ⊥ unit axis: the role of the first
-/// two rows of the paper's R_r and R_1 (eqs. 24, 30).
-template <typename S = double>
-void plane_basis(const Vector3<S>& axis, Vector3<S>& e1, Vector3<S>& e2) {
-  e1 = axis.unitOrthogonal();
-  e2 = axis.cross(e1);
-}
-
 /// Candidate directions on the great circle ⊥ `axis` (mod `period`): the
 /// peaks of the vote density of the segments (all but `skip` and the
 /// excluded ones); eqs. 22–27 for the first vanishing point (axis r, period
@@ -229,30 +221,13 @@ std::vector<Vector3<S>> circle_peaks(const std::vector<Observation<S>>& obs, con
                                                  detail::NonDeduced<S> period, const std::vector<char>& excluded, int skip,
                                                  const NoiseModel<S>& model, const GroupingOptions& options,
                                                  detail::NonDeduced<S> min_votes, int count) {
-  Vector3<S> e1, e2;
-  plane_basis(axis, e1, e2);
+  const Eigen::Matrix<S, 3, 2> plane = tangent_basis(Vector3<S>(axis));
+  const Vector3<S> e1 = plane.col(0), e2 = plane.col(1);
   CircularDensity density(period, options.bin_deg * kDegree);
   const S min_sin = S(std::sin(options.min_plane_angle_deg * kDegree));
   const S max_half = S(0.5 * options.max_interval_deg * kDegree);
-  const S t = std::sqrt(model.threshold2);
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    if (int(i) == skip || excluded[i]) continue;
-    const Vector3<S> c = axis.cross(obs[i].n);
-    const S sin_angle = c.norm();
-    if (!(sin_angle > min_sin)) continue;
-    const Vector3<S> d = c / sin_angle;
-    if (!admissible(obs[i], d) || (skip >= 0 && !admissible(obs[std::size_t(skip)], d))) continue;
-    S r, var;
-    model.residual(obs[i], d, r, var);
-    if (skip >= 0) {
-      S r_axis, var_axis;
-      model.residual(obs[std::size_t(skip)], d, r_axis, var_axis);
-      var += var_axis;
-    }
-    const S half = t * std::sqrt(var) / sin_angle;
-    if (half > max_half) continue;  // too vague to vote
-    density.add(fast_atan2(d.dot(e2), d.dot(e1)), half);
-  }
+  circle_votes(obs, Vector3<S>(axis), skip, &excluded, model, min_sin, max_half,
+               [&](const Vector3<S>& d, S half) { density.add(fast_atan2(d.dot(e2), d.dot(e1)), half); });
   std::vector<Vector3<S>> directions;
   for (const double angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
     directions.push_back(std::cos(angle) * e1 + std::sin(angle) * e2);

@@ -58,25 +58,27 @@ Vector3<S> vanishing_line(const detail::NonDeduced<Vector3<S>>& d, const BasicIn
 /// The height y of a line at column x (NaN for a vertical line).
 template <typename S = double>
 S line_height(const Vector3<S>& l, detail::NonDeduced<S> x) {
-  return std::abs(l.y()) > 1e-12 ? -(l.x() * x + l.z()) / l.y() : std::numeric_limits<S>::quiet_NaN();
+  return std::abs(l.y()) > S(LegolandTolerances::vertical_line()) ? -(l.x() * x + l.z()) / l.y()
+                                                                  : std::numeric_limits<S>::quiet_NaN();
 }
 
-/// The horizon of an ok estimate in an image of `width` columns, with its
-/// band from the estimate's covariance and `principal_distance_sigma` (0:
-/// c known). An estimate without a rotation has no horizon (NaN).
+/// The horizon of a frame `rotation` (columns: the scene directions in the
+/// camera frame) in an image of `width` columns, with its band from the
+/// covariance of the rotation's left error and `principal_distance_sigma`
+/// (0: c known).
 template <typename S = double>
-BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> width,
-                       detail::NonDeduced<S> principal_distance_sigma = 0) {
+BasicHorizon<S> horizon(const Rotation<S>& rotation, const detail::NonDeduced<Matrix3<S>>& covariance,
+                        const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> width,
+                        detail::NonDeduced<S> principal_distance_sigma = 0) {
   BasicHorizon<S> h;
-  if (!e.ok()) return h;
-  const Matrix3<S> r = e.rotation.as_matrix();
+  const Matrix3<S> r = rotation.as_matrix();
   h.vertical = vertical_column(r);
   const Vector3<S> d = r.col(h.vertical);
   h.line = vanishing_line(d, io);
   // First-order propagation by central differences: the left error δ turns
   // d into exp([δ]×) d; c moves K.
   const std::array<S, 2> xs{{0.0, width - 1}};
-  const S step = S(1e-6), c_step = S(1e-6) * io.principal_distance;
+  const S step = S(LegolandTolerances::central_difference_step()), c_step = step * io.principal_distance;
   for (std::size_t i = 0; i < 2; ++i) {
     Vector3<S> j_delta;
     for (int k = 0; k < 3; ++k) {
@@ -90,11 +92,21 @@ BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorO
     less.principal_distance -= c_step;
     const S j_c =
         (line_height(vanishing_line(d, more), xs[i]) - line_height(vanishing_line(d, less), xs[i])) / (2 * c_step);
-    const S variance = j_delta.dot(e.covariance * j_delta) + j_c * j_c * principal_distance_sigma *
+    const S variance = j_delta.dot(covariance * j_delta) + j_c * j_c * principal_distance_sigma *
                                                                       principal_distance_sigma;
     h.sigma[i] = std::sqrt(std::max(S(0), variance));
   }
   return h;
+}
+
+/// The horizon of an ok estimate, with its band from the estimate's
+/// covariance and `principal_distance_sigma`. An estimate without a
+/// rotation has no horizon (NaN).
+template <typename S = double>
+BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorOrientation<S>& io,
+                        detail::NonDeduced<S> width, detail::NonDeduced<S> principal_distance_sigma = 0) {
+  if (!e.ok()) return {};
+  return horizon(e.rotation, e.covariance, io, width, principal_distance_sigma);
 }
 
 }  // namespace legoland
@@ -107,6 +119,7 @@ BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorO
   namespace rotkit { \
   namespace legoland { \
   EXTERN template Horizon horizon<double>(const ManhattanEstimate&, const InteriorOrientation&, double, double); \
+  EXTERN template Horizon horizon<double>(const Rotation<double>&, const Matrix3<double>&, const InteriorOrientation&, double, double); \
   } \
   }
 #ifdef ROTKIT_LEGOLAND_PRECOMPILED

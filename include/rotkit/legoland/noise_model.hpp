@@ -121,8 +121,8 @@ struct NoiseModel {
   /// E[z² | |z| ≤ t] for z ~ N(0, 1): the inliers are the residuals within
   /// the threshold t, so Σ z² over them falls short of its untruncated
   /// expectation by this factor, 1 − 2tφ(t)/(2Φ(t) − 1) (0.973 for t = 3).
-  /// The variance factor divides by it; without, the covariance was 7 %
-  /// optimistic on the synthetic protocol (mean NEES 3.37 for 3.11).
+  /// The variance factor divides by it, or the covariance would be 7 %
+  /// optimistic (synthetic protocol: mean NEES 3.37 for 3.11).
   S truncation;
 
   explicit NoiseModel(const RefinementOptions& o)
@@ -197,6 +197,60 @@ bool admissible(const Observation<S>& o, const detail::NonDeduced<Vector3<S>>& d
   const S s = d.dot(o.along_a), t = d.dot(o.along_b);
   constexpr S margin = S(0.003);
   return !((s > margin && t > margin) || (s < -margin && t < -margin));
+}
+
+/// Planes meeting at less than this angle fix no point of the great circle
+/// ⊥ one of them: their intersection is all noise (the paper's t1).
+constexpr double kMinPlaneAngleDeg = 1.0;
+/// A segment consistent with more than this interval of a great circle
+/// (degrees, full width) carries no information about where on it a
+/// vanishing point lies.
+constexpr double kMaxIntervalDeg = 20.0;
+
+/// The votes of the segments of `pool` on the great circle ⊥ `axis` (erratum
+/// 6): segment i (all but `skip`, and those `excluded` marks when it is not
+/// null) puts a vanishing point at d = N(axis × n_i), consistent within an
+/// arc of half-width t σ / |axis × n_i| (|z| ≤ t), σ² the variance of r_i at
+/// d, plus that of segment `skip` when the axis is its normal (skip ≥ 0).
+/// Calls vote(d, half_width) for each segment whose plane meets the axis'
+/// at more than asin(min_sin), whose segments (i and skip) admit d, and whose
+/// arc is at most max_half wide each side.
+template <typename S, class Vote>
+void circle_votes(const std::vector<Observation<S>>& pool, const Vector3<S>& axis, int skip,
+                  const std::vector<char>* excluded, const NoiseModel<S>& model, S min_sin, S max_half, Vote&& vote) {
+  const S t = std::sqrt(model.threshold2);
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (int(i) == skip || (excluded && (*excluded)[i])) continue;
+    const Vector3<S> c = axis.cross(pool[i].n);
+    const S sin_angle = c.norm();
+    if (!(sin_angle > min_sin)) continue;
+    const Vector3<S> d = c / sin_angle;
+    if (!admissible(pool[i], d) || (skip >= 0 && !admissible(pool[std::size_t(skip)], d))) continue;
+    S r, var;
+    model.residual(pool[i], d, r, var);
+    if (skip >= 0) {
+      S r_axis, var_axis;
+      model.residual(pool[std::size_t(skip)], d, r_axis, var_axis);
+      var += var_axis;
+    }
+    const S half = t * std::sqrt(var) / sin_angle;
+    if (half > max_half) continue;  // too vague to vote
+    vote(d, half);
+  }
+}
+
+/// a += j jᵀ / var: the information that one residual of variance var with
+/// the Jacobian j adds (for j = n, the normal of a segment, about the
+/// direction d of r = n·d). Each symmetric pair is computed once.
+template <typename S, int N>
+void add_information(Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& j, S var) {
+  for (int c = 0; c < N; ++c) {
+    for (int r = c; r < N; ++r) {
+      const S v = j(r) * j(c) / var;
+      a(r, c) += v;
+      if (r != c) a(c, r) += v;
+    }
+  }
 }
 
 /// The vanishing direction of a group of segments alone (erratum 8): the

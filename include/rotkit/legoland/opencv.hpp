@@ -404,11 +404,11 @@ inline bool clip_line(const Eigen::Vector3d& l, double width, double height, cv:
   auto add = [&](double x, double y) {
     if (x >= -1e-9 && x <= width + 1e-9 && y >= -1e-9 && y <= height + 1e-9) hits.emplace_back(x, y);
   };
-  if (std::abs(l.y()) > 1e-12) {
+  if (std::abs(l.y()) > LegolandTolerances::vertical_line()) {
     add(0, -l.z() / l.y());
     add(width, -(l.z() + l.x() * width) / l.y());
   }
-  if (std::abs(l.x()) > 1e-12) {
+  if (std::abs(l.x()) > LegolandTolerances::vertical_line()) {  // nor horizontal
     add(-l.z() / l.x(), 0);
     add(-(l.z() + l.y() * height) / l.x(), height);
   }

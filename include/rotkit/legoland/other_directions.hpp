@@ -55,7 +55,7 @@ Vector3<S> group_direction(const std::vector<Observation<S>>& pool, const std::v
   for (std::size_t i : members) {
     S r, var;
     model.residual(pool[i], d, r, var);
-    information.noalias() += pool[i].n * pool[i].n.transpose() / var;
+    add_information(information, pool[i].n, var);
   }
   return group_vanishing_direction(information, d);
 }
@@ -67,42 +67,31 @@ template <typename S = double>
 bool densest_on_circle(const std::vector<Observation<S>>& pool, std::size_t j, const NoiseModel<S>& model,
                               Vector3<S>& candidate) {
   const Vector3<S>& axis = pool[j].n;
-  const Vector3<S> e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
-  const S t = std::sqrt(model.threshold2);
-  const S min_sin = std::sin(degree<S>());         // planes meeting at < 1° fix nothing
-  const S max_half = 10 * degree<S>();         // vaguer arcs carry no information
-  std::vector<std::pair<S, int>> ends;           // (angle, +1 opens / −1 closes)
-  for (std::size_t i = 0; i < pool.size(); ++i) {
-    if (i == j) continue;
-    const Vector3<S> c = axis.cross(pool[i].n);
-    const S s = c.norm();
-    if (!(s > min_sin)) continue;
-    const Vector3<S> d = c / s;
-    if (!admissible(pool[i], d) || !admissible(pool[j], d)) continue;
-    S ri, vi, rj, vj;
-    model.residual(pool[i], d, ri, vi);
-    model.residual(pool[j], d, rj, vj);
-    const S half = t * std::sqrt(vi + vj) / s;
-    if (half > max_half) continue;
+  const Eigen::Matrix<S, 3, 2> plane = tangent_basis(axis);
+  const Vector3<S> e1 = plane.col(0), e2 = plane.col(1);
+  const S min_sin = S(std::sin(kMinPlaneAngleDeg * kDegree));
+  const S max_half = S(0.5 * kMaxIntervalDeg * kDegree);
+  std::vector<std::pair<S, int>> ends;  // (angle, +1 opens / −1 closes)
+  circle_votes(pool, axis, int(j), nullptr, model, min_sin, max_half, [&](const Vector3<S>& d, S half) {
     S angle = std::atan2(d.dot(e2), d.dot(e1));
     angle -= pi<S>() * std::floor(angle / pi<S>());  // mod π: d and −d are one direction
     // an arc that crosses 0 is split in two
     const S lo = angle - half, hi = angle + half;
     if (lo < 0) {
-      ends.emplace_back(lo + kPi, +1);
-      ends.emplace_back(kPi, -1);
-      ends.emplace_back(0.0, +1);
+      ends.emplace_back(lo + pi<S>(), +1);
+      ends.emplace_back(pi<S>(), -1);
+      ends.emplace_back(S(0), +1);
       ends.emplace_back(hi, -1);
-    } else if (hi > kPi) {
+    } else if (hi > pi<S>()) {
       ends.emplace_back(lo, +1);
-      ends.emplace_back(kPi, -1);
-      ends.emplace_back(0.0, +1);
-      ends.emplace_back(hi - kPi, -1);
+      ends.emplace_back(pi<S>(), -1);
+      ends.emplace_back(S(0), +1);
+      ends.emplace_back(hi - pi<S>(), -1);
     } else {
       ends.emplace_back(lo, +1);
       ends.emplace_back(hi, -1);
     }
-  }
+  });
   // closes sort before opens at the same angle: touching arcs do not overlap
   std::sort(ends.begin(), ends.end());
   int depth = 0, best = 0;

@@ -5,12 +5,15 @@
 // orthogonality constraint with its covariance, and the fusion of the three
 // directions when real buildings deviate from orthogonality.
 //
-// The evidence and the classification are in evidence.hpp, how a search
-// ends in finish.hpp, the noise model in noise_model.hpp.
+// Here too: how well a frame explains the segments (sec. 4.2.2), the
+// evidence that ranks the hypotheses of both searches, and the
+// classification of the segments into C0…C3. How a search ends is in
+// search.hpp, the noise model in noise_model.hpp.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -19,7 +22,6 @@
 #include "rotkit/detail/cholesky.hpp"
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/evidence.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
@@ -27,6 +29,85 @@
 namespace rotkit {
 namespace legoland {
 namespace detail {
+
+/// The evidence against a rotation, to rank hypotheses: −Σ_i max(0, max_k g_ik)
+/// with g_ik = 2 log LR_ik, the log-likelihood ratio of "segment i lies along
+/// direction k" (prior γ/3, residual r ~ N(0, var r)) against "segment i is
+/// background" (prior 1 − γ). A background line's image orientation θ is
+/// uniform, so its residual has the density 1/(π |dr/dθ|) near 0, and
+///   g = 2 log(K / σ_θ) − z²,  K = γ √(π/2) / (3 (1 − γ)),  σ_θ = √(var r)/|dr/dθ|,
+/// σ_θ the segment's angular precision: a long, precise segment agreeing
+/// with a direction is strong evidence, a short vague one weak — which the
+/// truncated quadratic Σ min(z², t²), giving every inlier the same reward,
+/// cannot tell. Ranking by it cut the failures of both estimators on the
+/// synthetic protocol by a third.
+template <typename S = double>
+S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
+                            detail::NonDeduced<S> prior) {
+  const S k = prior * std::sqrt(pi<S>() / 2) / (3 * (1 - prior));
+  S cost = 0;
+  for (const Observation<S>& o : obs) {
+    S best = 0;
+    for (int j = 0; j < 3; ++j) {
+      const Vector3<S> d = r.col(j);
+      S res, var;
+      model.residual(o, d, res, var);
+      const S slope = NoiseModel<S>::turn_slope(o, d);
+      if (!(slope > 0)) continue;
+      const S sigma_theta = std::sqrt(var) / slope;
+      const S z2 = res * res / var;
+      // 2 log(K/σ_θ) = log x ≤ x − 1 for x = (K/σ_θ)², and by at least 0.19
+      // when x ∉ (0.5, 2): a gain that this bound keeps below `best` needs no
+      // logarithm (most pairs of a segment and a direction it is not along)
+      const S x = (k / sigma_theta) * (k / sigma_theta);
+      if ((x >= 2 || x <= S(0.5)) && x - 1 <= best + z2) continue;
+      const S gain = 2 * std::log(k / sigma_theta) - z2;
+      if (gain > best) best = gain;
+    }
+    cost -= best;
+  }
+  return cost;
+}
+
+/// Label (1..3, or 0) of each observation for the directions = columns of R
+/// (the admissible direction with the smallest |z| ≤ t), and the
+/// truncated-quadratic (MSAC) cost Σ min(z², t²) of that labelling.
+template <typename S = double>
+S classify(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
+                       std::vector<int>& labels) {
+  labels.assign(obs.size(), 0);
+  S cost = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    S best = model.threshold2;
+    for (int k = 0; k < 3; ++k) {
+      const S z2 = model.z2(obs[i], r.col(k));
+      if (z2 <= best && admissible(obs[i], r.col(k))) {
+        best = z2;
+        labels[i] = k + 1;
+      }
+    }
+    cost += best;
+  }
+  return cost;
+}
+
+/// Gauss–Newton iterations of the fusion of the directions at most: it
+/// starts at the joint estimate, within a fraction of a degree of its end.
+constexpr int kFusionIterations = 8;
+/// The coarse start of a refinement: this many steps of grouping by angle,
+/// the tolerance shrinking by kCoarseShrink each, with this many
+/// Gauss–Newton iterations on each step's groups (a step only has to bring
+/// the frame within the next, smaller tolerance).
+constexpr int kCoarseSteps = 3;
+constexpr double kCoarseShrink = 3;
+constexpr int kCoarseIterations = 5;
+/// The groups' own vanishing directions are tried as a frame only when they
+/// span one: det[p1 p2 p3] of unit vectors above this (1 when orthogonal)
+/// keeps each well off the plane of the other two.
+constexpr double kMinFrameDeterminant = 0.5;
+/// The 95 % quantiles of χ² with 1 and 3 degrees of freedom.
+constexpr double kChi2Quantile95Dof1 = 3.841;
+constexpr double kChi2Quantile95Dof3 = 7.815;
 
 /// Each direction's segments on their own (erratum 8, 4.2.2 step 3):
 /// A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i (variances at d_k = column k of R), the
@@ -50,7 +131,7 @@ DirectionGroups<S> directions_alone(const std::vector<Observation<S>>& obs, cons
     if (k < 0) continue;
     S res, var;
     model.residual(obs[i], r.col(k), res, var);
-    g.information[std::size_t(k)].noalias() += obs[i].n * obs[i].n.transpose() / var;
+    add_information(g.information[std::size_t(k)], obs[i].n, var);
     ++g.count[std::size_t(k)];
   }
   for (int k = 0; k < 3; ++k) {
@@ -94,7 +175,7 @@ NormalEquations<S> normal_equations(const std::vector<Observation<S>>& obs, cons
     S res, var;
     model.residual(obs[i], d, res, var);
     const Vector3<S> j = d.cross(obs[i].n);
-    eq.normal.noalias() += j * j.transpose() / var;
+    add_information(eq.normal, j, var);
     eq.gradient += j * (res / var);
     eq.weighted_ss += res * res / var;
     ++eq.support[std::size_t(k)];
@@ -154,8 +235,7 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
   for (std::size_t k = 0; k < 3; ++k) {
     if (groups.count[k] < 2) continue;
     const Vector3<S> d = groups.directions.col(int(k));
-    tangent[k].col(0) = d.unitOrthogonal();
-    tangent[k].col(1) = d.cross(tangent[k].col(0));
+    tangent[k] = tangent_basis(d);
     const Matrix2<S> info = tangent[k].transpose() * groups.information[k] * tangent[k];
     statistical[k] = sigma0 * sigma0 * info.inverse();
     if (!statistical[k].allFinite() || !(statistical[k].determinant() > 0)) continue;
@@ -171,7 +251,7 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
     }
     q = r;
     Matrix3<S> normal = Matrix3<S>::Zero();
-    for (int it = 0; it < 8; ++it) {
+    for (int it = 0; it < kFusionIterations; ++it) {
       normal.setZero();
       Vector3<S> gradient = Vector3<S>::Zero();
       for (std::size_t k = 0; k < 3; ++k) {
@@ -203,7 +283,7 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
     // χ² quantiles at 95 % for the 2m − 3 = 1 or 3 degrees of freedom of m
     // = 2 or 3 directions: within them the directions are orthogonal within
     // their own precision, and the joint estimate stands
-    const S quantile = used == 3 ? S(7.815) : S(3.841);
+    const S quantile = S(used == 3 ? kChi2Quantile95Dof3 : kChi2Quantile95Dof1);
     if (!fuse_at(0, q, cov, misclosure)) return false;
     if (misclosure <= quantile) return false;
   }
@@ -245,7 +325,7 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   {
     Matrix3<S> q = out.r;
     S tolerance = S(options.start_tolerance_deg);
-    for (int step = 0; step < 3; ++step, tolerance /= 3) {
+    for (int step = 0; step < kCoarseSteps; ++step, tolerance /= S(kCoarseShrink)) {
       const S coarse = std::sin(tolerance * degree<S>());
       std::vector<int> coarse_labels(obs.size(), 0);
       for (std::size_t i = 0; i < obs.size(); ++i) {
@@ -258,13 +338,13 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
           }
         }
       }
-      q = gauss_newton(obs, coarse_labels, q, model, 5);
+      q = gauss_newton(obs, coarse_labels, q, model, kCoarseIterations);
       keep_if_better(q);
     }
   }
   {
     const Matrix3<S> p = directions_alone(obs, out.labels, out.r, model).directions;
-    if (p.determinant() > 0.5) keep_if_better(orthonormalize<S>(p).as_matrix());
+    if (p.determinant() > S(kMinFrameDeterminant)) keep_if_better(orthonormalize<S>(p).as_matrix());
   }
   for (int round = 0; round <= options.max_reclassifications; ++round) {
     out.r = gauss_newton(obs, out.labels, out.r, model, options.max_iterations);

@@ -54,19 +54,21 @@ struct PrincipalDistanceEstimate {
 
 /// Options of estimate_with_principal_distance.
 struct SelfCalibrationOptions {
-  RefinementOptions refinement;  ///< the noise model for the groups' points
   int max_iterations = 8;
   double tolerance = 1e-3;       ///< stop when c changes by less than this fraction
   /// Accept c only in [min_ratio, max_ratio] × the initial value.
   double min_ratio = 0.1, max_ratio = 10;
   /// The iteration starts from these multiples of the initial value (the
   /// first must be 1); see estimate_with_principal_distance.
-  std::vector<double> start_ratios = {1.0, 0.7, 1.4};
+  std::vector<double> start_ratios = default_start_ratios();
+
+  /// 1, 0.7 and 1.4. (A function rather than a braced default: GCC 12 at
+  /// -O3 warns of a dangling pointer into the initializer list otherwise.)
+  static std::vector<double> default_start_ratios() { return std::vector<double>{1.0, 0.7, 1.4}; }
 
   /// Throws invalid_input for an option outside its range.
   void validate(const char* where) const {
     using rotkit::detail::require_option;
-    refinement.validate(where);
     require_option(max_iterations >= 1, where, "SelfCalibrationOptions::max_iterations", max_iterations, "at least 1");
     require_option(tolerance > 0 && std::isfinite(tolerance), where, "SelfCalibrationOptions::tolerance", tolerance,
                    "finite and positive");
@@ -86,6 +88,23 @@ struct SelfCalibrationOptions {
 };
 
 namespace detail {
+
+/// Rounds of a free point's refit to the segments consistent with it alone,
+/// at most (it stops when its segments no longer change).
+constexpr int kFreePointRounds = 6;
+/// Gauss–Newton iterations of the joint fit of c and the rotation, and the
+/// largest step of ln c per iteration (a factor e^0.5), which keeps a far
+/// start from overshooting into c ≤ 0's neighbourhood.
+constexpr int kDistanceFitIterations = 20;
+constexpr double kMaxLogDistanceStep = 0.5;
+/// A group takes part in the fit of c only with at least kMinGroupSupport
+/// segments and 1/kGroupShareDivisor of the largest group's: one starved by
+/// a wrong c (a handful that happen to fit the bent direction) would pull c
+/// towards where it is.
+constexpr int kMinGroupSupport = 4;
+constexpr int kGroupShareDivisor = 4;
+/// Two starts agree when their c differ by less than this fraction.
+constexpr double kStartsAgreeRelative = 0.01;
 
 /// Free vanishing direction of one group at the principal distance it was
 /// computed with, and its 3×3 covariance in the direction's tangent plane
@@ -110,14 +129,14 @@ bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& 
   Vector3<S> d = d0;
   Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig;
   int count = 0;
-  for (int round = 0; round < 6; ++round) {
+  for (int round = 0; round < kFreePointRounds; ++round) {
     Matrix3<S> m = Matrix3<S>::Zero();
     count = 0;
     for (std::size_t i = 0; i < obs.size(); ++i) {
       if (!member[i]) continue;
       S r, var;
       model.residual(obs[i], d, r, var);
-      m.noalias() += obs[i].n * obs[i].n.transpose() / var;
+      add_information(m, obs[i].n, var);
       ++count;
     }
     if (count < 2) return false;
@@ -186,7 +205,7 @@ DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points,
   S t = 0;  // ln(c / c0)
   Matrix4<S> normal = Matrix4<S>::Zero();
   S misclosure = 0;  // Σ ρᵀ W ρ
-  for (int it = 0; it < 20; ++it) {
+  for (int it = 0; it < kDistanceFitIterations; ++it) {
     const S scale = std::exp(-t);  // s = c0 / c
     normal.setZero();
     misclosure = 0;
@@ -200,9 +219,7 @@ DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points,
       const Matrix3<S> project = Matrix3<S>::Identity() - d * d.transpose();
       const Matrix3<S> jacobian = project * Vector3<S>(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
       const Vector3<S> d_t = project * Vector3<S>(-scale * p.x(), -scale * p.y(), 0) / length;
-      Eigen::Matrix<S, 3, 2> tangent;
-      tangent.col(0) = d.unitOrthogonal();
-      tangent.col(1) = d.cross(tangent.col(0));
+      const Eigen::Matrix<S, 3, 2> tangent = tangent_basis(d);
       const Matrix2<S> cov = tangent.transpose() * jacobian * points[k].covariance * jacobian.transpose() * tangent +
                                   sd2 * Matrix2<S>::Identity();
       const Matrix2<S> weight = cov.inverse();
@@ -219,7 +236,7 @@ DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points,
     if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step)) return fit;
     if (!step.allFinite()) return fit;
     r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * r;
-    t += std::clamp(step(3), S(-0.5), S(0.5));  // at most a factor e^0.5 per step
+    t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
     if (step.norm() < LegolandTolerances::gauss_newton_step()) break;
   }
   // Var t = 1 / (N_tt − N_tδ N_δδ⁻¹ N_δt), the Schur complement
@@ -243,7 +260,8 @@ template <typename S, class Estimator>
 BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& segments, BasicInteriorOrientation<S>& io, Estimator& estimator,
                                  PrincipalDistanceEstimate& info, const SelfCalibrationOptions& options,
                                  detail::NonDeduced<S> range, const char* where) {
-  const NoiseModel<S> model(options.refinement);
+  const RefinementOptions& refinement = estimator.refinement();  // the estimator's noise model
+  const NoiseModel<S> model(refinement);
   info = PrincipalDistanceEstimate{};
   info.sigma = std::numeric_limits<S>::quiet_NaN();
   BasicManhattanEstimate<S> estimate;
@@ -260,16 +278,14 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
     const Matrix3<S> r = estimate.rotation.as_matrix();
     std::array<FreePoint<S>, 3> points;
     std::array<bool, 3> have{};
-    // A group starved by a wrong c (a handful of segments that happen to fit
-    // the bent direction) would pull c towards where it is: it takes part
-    // only with a quarter of the largest group's support, and at least 4.
+    // a group starved by a wrong c takes no part (kMinGroupSupport)
     const int largest = *std::max_element(estimate.support.begin(), estimate.support.end());
     for (int k = 0; k < 3; ++k) {
-      have[std::size_t(k)] = estimate.support[std::size_t(k)] >= std::max(4, largest / 4) &&
+      have[std::size_t(k)] = estimate.support[std::size_t(k)] >= std::max(kMinGroupSupport, largest / kGroupShareDivisor) &&
                              free_point(obs, labels, k, r.col(k), model, points[std::size_t(k)]);
     }
     const DistanceFit<S> fit = fit_principal_distance(points, have, r, io.principal_distance,
-                                                   S(std::sin(options.refinement.direction_sigma_deg * kDegree)));
+                                                   S(std::sin(refinement.direction_sigma_deg * kDegree)));
     if (!fit.ok) {
       info.message = "fewer than two finite vanishing points of orthogonal directions: c cannot be estimated";
       break;
@@ -303,7 +319,9 @@ int total_support(const BasicManhattanEstimate<S>& e) {
 
 /// The estimate of `estimator(segments, io)` with the principal distance
 /// estimated from the free vanishing points of its groups (see the header
-/// comment), keeping io.principal_point. A c far from the truth bends the
+/// comment), keeping io.principal_point. The estimator is a
+/// ManhattanEstimator (estimator.hpp) or any type like it: its refinement()
+/// is the noise model of the groups' free points too. A c far from the truth bends the
 /// constrained directions so much that a group loses its segments and the
 /// iteration can settle on a wrong c; so it is run from several starts
 /// (options.start_ratios × io.principal_distance), stopping early when two
@@ -337,7 +355,7 @@ BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<Bas
       start.principal_distance = initial;
     }
     const bool agrees = have_best && best_info.vanishing_points == 3 && run.vanishing_points == 3 &&
-                        std::abs(run.value - best_info.value) < 0.01 * best_info.value;
+                        std::abs(run.value - best_info.value) < detail::kStartsAgreeRelative * best_info.value;
     if (!have_best || detail::total_support(e) > detail::total_support(best) ||
         (run.estimated && !best_info.estimated)) {
       best = std::move(e);

@@ -10,7 +10,7 @@
 // lines are drawn into the accumulator (each segment voting at most once per
 // cell), the accumulator is smoothed, and its peaks inside the central cell
 // are candidate rotations (placed by the raw votes), refined by the same code
-// as the grouping and ranked by their evidence (refinement.hpp, which also
+// as the grouping and ranked by their evidence (search.hpp, which also
 // averages optima the data cannot tell apart).
 //
 // The candidates d must cover the full circle ⊥ n, not the half circle of
@@ -29,7 +29,7 @@
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/finish.hpp"
+#include "rotkit/legoland/search.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -54,7 +54,7 @@ struct SphereOptions {
   /// Voters: at most this many of the longest segments. The peaks are
   /// refined and ranked on the voters, the winner then on all segments (the
   /// cost of filling grows with the voters).
-  int max_voters = 300;
+  int max_scoring_segments = 300;
   /// Peaks refined, the highest ones from starts_per_peak positions (1: the
   /// peak alone; up to 13: also nudged ±¾ and ±1½ cells along each axis);
   /// the best evidence wins. A peak needs at least min_peak_votes (smoothed votes,
@@ -94,7 +94,7 @@ struct SphereOptions {
                    smoothing_sigma, "finite and ≥ 0");
     require_option(sampling_step > 0 && std::isfinite(sampling_step), where, "SphereOptions::sampling_step",
                    sampling_step, "finite and positive");
-    require_option(max_voters >= 3, where, "SphereOptions::max_voters", max_voters, "at least 3");
+    require_option(max_scoring_segments >= 3, where, "SphereOptions::max_scoring_segments", max_scoring_segments, "at least 3");
     require_option(peaks >= 1, where, "SphereOptions::peaks", peaks, "at least 1");
     require_option(starts_per_peak >= 1 && starts_per_peak <= 13, where, "SphereOptions::starts_per_peak",
                    starts_per_peak, "from 1 to 13");
@@ -164,7 +164,7 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
     }
     const S aw = c * a0(0) + si * a1(0), bw = c * b0(0) + si * b1(0);
     const S rho2 = aw * aw + bw * bw;
-    if (rho2 > 1e-24) {  // else the whole circle lies at w = 0: at infinity
+    if (rho2 > S(LegolandTolerances::circle_at_infinity2())) {  // else the circle lies at infinity
       // rotate the span so that B has w = 0: A' = aw A + bw B, B' = −bw A + aw B
       // (both scaled by ρ); then u = A'_v/ρ² + τ B'_v/ρ²
       const S inv = 1 / rho2;
@@ -182,6 +182,18 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
   }
 }
 
+/// The largest |u|² in the central cell of the octahedral group, in Cayley
+/// coordinates u: the cube |u_i| ≤ √2 − 1 cut by |u_1| + |u_2| + |u_3| ≤ 1,
+/// reached at the vertices (√2 − 1, √2 − 1, 3 − 2√2): 0.372.
+constexpr double kCentralCellU2 = 0.37;
+
+/// The step (radians) of the candidate directions d on the circle ⊥ n that
+/// draws a segment's surface with lines `cells` cell widths apart: a change
+/// of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u.
+inline double surface_sampling_step(const GnomonicAccumulator& acc, double cells = 1) {
+  return cells * acc.cell_size() * 2 / (1 + kCentralCellU2);
+}
+
 /// 4.3 before the refinement: each voter draws its three surfaces into the
 /// (empty) accumulator, the votes are smoothed, and the peaks are found on
 /// the smoothed values and placed by the raw votes (maximum_near).
@@ -189,9 +201,7 @@ template <typename S = double>
 std::vector<GnomonicAccumulator::Peak> vote_and_find_peaks(GnomonicAccumulator& acc,
                                                                    const std::vector<Observation<S>>& voters,
                                                                    const SphereOptions& options) {
-  // A change of d by Δφ moves the line by about Δφ/2 (1 + |u|²) in u; the
-  // central cell reaches |u|² = 0.37.
-  const S step = S(options.sampling_step * acc.cell_size() * 2 / 1.37);
+  const S step = S(surface_sampling_step(acc, options.sampling_step));
   for (const Observation<S>& o : voters) {
     acc.begin_voter();
     for (int k = 0; k < 3; ++k) draw_segment_surface(acc, o.n, k, step, options.full_circle);
@@ -245,7 +255,7 @@ BasicManhattanEstimate<S> estimate_by_sphere_clustering(const std::vector<BasicS
     return out;
   };
   // the voters are the longest segments
-  return detail::search_manhattan_frame(segments, io, S(options.min_length), options.max_voters, options.refinement,
+  return detail::search_manhattan_frame(segments, io, S(options.min_length), options.max_scoring_segments, options.refinement,
                                         where, generate);
 }
 

@@ -24,7 +24,6 @@
 #include <string>
 #include <vector>
 
-#include "rasterizer_option.hpp"
 
 #include "support/scene.hpp"
 
@@ -110,7 +109,7 @@ int main(int argc, char** argv) {
   app.add_flag("--verbose", verbose, "print each failure");
   app.add_option("--direction-sigma-deg", direction_sigma, "the direction-level sigma (or its floor), degrees");
   app.add_option("--rasterizer", sphere_rasterizer, "the sphere method's filling: bresenham (default) or conservative")
-      ->transform(CLI::CheckedTransformer(rasterizers()));
+      ->transform(CLI::CheckedTransformer(rotkit::legoland::rasterizers_by_name()));
   app.add_option("--sampling-step", sphere.sampling_step, "the sphere method's sampling step, cells");
   app.add_option("--smoothing-sigma", sphere.smoothing_sigma, "the sphere method's smoothing, cells");
   app.add_option("--grid", sphere.grid, "the sphere method's accumulator cells per axis");

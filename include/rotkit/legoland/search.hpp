@@ -1,6 +1,7 @@
 #pragma once
-// rotkit::legoland — how a search ends (Förstner 1999, sec. 4.2.2 step 4 and
-// 4.3): the refined candidates are ranked by their evidence, optima the data
+// rotkit::legoland — the search both estimators are (search_manhattan_frame:
+// they differ only in where hypotheses come from) and how it ends
+// (Förstner 1999, sec. 4.2.2 step 4 and 4.3): the refined candidates are ranked by their evidence, optima the data
 // cannot tell apart are averaged, the winner is refined on all segments,
 // reduced to the central Voronoi cell of the octahedral group, checked
 // against chance (false_alarms.hpp) and given the directions outside its
@@ -19,7 +20,6 @@
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/evidence.hpp"
 #include "rotkit/legoland/false_alarms.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/other_directions.hpp"
@@ -49,6 +49,15 @@ Mode<S> refined_mode(const std::vector<Observation<S>>& scoring, const detail::N
   return {std::move(refined), evidence};
 }
 
+/// Optima within this evidence (−2 log likelihood ratio) of the best one
+/// are ones the data cannot tell from it (a likelihood ratio of e³ ≈ 20).
+constexpr double kModeEvidenceWindow = 6.0;
+/// ... when they lie within this angle of it (degrees), in its octahedral
+/// class: farther optima are other frames, not the same one's spread.
+constexpr double kModeNeighbourhoodDeg = 6.0;
+/// Optima closer than this (degrees) are one optimum found twice.
+constexpr double kDistinctModeDeg = 0.2;
+
 /// The estimate from the refined candidates of a search. The best evidence
 /// wins, unless other distinct optima within `window` of its evidence lie
 /// nearby (within 6°, in its octahedral class): then the data do not decide
@@ -59,7 +68,7 @@ Mode<S> refined_mode(const std::vector<Observation<S>>& scoring, const detail::N
 /// single optimum would hide.
 template <typename S = double>
 Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& obs,
-                             const NoiseModel<S>& model, detail::NonDeduced<S> window = 6.0) {
+                             const NoiseModel<S>& model, detail::NonDeduced<S> window = S(kModeEvidenceWindow)) {
   const Mode<S>* best = nullptr;
   for (const Mode<S>& m : modes) {
     if (m.refined.ok && (!best || m.evidence < best->evidence)) best = &m;
@@ -73,9 +82,9 @@ Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Ob
     const S excess = m.evidence - best->evidence;
     if (!m.refined.ok || excess > window) continue;
     const Rotation<S> r = b * octahedral.reduce(b.inverse() * Rotation<S>::from_matrix(m.refined.r)).rotation;
-    if (b.angle_to(r) > 6 * kDegree) continue;
+    if (b.angle_to(r) > S(kModeNeighbourhoodDeg * kDegree)) continue;
     bool seen = false;
-    for (const Rotation<S>& q : rotations) seen = seen || q.angle_to(r) < 0.2 * kDegree;
+    for (const Rotation<S>& q : rotations) seen = seen || q.angle_to(r) < S(kDistinctModeDeg * kDegree);
     if (seen) continue;
     rotations.push_back(r);
     weights.push_back(std::exp(S(-0.5) * excess));

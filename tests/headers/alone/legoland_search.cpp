@@ -1,10 +1,10 @@
-#include <rotkit/legoland/finish.hpp>
-#include <rotkit/legoland/finish.hpp>  // and idempotent
+#include <rotkit/legoland/search.hpp>
+#include <rotkit/legoland/search.hpp>  // and idempotent
 
 #include "headers/alone.hpp"
 #include "headers/identity_frame.hpp"
 
-ROTKIT_HEADER_ALONE("rotkit/legoland/finish.hpp") {
+ROTKIT_HEADER_ALONE("rotkit/legoland/search.hpp") {
   const rotkit::legoland::InteriorOrientation& io = rotkit_test::identity_frame_camera;
   const std::vector<rotkit::legoland::Segment> segments = rotkit_test::identity_frame_segments();
   const auto obs = rotkit::legoland::detail::prepare(segments, io, 10.0, "alone");
