@@ -51,7 +51,7 @@ measure() {  # name flags... -- file
     if [ -z "$best_t" ] || awk "BEGIN{exit !($t < $best_t)}"; then best_t=$t; fi
     if [ -z "$best_m" ] || [ "$m" -lt "$best_m" ]; then best_m=$m; fi
   done
-  printf '%-44s %7.2f s %6d MB\n' "$name" "$best_t" "$((best_m / 1024))"
+  printf '%-64s %7.2f s %6d MB\n' "$name" "$best_t" "$((best_m / 1024))"
 }
 
 echo "compile time, $($cxx --version | head -1), -O2, best of $runs"
@@ -60,6 +60,6 @@ measure "<rotkit/rotkit.hpp>, one conversion" "$work/core.cpp"
 measure "<rotkit/legoland.hpp>, nothing called" "$work/legoland_include.cpp"
 measure "<rotkit/legoland.hpp>, estimate_by_grouping" "$work/legoland_grouping.cpp"
 measure "<rotkit/legoland.hpp>, estimate_camera" "$work/legoland_camera.cpp"
-if grep -q ROTKIT_LEGOLAND_PRECOMPILED "$root/include/rotkit/legoland.hpp" 2>/dev/null; then
-  measure "precompiled mode, estimate_camera" "$work/legoland_camera.cpp" -DROTKIT_LEGOLAND_PRECOMPILED
+if grep -rq ROTKIT_LEGOLAND_PRECOMPILED "$root/include/rotkit/legoland/"; then
+  measure "precompiled mode (rotkit::legoland_precompiled), estimate_camera" "$work/legoland_camera.cpp" -DROTKIT_LEGOLAND_PRECOMPILED
 fi
