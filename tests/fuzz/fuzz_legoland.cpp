@@ -91,11 +91,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 2: {
         PrincipalDistanceEstimate info;
         InteriorOrientation calibrated = io;
-        const ManhattanEstimate e = estimate_with_principal_distance(
-            s, calibrated, [](const std::vector<Segment>& seg, const InteriorOrientation& o) {
-              return estimate_by_grouping(seg, o);
-            },
-            info);
+        const ManhattanEstimate e = estimate_with_principal_distance(s, calibrated, ManhattanEstimator{}, info);
         check(e, s.size(), "self-calibration");
         if (!std::isfinite(calibrated.principal_distance) || !(calibrated.principal_distance > 0)) {
           rotkit_fuzz::finding("self-calibration gave a bad principal distance");

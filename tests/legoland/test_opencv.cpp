@@ -114,6 +114,16 @@ TEST_CASE("the overlay colours segments by label and keeps the picture's size", 
   CHECK_THROWS_WITH(draw_overlay(bad, fewer, e, scene.io), Catch::Contains("labels for"));
   cv::Mat empty;
   CHECK_THROWS_AS(draw_overlay(empty, scene.segments, e, scene.io), rotkit::invalid_input);
+  // options out of range are invalid input naming the option (OpenCV threw
+  // its own exception for a thickness of 0), and the picture is left alone
+  OverlayOptions thin;
+  thin.thickness = 0;
+  cv::Mat untouched(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  CHECK_THROWS_WITH(draw_overlay(untouched, scene.segments, e, scene.io, thin), Catch::Contains("OverlayOptions::thickness"));
+  CHECK(cv::countNonZero(untouched.reshape(1)) == 0);
+  OverlayOptions band;
+  band.principal_distance_sigma = -1;
+  CHECK_THROWS_AS(draw_overlay(untouched, scene.segments, e, scene.io, band), rotkit::invalid_input);
 
   // No estimate: the segments are drawn grey (BGR 150, 150, 150) and nothing
   // else fails. The legend alone draws ~40 800 non-zero pixels, so look at

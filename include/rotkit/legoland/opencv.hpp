@@ -434,6 +434,16 @@ struct OverlayOptions {
   /// Lines of text drawn in a box at the bottom left (e.g. overlay_caption
   /// of image_record.hpp: the rotation, c and the horizon in numbers).
   std::vector<std::string> caption;
+
+  /// Throws invalid_input for an option outside its range (OpenCV would
+  /// throw its own exception for a line thickness of 0).
+  void validate(const char* where) const {
+    using rotkit::detail::require_option;
+    require_option(thickness >= 1 && thickness <= 100, where, "OverlayOptions::thickness", thickness,
+                   "from 1 to 100 pixels");
+    require_option(rotkit::detail::finite_non_negative(principal_distance_sigma), where,
+                   "OverlayOptions::principal_distance_sigma", principal_distance_sigma, "finite and ≥ 0");
+  }
 };
 
 /// Draws an estimate over `image` (converted to 3-channel BGR if needed):
@@ -446,6 +456,7 @@ struct OverlayOptions {
 inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, const ManhattanEstimate& estimate,
                          const InteriorOrientation& io, const OverlayOptions& options = OverlayOptions()) {
   const char* where = "legoland::draw_overlay";
+  options.validate(where);
   if (image.empty()) rotkit::detail::fail(where, "the image is empty");
   if (!estimate.labels.empty() && estimate.labels.size() != segments.size()) {
     rotkit::detail::fail(where, "the estimate has " + std::to_string(estimate.labels.size()) + " labels for " +

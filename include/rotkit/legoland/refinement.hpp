@@ -205,6 +205,74 @@ Matrix3<S> gauss_newton(const std::vector<Observation<S>>& obs, const std::vecto
   return orthonormalize<S>(r).as_matrix();  // a rotation to working precision
 }
 
+/// The directions of a frame as the fusion sees them: for each direction
+/// with at least two segments, the tangent basis T_k of its own vanishing
+/// direction and the statistical part σ̂0² (T_kᵀ A_k T_k)⁻¹ of its
+/// covariance there; `usable` when that is positive definite.
+template <typename S>
+struct DirectionConstraints {
+  std::array<bool, 3> usable{{false, false, false}};
+  std::array<Eigen::Matrix<S, 3, 2>, 3> tangent;
+  std::array<Matrix2<S>, 3> statistical;
+  int used = 0;
+};
+
+template <typename S>
+DirectionConstraints<S> direction_constraints(const DirectionGroups<S>& groups, S sigma0) {
+  DirectionConstraints<S> c;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (groups.count[k] < 2) continue;
+    const Vector3<S> d = groups.directions.col(int(k));
+    c.tangent[k] = tangent_basis(d);
+    const Matrix2<S> info = c.tangent[k].transpose() * groups.information[k] * c.tangent[k];
+    c.statistical[k] = sigma0 * sigma0 * info.inverse();
+    if (!c.statistical[k].allFinite() || !(c.statistical[k].determinant() > 0)) continue;
+    c.usable[k] = true;
+    ++c.used;
+  }
+  return c;
+}
+
+/// The rotation q fused from the usable directions, starting at r, with each
+/// direction's covariance C_k = statistical_k + sd2 I: Gauss–Newton on
+/// Σ_k ρ_kᵀ C_k⁻¹ ρ_k, ρ_k = T_kᵀ q e_k; its covariance and that misclosure.
+/// False when the normal equations are singular.
+template <typename S>
+bool fuse_rotation(const DirectionConstraints<S>& c, const Matrix3<S>& r, S sd2, Matrix3<S>& q, Matrix3<S>& cov,
+                   S& misclosure) {
+  std::array<Matrix2<S>, 3> weight;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (c.usable[k]) weight[k] = (c.statistical[k] + sd2 * Matrix2<S>::Identity()).inverse();
+  }
+  q = r;
+  Matrix3<S> normal = Matrix3<S>::Zero();
+  for (int it = 0; it < kFusionIterations; ++it) {
+    normal.setZero();
+    Vector3<S> gradient = Vector3<S>::Zero();
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!c.usable[k]) continue;
+      const Vector3<S> x = q.col(int(k));
+      const Vector2<S> rho = c.tangent[k].transpose() * x;
+      const Eigen::Matrix<S, 2, 3> j = -c.tangent[k].transpose() * skew(x);
+      normal.noalias() += j.transpose() * weight[k] * j;
+      gradient.noalias() += j.transpose() * weight[k] * rho;
+    }
+    Vector3<S> delta;
+    if (!rotkit::detail::cholesky_solve<S, 3>(normal, -gradient, delta)) return false;
+    if (!delta.allFinite()) return false;
+    q = Rotation<S>::from_rotation_vector(delta).as_matrix() * q;
+    if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
+  }
+  misclosure = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!c.usable[k]) continue;
+    const Vector2<S> rho = c.tangent[k].transpose() * q.col(int(k));
+    misclosure += rho.dot(weight[k] * rho);
+  }
+  cov = normal.inverse();
+  return cov.allFinite();
+}
+
 /// The rotation fused from the directions found, each estimated alone (the
 /// smallest eigenvector of A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i) with the
 /// covariance C_k = σ̂0² (T_kᵀ A_k T_k)⁻¹ + σ_d² I in its tangent plane T_k,
@@ -225,69 +293,22 @@ Matrix3<S> gauss_newton(const std::vector<Observation<S>>& obs, const std::vecto
 /// real deviations of ~0.6° often pass the test (RefinementOptions).
 template <typename S = double>
 bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<int>& labels,
-                            const NoiseModel<S>& model, detail::NonDeduced<S> sigma0, detail::NonDeduced<S> direction_sigma, bool test_orthogonality,
-                            Matrix3<S>& r, Matrix3<S>& covariance) {
-  const DirectionGroups<S> groups = directions_alone(obs, labels, r, model);
-  std::array<bool, 3> usable{{false, false, false}};
-  std::array<Eigen::Matrix<S, 3, 2>, 3> tangent;
-  std::array<Matrix2<S>, 3> statistical;  // σ̂0² (T_kᵀ A_k T_k)⁻¹
-  int used = 0;
-  for (std::size_t k = 0; k < 3; ++k) {
-    if (groups.count[k] < 2) continue;
-    const Vector3<S> d = groups.directions.col(int(k));
-    tangent[k] = tangent_basis(d);
-    const Matrix2<S> info = tangent[k].transpose() * groups.information[k] * tangent[k];
-    statistical[k] = sigma0 * sigma0 * info.inverse();
-    if (!statistical[k].allFinite() || !(statistical[k].determinant() > 0)) continue;
-    usable[k] = true;
-    ++used;
-  }
-  if (used < 2) return false;
-  // the fused rotation q, its covariance and the misclosure Σ ρᵀ C⁻¹ ρ at σ_d²
-  auto fuse_at = [&](S sd2, Matrix3<S>& q, Matrix3<S>& cov, S& misclosure) {
-    std::array<Matrix2<S>, 3> weight;
-    for (std::size_t k = 0; k < 3; ++k) {
-      if (usable[k]) weight[k] = (statistical[k] + sd2 * Matrix2<S>::Identity()).inverse();
-    }
-    q = r;
-    Matrix3<S> normal = Matrix3<S>::Zero();
-    for (int it = 0; it < kFusionIterations; ++it) {
-      normal.setZero();
-      Vector3<S> gradient = Vector3<S>::Zero();
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (!usable[k]) continue;
-        const Vector3<S> x = q.col(int(k));
-        const Vector2<S> rho = tangent[k].transpose() * x;
-        const Eigen::Matrix<S, 2, 3> j = -tangent[k].transpose() * skew(x);
-        normal.noalias() += j.transpose() * weight[k] * j;
-        gradient.noalias() += j.transpose() * weight[k] * rho;
-      }
-      Vector3<S> delta;
-      if (!rotkit::detail::cholesky_solve<S, 3>(normal, -gradient, delta)) return false;
-      if (!delta.allFinite()) return false;
-      q = Rotation<S>::from_rotation_vector(delta).as_matrix() * q;
-      if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
-    }
-    misclosure = 0;
-    for (std::size_t k = 0; k < 3; ++k) {
-      if (!usable[k]) continue;
-      const Vector2<S> rho = tangent[k].transpose() * q.col(int(k));
-      misclosure += rho.dot(weight[k] * rho);
-    }
-    cov = normal.inverse();
-    return cov.allFinite();
-  };
+                     const NoiseModel<S>& model, detail::NonDeduced<S> sigma0, detail::NonDeduced<S> direction_sigma,
+                     bool test_orthogonality, Matrix3<S>& r, Matrix3<S>& covariance) {
+  const DirectionConstraints<S> constraints = direction_constraints(directions_alone(obs, labels, r, model), S(sigma0));
+  if (constraints.used < 2) return false;
   Matrix3<S> q, cov;
   S misclosure = 0;
   if (test_orthogonality) {
     // χ² quantiles at 95 % for the 2m − 3 = 1 or 3 degrees of freedom of m
     // = 2 or 3 directions: within them the directions are orthogonal within
     // their own precision, and the joint estimate stands
-    const S quantile = S(used == 3 ? kChi2Quantile95Dof3 : kChi2Quantile95Dof1);
-    if (!fuse_at(0, q, cov, misclosure)) return false;
+    const S quantile = S(constraints.used == 3 ? kChi2Quantile95Dof3 : kChi2Quantile95Dof1);
+    if (!fuse_rotation(constraints, r, S(0), q, cov, misclosure)) return false;
     if (misclosure <= quantile) return false;
   }
-  if (!fuse_at(S(std::pow(std::sin(direction_sigma * degree<S>()), 2)), q, cov, misclosure)) return false;
+  const S sd2 = S(std::pow(std::sin(direction_sigma * degree<S>()), 2));
+  if (!fuse_rotation(constraints, r, sd2, q, cov, misclosure)) return false;
   r = orthonormalize<S>(q).as_matrix();
   covariance = cov;
   return true;
