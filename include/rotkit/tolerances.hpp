@@ -113,7 +113,8 @@ struct Tolerances {
   static constexpr S same_group_element() { return S(1e-3); }
 };
 
-/// Thresholds of legoland (double only), each with its reason; see also
+/// Thresholds of legoland (double constants, cast to the scalar where they
+/// are used), each with its reason; see also
 /// RefinementOptions for the statistical ones.
 struct LegolandTolerances {
   /// Two unit directions whose cross product is shorter than this are the
