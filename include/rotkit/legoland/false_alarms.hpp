@@ -162,7 +162,7 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
 template <typename S = double>
 S direction_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Vector3<S>>& d,
                                   const NoiseModel<S>& model) {
-  const Eigen::Matrix<S, 3, 2> t = tangent_basis(Vector3<S>(d));
+  const Eigen::Matrix<S, 3, 2> t = tangent_basis<S>(d);
   std::vector<SegmentEvidence<S, 2>> terms(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     terms[i].ratio[0] = direction_likelihood_ratio(obs[i], d, model);

@@ -221,13 +221,13 @@ std::vector<Vector3<S>> circle_peaks(const std::vector<Observation<S>>& obs, con
                                                  detail::NonDeduced<S> period, const std::vector<char>& excluded, int skip,
                                                  const NoiseModel<S>& model, const GroupingOptions& options,
                                                  detail::NonDeduced<S> min_votes, int count) {
-  const Eigen::Matrix<S, 3, 2> plane = tangent_basis(Vector3<S>(axis));
+  const Eigen::Matrix<S, 3, 2> plane = tangent_basis<S>(axis);
   const Vector3<S> e1 = plane.col(0), e2 = plane.col(1);
   CircularDensity density(period, options.bin_deg * kDegree);
   const S min_sin = S(std::sin(options.min_plane_angle_deg * kDegree));
   const S max_half = S(0.5 * options.max_interval_deg * kDegree);
-  circle_votes(obs, Vector3<S>(axis), skip, &excluded, model, min_sin, max_half,
-               [&](const Vector3<S>& d, S half) { density.add(fast_atan2(d.dot(e2), d.dot(e1)), half); });
+  circle_votes<S>(obs, axis, skip, &excluded, model, min_sin, max_half,
+                  [&](const Vector3<S>& d, S half) { density.add(fast_atan2(d.dot(e2), d.dot(e1)), half); });
   std::vector<Vector3<S>> directions;
   for (const double angle : density.peaks(count, options.peak_separation_deg * kDegree, min_votes, options.peak_ratio)) {
     directions.push_back(std::cos(angle) * e1 + std::sin(angle) * e2);

@@ -59,9 +59,10 @@ S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced
       // 2 log(K/σ_θ) = log x ≤ x − 1 for x = (K/σ_θ)², and by at least 0.19
       // when x ∉ (0.5, 2): a gain that this bound keeps below `best` needs no
       // logarithm (most pairs of a segment and a direction it is not along)
-      const S x = (k / sigma_theta) * (k / sigma_theta);
+      const S ratio = k / sigma_theta;
+      const S x = ratio * ratio;
       if ((x >= 2 || x <= S(0.5)) && x - 1 <= best + z2) continue;
-      const S gain = 2 * std::log(k / sigma_theta) - z2;
+      const S gain = 2 * std::log(ratio) - z2;
       if (gain > best) best = gain;
     }
     cost -= best;
