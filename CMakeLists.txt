@@ -41,7 +41,8 @@ option(ROTKIT_BUILD_PRECOMPILED "Build rotkit::legoland_precompiled (legoland's 
 if(ROTKIT_BUILD_PRECOMPILED)
   add_library(rotkit_legoland_precompiled STATIC
     src/legoland/camera.cpp src/legoland/vanishing_points.cpp src/legoland/grouping.cpp
-    src/legoland/sphere_clustering.cpp src/legoland/camera_estimate.cpp src/legoland/horizon.cpp)
+    src/legoland/sphere_clustering.cpp src/legoland/camera_estimate.cpp src/legoland/horizon.cpp
+    src/legoland/atlanta.cpp)
   add_library(rotkit::legoland_precompiled ALIAS rotkit_legoland_precompiled)
   set_target_properties(rotkit_legoland_precompiled PROPERTIES EXPORT_NAME legoland_precompiled
     POSITION_INDEPENDENT_CODE ON)

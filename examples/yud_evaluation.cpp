@@ -278,15 +278,16 @@ struct Settings {
 };
 
 /// The horizon error of the header comment: the largest vertical distance
-/// between the estimated horizon (with the interior orientation `used`) and
-/// the true one (with the dataset's `truth_io`) at the image's left and right
-/// edges, over the image height; +∞ without an estimate.
-double horizon_error(const ManhattanEstimate& e, const InteriorOrientation& used, const Image& im,
-                     const InteriorOrientation& truth_io) {
+/// between the estimated horizon (that of the Atlanta estimate, as
+/// rotkit-legoland reports it) and the true one (with the dataset's
+/// `truth_io`) at the image's left and right edges, over the image height;
+/// +∞ without an estimate.
+double horizon_error(const AtlantaEstimate& e, const Image& im, const InteriorOrientation& truth_io) {
   if (!e.ok()) return std::numeric_limits<double>::infinity();
   const rotkit::Rotationd truth = rotkit::orthonormalize<double>(im.truth);
   const int w = im.image.cols, h = im.image.rows;
-  const Horizon true_horizon = horizon(truth, Eigen::Matrix3d::Zero(), truth_io, w), found = horizon(e, used, w);
+  const Horizon true_horizon = horizon(truth, Eigen::Matrix3d::Zero(), truth_io, w);
+  const Horizon& found = e.horizon;
   const double error = std::max(std::abs(line_height(found.line, 0) - line_height(true_horizon.line, 0)),
                                 std::abs(line_height(found.line, w - 1) - line_height(true_horizon.line, w - 1))) / h;
   return std::isfinite(error) ? error : std::numeric_limits<double>::infinity();
@@ -320,12 +321,13 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
     if (c.principal_distance_source == DistanceSource::vanishing_points) {
       row.c_found.push_back({c.io.principal_distance, c.principal_distance_sigma});
     }
-    row.horizon_errors.push_back(horizon_error(c.estimate, c.io, im, io));
+    row.horizon_errors.push_back(horizon_error(c.atlanta, im, io));
     return c.estimate;
   }
   if (!(settings.c_ratio > 0)) {
     ManhattanEstimate e = run(segments, io);
-    row.horizon_errors.push_back(horizon_error(e, io, im, io));
+    row.horizon_errors.push_back(
+        horizon_error(atlanta_from(e, segments, io, run.refinement(), double(im.image.cols)), im, io));
     return e;
   }
   InteriorOrientation guess{io.principal_point, settings.c_ratio * im.image.cols};

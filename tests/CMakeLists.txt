@@ -55,6 +55,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_sphere_clustering.cpp
     legoland/test_self_calibration.cpp
     legoland/test_camera_estimate.cpp
+    legoland/test_atlanta.cpp
     legoland/test_segments_file.cpp
     legoland/test_float.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK})

@@ -66,14 +66,17 @@ def horizon_error(estimated: Sequence[float], truth: Sequence[float], width: int
 
 
 def zenith_error_deg(record: dict, zenith_1based: Sequence[float]) -> Optional[float]:
-    """The angle between the estimate's vertical direction (the rotation's
-    column nearest the image's y axis) and the ray of the true zenith, both
-    through the estimate's principal point and distance."""
-    if record["rotation"] is None:
+    """The angle between the estimate's vertical direction (the Atlanta
+    estimate's, whose horizon is scored; else the rotation's column nearest
+    the image's y axis) and the ray of the true zenith, both through the
+    estimate's principal point and distance."""
+    if record.get("vertical"):
+        vertical = np.array(record["vertical"]["direction"])
+    elif record["rotation"] is not None:
+        r = np.array(record["rotation"])
+        vertical = r[:, int(np.argmax(np.abs(r[1])))]
+    else:
         return None
-    r = np.array(record["rotation"])
-    k = int(np.argmax(np.abs(r[1])))
-    vertical = r[:, k]
     px, py = record["principal_point"]
     c = record["principal_distance"]
     ray = np.array([zenith_1based[0] - 1 - px, zenith_1based[1] - 1 - py, c])

@@ -7,6 +7,7 @@
 // The conventions: the README's "Conventions".
 
 #include "rotkit/legoland/accumulator.hpp"
+#include "rotkit/legoland/atlanta.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/camera_estimate.hpp"
 #include "rotkit/legoland/estimate.hpp"

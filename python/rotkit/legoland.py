@@ -41,9 +41,13 @@ class Estimate:
     None and the arrays are NaN. ``labels[i]`` is 0 for background and k =
     1..3 for the rotation's column k. ``principal_distance_source`` is
     given, exif (the prior alone), vanishing_points, exif+vanishing_points
-    or assumed. ``horizon`` is the image line [a, b, c] (a x + b y + c = 0)
-    and ``horizon_sigma`` its 1-sigma height at the left and right image
-    edges (NaN without an estimate or an image size). Picklable.
+    or assumed. ``model`` is the scene model the evidence prefers, manhattan
+    or atlanta (one vertical and any number of horizontal directions:
+    ``vertical`` a unit direction, ``horizontal`` an (n, 3) array, best
+    supported first). ``horizon`` is the image line [a, b, c]
+    (a x + b y + c = 0), the Atlanta estimate's, and ``horizon_sigma`` its
+    1-sigma height at the left and right image edges (NaN without an
+    estimate or an image size). Picklable.
     """
 
     __slots__ = ("_record",)
@@ -151,6 +155,20 @@ class Estimate:
     @property
     def principal_distance_note(self) -> str:
         return self._record["principal_distance_note"]
+
+    @property
+    def model(self) -> str:
+        return self._record["model"]
+
+    @property
+    def vertical(self) -> np.ndarray:
+        v = self._record["vertical"]
+        return _array(None if v is None else v["direction"], (3,))
+
+    @property
+    def horizontal(self) -> np.ndarray:
+        h = self._record["horizontal"] or []
+        return np.array([[_number(x) for x in d["direction"]] for d in h]).reshape(len(h), 3)
 
     @property
     def horizon(self) -> np.ndarray:

@@ -138,3 +138,16 @@ def test_a_prior_of_c_is_fused_and_the_horizon_is_reported(scene):
     assert (e.horizon_sigma > 0).all()
     with pytest.raises(ValueError, match="prior"):
         legoland.estimate(segments, (480, 640), principal_distance_prior=(610.0, 0.0))
+
+
+def test_the_scene_model_and_its_directions(scene):
+    # the demo scene is one box: the Manhattan model, its vertical one of the
+    # rotation's columns and its horizontal directions perpendicular to it
+    e = legoland.estimate(legoland.detect_segments(scene["image"]), (480, 640))
+    assert e.ok and e.model == "manhattan"
+    assert e.vertical.shape == (3,) and abs(np.linalg.norm(e.vertical) - 1) < 1e-12
+    r = np.asarray(e.rotation.as_matrix())
+    assert np.max(np.abs(r.T @ e.vertical)) > 1 - 1e-9
+    assert e.horizontal.shape[1] == 3 and len(e.horizontal) >= 1
+    assert np.all(np.abs(e.horizontal @ e.vertical) < 1e-9)
+    assert e.as_dict()["atlanta_labels"] is not None and len(e.as_dict()["atlanta_labels"]) == len(e.labels)

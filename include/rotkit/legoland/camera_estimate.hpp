@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "rotkit/errors.hpp"
+#include "rotkit/legoland/atlanta.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
@@ -107,6 +108,10 @@ struct BasicCameraEstimate {
   /// source. estimate.covariance includes its effect on the rotation.
   S principal_distance_sigma = 0;
   std::string principal_distance_note;  ///< how c was found, or why it was not
+  /// The Atlanta estimate grown from `estimate` at io (atlanta.hpp): its
+  /// model says which of the two the evidence prefers, its horizon is the
+  /// image's (from every horizontal direction, with c's σ).
+  BasicAtlantaEstimate<S> atlanta;
 };
 using CameraEstimate = BasicCameraEstimate<double>;
 
@@ -223,6 +228,20 @@ void settle_principal_distance(BasicCameraEstimate<S>& result, const PrincipalDi
   }
 }
 
+/// The last steps of a camera estimate, at its final interior orientation:
+/// c's uncertainty added to the rotation's covariance, and the Atlanta
+/// estimate grown from it (its horizon's band over the image's width, or
+/// 2 x0 + 1 without a size).
+template <typename S, class Estimator>
+void finish_camera(BasicCameraEstimate<S>& result, const std::vector<BasicSegment<S>>& segments,
+                   const std::optional<ImageSize>& size, const Estimator& estimator) {
+  add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
+                                     estimator.refinement(), estimator.min_length());
+  const S width = size ? S(size->width) : 2 * result.io.principal_point.x() + 1;
+  result.atlanta = atlanta_from(result.estimate, segments, result.io, estimator.refinement(), width,
+                                result.principal_distance_sigma);
+}
+
 }  // namespace detail
 
 /// The Manhattan estimate of one image's segments by `estimator(segments,
@@ -256,8 +275,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
     }
     result.estimate = estimator(segments, result.io);
     result.principal_distance_sigma = S(prior.principal_distance_sigma);
-    detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
-                                              estimator.refinement(), estimator.min_length());
+    detail::finish_camera(result, segments, size, estimator);
     return result;
   }
   const std::optional<DistancePrior>& p = prior.distance_prior;
@@ -283,8 +301,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   // Without a prior, the assumption (a normal lens) is one, only weaker.
   const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
   detail::settle_principal_distance(result, info, p ? *p : weak, bool(p), segments, estimator);
-  detail::add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
-                                              estimator.refinement(), estimator.min_length());
+  detail::finish_camera(result, segments, size, estimator);
   return result;
 }
 

@@ -172,8 +172,29 @@ inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstim
   } else {
     out["exif"] = nullptr;
   }
-  if (e.ok() && input.width > 0) {
-    const Horizon h = horizon(e, camera.io, input.width, camera.principal_distance_sigma);
+  // The model the evidence prefers (atlanta.hpp) and its directions; the
+  // horizon is its, from every horizontal direction.
+  const AtlantaEstimate& atlanta = camera.atlanta;
+  out["model"] = to_string(atlanta.model);
+  auto scene_direction = [](const SceneDirection& d) {
+    return json{{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
+                {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
+                {"support", d.support},
+                {"log10_nfa", detail::number_or_null(d.log10_nfa)}};
+  };
+  if (atlanta.ok()) {
+    out["vertical"] = scene_direction(atlanta.vertical);
+    json horizontal = json::array();
+    for (const SceneDirection& d : atlanta.horizontal) horizontal.push_back(scene_direction(d));
+    out["horizontal"] = horizontal;
+    out["atlanta_labels"] = atlanta.labels;
+  } else {
+    out["vertical"] = nullptr;
+    out["horizontal"] = nullptr;
+    out["atlanta_labels"] = nullptr;
+  }
+  if (atlanta.ok() && input.width > 0) {
+    const Horizon& h = atlanta.horizon;
     out["horizon"] = {h.line.x(), h.line.y(), h.line.z()};
     out["horizon_sigma"] = {detail::number_or_null(h.sigma[0]), detail::number_or_null(h.sigma[1])};
   } else {
@@ -231,7 +252,9 @@ inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, in
   }
   lines.push_back(c_line);
   if (e.ok() && width > 0) {
-    const Horizon h = horizon(e, camera.io, width, camera.principal_distance_sigma);
+    // the JSON's horizon: the Atlanta estimate's
+    const Horizon h = camera.atlanta.ok() ? camera.atlanta.horizon
+                          : horizon(e, camera.io, width, camera.principal_distance_sigma);
     std::snprintf(buffer, sizeof buffer, "horizon: y = %.1f px (left), %.1f px (right), 1 sigma %.1f / %.1f px",
                   line_height(h.line, 0), line_height(h.line, width - 1), h.sigma[0], h.sigma[1]);
     lines.emplace_back(buffer);

@@ -34,6 +34,7 @@
 #include "rotkit/detail/cholesky.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/horizon.hpp"
 #include "rotkit/legoland/noise_model.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
 #include "rotkit/rotation.hpp"
@@ -47,7 +48,8 @@ struct PrincipalDistanceEstimate {
   bool estimated = false;   ///< false: the initial value was kept (see message)
   double value = 0;         ///< the principal distance used (pixels)
   double sigma = 0;         ///< its propagated standard deviation (NaN if not estimated)
-  int vanishing_points = 0; ///< finite free vanishing points used (2 or 3)
+  int vanishing_points = 0; ///< finite free vanishing points used (2 or more)
+  int horizontal = 0;       ///< of them, horizontal directions outside the frame (Atlanta world)
   int iterations = 0;       ///< estimates computed
   std::string message;
 };
@@ -167,6 +169,279 @@ bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& 
   return out.direction.allFinite() && out.covariance.allFinite();
 }
 
+/// A free direction's residual at the principal distance c = c0 / s: the
+/// free point fixes the image point K0 p, so at c its direction is
+/// p(c) = N(A p), A = diag(s, s, 1) (the principal point cancels). For a
+/// model direction x: ρ = Tᵀ x in the tangent basis T of p(c), its weight
+/// (Tᵀ Σ(c) T + σ_d² I)⁻¹ with Σ(c) the free direction's covariance carried
+/// through N(A ·), and ∂ρ/∂t = −Tᵀ ∂p/∂t for t = ln c.
+template <typename S = double>
+struct DirectionResidual {
+  Eigen::Matrix<S, 2, 3> tangent_t;  ///< Tᵀ
+  Vector2<S> rho;
+  Matrix2<S> weight;
+  Vector2<S> d_t;  ///< ∂ρ/∂t
+};
+
+template <typename S = double>
+DirectionResidual<S> direction_residual(const FreePoint<S>& point, const Vector3<S>& x, S scale, S sd2) {
+  const Vector3<S>& p = point.direction;
+  const Vector3<S> u(scale * p.x(), scale * p.y(), p.z());
+  const S length = u.norm();
+  const Vector3<S> d = u / length;
+  const Matrix3<S> project = Matrix3<S>::Identity() - d * d.transpose();
+  const Matrix3<S> jacobian = project * Vector3<S>(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
+  const Vector3<S> p_t = project * Vector3<S>(-scale * p.x(), -scale * p.y(), 0) / length;
+  DirectionResidual<S> out;
+  out.tangent_t = tangent_basis(d).transpose();
+  const Matrix2<S> cov =
+      out.tangent_t * jacobian * point.covariance * jacobian.transpose() * out.tangent_t.transpose() +
+      sd2 * Matrix2<S>::Identity();
+  out.weight = cov.inverse();
+  out.rho = out.tangent_t * x;
+  out.d_t = -out.tangent_t * p_t;
+  return out;
+}
+
+/// The 99 % quantile of χ² with `dof` degrees of freedom (Wilson–Hilferty:
+/// within 1 % from 1 degree of freedom on).
+inline double chi2_quantile_99(int dof) {
+  const double k = std::max(1, dof), z = 2.326348;  // the normal 99 % quantile
+  const double a = 2 / (9 * k);
+  return k * std::pow(1 - a + z * std::sqrt(a), 3);
+}
+
+/// A fit of fit_frame.
+template <typename S = double>
+struct FrameFit {
+  bool ok = false;
+  Matrix3<S> r;
+  S t = 0;
+  Matrix4<S> normal = Matrix4<S>::Zero();
+  S misclosure = 0;       ///< Σ ρᵀWρ
+  int redundancy = 0;     ///< observations − parameters
+  int finite = 0;         ///< directions used whose vanishing point is finite
+  std::vector<char> kept; ///< per other direction: used in the final fit
+  std::vector<S> angles;  ///< per other direction: φ_j (kept ones)
+};
+
+/// The variance factor of a fit: max(1, Σ ρᵀWρ / redundancy) (a scatter
+/// beyond the weights widens the σ, a lucky fit does not narrow them); 1
+/// without redundancy.
+template <typename S = double>
+S variance_factor(const FrameFit<S>& fit) {
+  return fit.redundancy > 0 ? std::max(S(1), fit.misclosure / S(fit.redundancy)) : S(1);
+}
+
+/// The frame R (and c) fitted to free directions: the frame's three
+/// (`points`, where `have`) as R's columns, and `others`, directions of an
+/// Atlanta world's further horizontal structures, each as
+/// R (cos φ_j e_a + sin φ_j e_b) in the plane ⊥ the vertical column
+/// `vertical` (e_a, e_b the other two columns) with an angle φ_j of its own.
+/// Gauss–Newton in (δ, t = ln c, φ): ρ_k as in DirectionResidual,
+/// ∂ρ/∂δ = −Tᵀ [x]×, ∂ρ/∂φ_j = Tᵀ R (−sin φ_j e_a + cos φ_j e_b); each φ_j
+/// is eliminated by its Schur complement, so the system solved stays 4×4.
+/// t starts at `t0` (c = c0 e^t0, c0 the free points' c) and is held there
+/// unless `estimate_c`. The other directions are tested
+/// against the fit of the frame alone: each adds two observations and one
+/// parameter, so being horizontal raises Σ ρᵀWρ by a χ² with as many
+/// degrees of freedom as there are others; when the rise exceeds its 99 %
+/// quantile (a roof's or a ramp's direction is not horizontal), the other
+/// direction that misfits most leaves and the fit is repeated. `normal` is the
+/// normal matrix of (δ, t) with the angles eliminated (t's row and column
+/// unit and uncoupled when c is not estimated).
+template <typename S = double>
+FrameFit<S> fit_frame(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
+                      const std::vector<FreePoint<S>>& others, const Matrix3<S>& r0, int vertical,
+                      detail::NonDeduced<S> direction_sigma, bool estimate_c, detail::NonDeduced<S> t0 = 0) {
+  FrameFit<S> fit;
+  const S sd2 = direction_sigma * direction_sigma;
+  const int a = (vertical + 1) % 3, b = (vertical + 2) % 3;
+  fit.kept.assign(others.size(), 1);
+  fit.angles.assign(others.size(), S(0));
+  for (;;) {
+    fit.r = r0;
+    fit.t = t0;
+    for (std::size_t j = 0; j < others.size(); ++j) {
+      const Vector3<S>& p = others[j].direction;
+      fit.angles[j] = std::atan2(p.dot(r0.col(b)), p.dot(r0.col(a)));
+    }
+    int used = 0;
+    fit.finite = 0;
+    auto count = [&](const FreePoint<S>& point) {
+      ++used;
+      if (std::abs(point.direction.z()) > LegolandTolerances::finite_vanishing_point()) ++fit.finite;
+    };
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (have[k]) count(points[k]);
+    }
+    int kept = 0;
+    for (std::size_t j = 0; j < others.size(); ++j) {
+      if (fit.kept[j]) {
+        count(others[j]);
+        ++kept;
+      }
+    }
+    if (used < 2 || (estimate_c && fit.finite < 2)) return fit;
+    std::vector<S> chi2(others.size(), S(0));
+    bool solved = false;
+    for (int it = 0; it < kDistanceFitIterations; ++it) {
+      const S scale = std::exp(-fit.t);  // s = c0 / c
+      Matrix4<S> normal = Matrix4<S>::Zero();
+      Vector4<S> gradient = Vector4<S>::Zero();
+      fit.misclosure = 0;
+      auto jacobian_of = [](const DirectionResidual<S>& res, const Vector3<S>& x) {
+        Eigen::Matrix<S, 2, 4> j;
+        j.template leftCols<3>() = -res.tangent_t * skew(x);
+        j.col(3) = res.d_t;
+        return j;
+      };
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (!have[k]) continue;
+        const Vector3<S> x = fit.r.col(int(k));
+        const DirectionResidual<S> res = direction_residual(points[k], x, scale, sd2);
+        const Eigen::Matrix<S, 2, 4> j = jacobian_of(res, x);
+        normal.noalias() += j.transpose() * res.weight * j;
+        gradient.noalias() += j.transpose() * res.weight * res.rho;
+        fit.misclosure += res.rho.dot(res.weight * res.rho);
+      }
+      // each angle's own block, kept for its back substitution
+      std::vector<Vector4<S>> coupling(others.size(), Vector4<S>::Zero());
+      std::vector<S> own(others.size(), S(1)), own_gradient(others.size(), S(0));
+      for (std::size_t j = 0; j < others.size(); ++j) {
+        if (!fit.kept[j]) continue;
+        const S phi = fit.angles[j];
+        const Vector3<S> x = std::cos(phi) * fit.r.col(a) + std::sin(phi) * fit.r.col(b);
+        const Vector3<S> x_phi = -std::sin(phi) * fit.r.col(a) + std::cos(phi) * fit.r.col(b);
+        const DirectionResidual<S> res = direction_residual(others[j], x, scale, sd2);
+        const Eigen::Matrix<S, 2, 4> jx = jacobian_of(res, x);
+        const Vector2<S> jp = res.tangent_t * x_phi;
+        const Vector2<S> wjp = res.weight * jp;
+        normal.noalias() += jx.transpose() * res.weight * jx;
+        gradient.noalias() += jx.transpose() * res.weight * res.rho;
+        coupling[j] = jx.transpose() * wjp;
+        own[j] = jp.dot(wjp);
+        own_gradient[j] = wjp.dot(res.rho);
+        chi2[j] = res.rho.dot(res.weight * res.rho);
+        fit.misclosure += chi2[j];
+        if (!(own[j] > 0)) return fit;
+        normal.noalias() -= coupling[j] * coupling[j].transpose() / own[j];
+        gradient.noalias() -= coupling[j] * (own_gradient[j] / own[j]);
+      }
+      if (!estimate_c) {
+        normal.template topRightCorner<3, 1>().setZero();
+        normal.template bottomLeftCorner<1, 3>().setZero();
+        normal(3, 3) = 1;
+        gradient(3) = 0;
+      }
+      fit.normal = normal;
+      Vector4<S> step;
+      if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step) || !step.allFinite()) return fit;
+      S angle_steps = 0;
+      for (std::size_t j = 0; j < others.size(); ++j) {
+        if (!fit.kept[j]) continue;
+        const S dphi = -(own_gradient[j] + coupling[j].dot(step)) / own[j];
+        fit.angles[j] += dphi;
+        angle_steps += dphi * dphi;
+      }
+      fit.r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * fit.r;
+      fit.t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
+      solved = true;
+      if (step.squaredNorm() + angle_steps < LegolandTolerances::gauss_newton_step() * LegolandTolerances::gauss_newton_step()) {
+        break;
+      }
+    }
+    if (!solved) return fit;
+    if (kept > 0) {
+      // the frame alone, and the rise the others bring
+      const FrameFit<S> alone = fit_frame(points, have, std::vector<FreePoint<S>>{}, r0, vertical, direction_sigma,
+                                          estimate_c, t0);
+      if (!alone.ok) return fit;
+      if (fit.misclosure - alone.misclosure > S(chi2_quantile_99(kept))) {
+        std::size_t worst = others.size();
+        for (std::size_t j = 0; j < others.size(); ++j) {
+          if (fit.kept[j] && (worst == others.size() || chi2[j] > chi2[worst])) worst = j;
+        }
+        fit.kept[worst] = 0;
+        continue;
+      }
+    }
+    fit.redundancy = 2 * used - 3 - (estimate_c ? 1 : 0) - kept;
+    fit.ok = fit.r.allFinite() && std::isfinite(fit.t);
+    return fit;
+  }
+}
+
+/// The frame's second horizontal column (⊥ `vertical`) taken out of the
+/// rigid frame and offered as one more horizontal direction with an angle
+/// of its own: the fit of the same directions without the frame's
+/// orthogonality of its two horizontal columns (`kept` and `angles` of the
+/// others only; `freed_kept` whether the freed column survived the fit's
+/// test). Not ok when the frame lacks one of them.
+template <typename S = double>
+FrameFit<S> fit_frame_unorthogonal(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
+                                   const std::vector<FreePoint<S>>& others, const Matrix3<S>& r0, int vertical,
+                                   detail::NonDeduced<S> direction_sigma, bool estimate_c,
+                                   detail::NonDeduced<S> t0 = 0, bool* freed_kept = nullptr) {
+  const std::size_t a = std::size_t((vertical + 1) % 3), b = std::size_t((vertical + 2) % 3);
+  if (!have[a] || !have[b]) return FrameFit<S>{};
+  std::array<bool, 3> without = have;
+  without[b] = false;
+  std::vector<FreePoint<S>> freed = others;
+  freed.push_back(points[b]);
+  FrameFit<S> free = fit_frame(points, without, freed, r0, vertical, direction_sigma, estimate_c, t0);
+  if (freed_kept) *freed_kept = free.kept.back();
+  free.kept.pop_back();
+  free.angles.pop_back();
+  return free;
+}
+
+/// fit_frame, with the frame's own orthogonality tested: the two horizontal
+/// columns of the frame may be two buildings at an angle near 90° rather
+/// than one, so the second is also fitted with an angle of its own
+/// (fit_frame_unorthogonal); when that lowers Σ ρᵀWρ by more than the 99 %
+/// quantile of χ² with one degree of freedom, the frame's orthogonality is
+/// rejected and the freer fit is the one returned (`orthogonal` false).
+template <typename S = double>
+FrameFit<S> fit_frame_tested(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
+                             const std::vector<FreePoint<S>>& others, const Matrix3<S>& r0, int vertical,
+                             detail::NonDeduced<S> direction_sigma, bool estimate_c, bool* orthogonal = nullptr) {
+  if (orthogonal) *orthogonal = true;
+  FrameFit<S> rigid = fit_frame(points, have, others, r0, vertical, direction_sigma, estimate_c);
+  if (!rigid.ok) return rigid;
+  bool freed_kept = false;
+  FrameFit<S> free = fit_frame_unorthogonal(points, have, others, r0, vertical, direction_sigma, estimate_c, S(0),
+                                         &freed_kept);
+  if (!free.ok || !freed_kept || !(rigid.misclosure - free.misclosure > S(chi2_quantile_99(1)))) return rigid;
+  if (orthogonal) *orthogonal = false;
+  return free;
+}
+
+/// The information of a fit on t = ln c: the Schur complement
+/// N_tt − N_tδ N_δδ⁻¹ N_δt of its normal matrix (Var t = v / it); 0 when
+/// the fit failed or t is not observable.
+template <typename S = double>
+S distance_information(const FrameFit<S>& fit) {
+  if (!fit.ok) return S(0);
+  const Matrix3<S> rotation_block = fit.normal.template topLeftCorner<3, 3>();
+  const Vector3<S> coupling = fit.normal.template topRightCorner<3, 1>();
+  Vector3<S> solved;
+  if (!rotkit::detail::cholesky_solve<S, 3>(rotation_block, coupling, solved)) return S(0);
+  const S information = fit.normal(3, 3) - coupling.dot(solved);
+  return information > LegolandTolerances::singular_relative() * fit.normal(3, 3) ? information : S(0);
+}
+
+/// In an Atlanta world (horizontal directions beyond the frame, not
+/// necessarily orthogonal to each other) the frame's own two horizontal
+/// directions need not be orthogonal either. When c is known only through
+/// that orthogonality (a level camera: the zenith at infinity tells c
+/// nothing; without it the fit's σ of ln c would exceed this), the
+/// evidence does not determine c: any two horizontal directions look
+/// orthogonal at some c. (Measured on synthetic Atlanta scenes with level
+/// cameras: c was 6–105 % wrong with a σ of 0.3–2 %.)
+constexpr double kUncheckedOrthogonalityRelativeSigma = 0.3;
+
+
 /// The principal distance fitted to free vanishing directions.
 template <typename S = double>
 struct DistanceFit {
@@ -174,84 +449,110 @@ struct DistanceFit {
   S value = 0;  ///< c (pixels)
   S sigma = 0;  ///< its standard deviation (pixels)
   int finite = 0;    ///< directions used whose vanishing point is finite (they tell c)
+  int horizontal = 0;  ///< other horizontal directions used
+  /// Not ok because c rested only on an orthogonality that the other
+  /// horizontal directions put in doubt (kUncheckedOrthogonalityRelativeSigma).
+  bool unchecked_orthogonality = false;
 };
 
-/// c and the rotation R fitted to the free directions p_k (FreePoint, found
-/// at c0) by Gauss–Newton in (δ, t = ln c): a free point fixes the image
-/// point K0 p_k, so at c its direction is p_k(c) = N(A p_k), A = diag(s, s,
-/// 1), s = c0 / c (the principal point cancels); the residual of direction k
-/// is ρ_k = T_kᵀ R e_k in the tangent basis T_k of p_k(c), with
-/// ∂ρ/∂δ = −T_kᵀ [R e_k]× and ∂ρ/∂t = −T_kᵀ ∂p_k/∂t, and the weight
-/// (T_kᵀ Σ_k(c) T_k + σ_d² I)⁻¹, Σ_k(c) the free direction's covariance
-/// carried through N(A ·). σ_c = c √(v [N⁻¹]_tt), v = max(1, Σ ρᵀWρ / (2m − 4))
-/// the variance factor of the m directions' misclosure when m = 3 (a
-/// scatter beyond the weights widens σ_c, a lucky fit does not narrow it;
-/// measured: on the YUD training half, LSD ≥ 30 px, the median
-/// |c error|/σ_c went from 1.02 to 0.86). Not ok when fewer than two
-/// directions, or when c is not observable (no two finite points: N's
-/// Schur complement for t vanishes).
+/// c and the rotation fitted to the free directions (FreePoint, found at
+/// c0): fit_frame with t = ln c free. σ_c = c √(v [N⁻¹]_tt), v the fit's
+/// variance_factor (measured: on the YUD training half, LSD ≥ 30 px, the
+/// median |c error|/σ_c went from 1.02 to 0.86 with it). Every horizontal
+/// direction tells c with the vertical: with the zenith z and the principal
+/// point x0, a finite horizontal vanishing point h satisfies
+/// (h − x0)·(z − x0) = −c², whatever its angle to the frame. Not ok when
+/// fewer than two directions, or when c is not observable (no two finite
+/// points: N's Schur complement for t vanishes).
 template <typename S = double>
 DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
-                                          Matrix3<S> r, detail::NonDeduced<S> c0, detail::NonDeduced<S> direction_sigma) {
+                                      const std::vector<FreePoint<S>>& others, const Matrix3<S>& r, int vertical,
+                                      detail::NonDeduced<S> c0, detail::NonDeduced<S> direction_sigma) {
   DistanceFit<S> fit;
-  int used = 0;
-  for (std::size_t k = 0; k < 3; ++k) {
-    if (!have[k]) continue;
-    ++used;
-    if (std::abs(points[k].direction.z()) > LegolandTolerances::finite_vanishing_point()) ++fit.finite;
-  }
-  if (used < 2 || fit.finite < 2) return fit;
-  const S sd2 = direction_sigma * direction_sigma;
-  S t = 0;  // ln(c / c0)
-  Matrix4<S> normal = Matrix4<S>::Zero();
-  S misclosure = 0;  // Σ ρᵀ W ρ
-  for (int it = 0; it < kDistanceFitIterations; ++it) {
-    const S scale = std::exp(-t);  // s = c0 / c
-    normal.setZero();
-    misclosure = 0;
-    Vector4<S> gradient = Vector4<S>::Zero();
-    for (std::size_t k = 0; k < 3; ++k) {
-      if (!have[k]) continue;
-      const Vector3<S>& p = points[k].direction;
-      const Vector3<S> u(scale * p.x(), scale * p.y(), p.z());
-      const S length = u.norm();
-      const Vector3<S> d = u / length;
-      const Matrix3<S> project = Matrix3<S>::Identity() - d * d.transpose();
-      const Matrix3<S> jacobian = project * Vector3<S>(scale, scale, 1).asDiagonal() / length;  // ∂N(Au)/∂p
-      const Vector3<S> d_t = project * Vector3<S>(-scale * p.x(), -scale * p.y(), 0) / length;
-      const Eigen::Matrix<S, 3, 2> tangent = tangent_basis(d);
-      const Matrix2<S> cov = tangent.transpose() * jacobian * points[k].covariance * jacobian.transpose() * tangent +
-                                  sd2 * Matrix2<S>::Identity();
-      const Matrix2<S> weight = cov.inverse();
-      const Vector3<S> x = r.col(int(k));
-      const Vector2<S> rho = tangent.transpose() * x;
-      Eigen::Matrix<S, 2, 4> j;
-      j.template leftCols<3>() = -tangent.transpose() * skew(x);
-      j.col(3) = -tangent.transpose() * d_t;
-      normal.noalias() += j.transpose() * weight * j;
-      gradient.noalias() += j.transpose() * weight * rho;
-      misclosure += rho.dot(weight * rho);
+  bool orthogonal = true;
+  const FrameFit<S> frame = fit_frame_tested(points, have, others, r, vertical, direction_sigma, true, &orthogonal);
+  fit.finite = frame.finite;
+  const S information = distance_information(frame);
+  if (!(information > 0)) return fit;
+  const S factor = variance_factor(frame);
+  fit.horizontal = int(std::count(frame.kept.begin(), frame.kept.end(), char(1)));
+  const std::size_t a = std::size_t((vertical + 1) % 3), b = std::size_t((vertical + 2) % 3);
+  if (orthogonal && fit.horizontal > 0 && have[a] && have[b]) {
+    const FrameFit<S> free = fit_frame_unorthogonal(points, have, others, r, vertical, direction_sigma, true);
+    const S free_information = distance_information(free);
+    if (!(free_information > 0) ||
+        std::sqrt(variance_factor(free) / free_information) > S(kUncheckedOrthogonalityRelativeSigma)) {
+      fit.unchecked_orthogonality = true;
+      return fit;
     }
-    Vector4<S> step;
-    if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step)) return fit;
-    if (!step.allFinite()) return fit;
-    r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * r;
-    t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
-    if (step.norm() < LegolandTolerances::gauss_newton_step()) break;
   }
-  // Var t = 1 / (N_tt − N_tδ N_δδ⁻¹ N_δt), the Schur complement
-  const Matrix3<S> rotation_block = normal.template topLeftCorner<3, 3>();
-  const Vector3<S> coupling = normal.template topRightCorner<3, 1>();
-  Vector3<S> solved;
-  if (!rotkit::detail::cholesky_solve<S, 3>(rotation_block, coupling, solved)) return fit;
-  const S information = normal(3, 3) - coupling.dot(solved);
-  if (!(information > LegolandTolerances::singular_relative() * normal(3, 3))) return fit;
-  fit.value = c0 * std::exp(t);
-  const int redundancy = 2 * used - 4;
-  const S variance_factor = redundancy > 0 ? std::max(S(1), misclosure / S(redundancy)) : S(1);
-  fit.sigma = fit.value * std::sqrt(variance_factor / information);
+  fit.value = c0 * std::exp(frame.t);
+  fit.sigma = fit.value * std::sqrt(factor / information);
   fit.ok = std::isfinite(fit.value) && std::isfinite(fit.sigma);
   return fit;
+}
+
+/// The free points of the frame's three groups (free_point), where the
+/// group has kMinGroupSupport segments. In the fit of c (`at_trial_c`) a
+/// group starved by a wrong c takes no part either (below
+/// 1/kGroupShareDivisor of the largest group's support). At the final c
+/// (the Atlanta fit) neither does one that does not beat chance on its own
+/// (its log10 NFA above `max_log10_nfa`: the frame's orthogonality gave it
+/// its segments, its own point is clutter's); at a trial c that test would
+/// drop the true groups a wrong c starves. `labels` per observation.
+template <typename S = double>
+std::array<bool, 3> frame_free_points(const std::vector<Observation<S>>& obs, const std::vector<int>& labels,
+                                      const BasicManhattanEstimate<S>& estimate, const NoiseModel<S>& model,
+                                      bool at_trial_c, double max_log10_nfa, std::array<FreePoint<S>, 3>& points) {
+  const Matrix3<S> r = estimate.rotation.as_matrix();
+  std::array<bool, 3> have{};
+  const int largest = *std::max_element(estimate.support.begin(), estimate.support.end());
+  const int least = at_trial_c ? std::max(kMinGroupSupport, largest / kGroupShareDivisor) : kMinGroupSupport;
+  for (std::size_t k = 0; k < 3; ++k) {
+    have[k] = estimate.support[k] >= least && (at_trial_c || !(estimate.direction_log10_nfa[k] > S(max_log10_nfa))) &&
+              free_point(obs, labels, int(k), r.col(int(k)), model, points[k]);
+  }
+  return have;
+}
+
+/// A direction outside the frame is offered to the fit of c as horizontal
+/// when it is within this angle of the plane ⊥ the vertical at the current
+/// c (a wrong c tilts it by a few degrees; kHorizontalChi2 then decides).
+constexpr double kHorizontalGateDeg = 15.0;
+
+/// The free points of the estimate's other directions that are horizontal
+/// (within kHorizontalGateDeg of the plane ⊥ the frame's vertical column),
+/// each refitted like a group of the frame (free_point), with the support a
+/// group of the frame needs at a trial c: kMinGroupSupport segments and
+/// 1/kGroupShareDivisor of the largest group's. (Measured with
+/// kMinGroupSupport alone: on the YUD training half, LSD ≥ 20 px, the small
+/// directions of Manhattan scenes' clutter moved c's median error from
+/// 4.4 % to 4.8 % without EXIF and 2.5 % to 3.2 % with it, while the
+/// Eurasian Cities training images gained 0.011 of horizon AUC.)
+template <typename S = double>
+std::vector<FreePoint<S>> horizontal_free_points(const std::vector<Observation<S>>& obs, std::vector<int> labels,
+                                                 const BasicManhattanEstimate<S>& estimate, const NoiseModel<S>& model) {
+  std::vector<FreePoint<S>> out;
+  const Matrix3<S> r = estimate.rotation.as_matrix();
+  const Vector3<S> up = r.col(vertical_column(r));
+  const S gate = S(std::sin(kHorizontalGateDeg * kDegree));
+  // the support a group of the frame needs at a trial c (frame_free_points)
+  const int least = std::max(kMinGroupSupport, *std::max_element(estimate.support.begin(), estimate.support.end()) /
+                                                   kGroupShareDivisor);
+  // input index → observation index
+  std::vector<int> position(estimate.labels.size(), -1);
+  for (std::size_t i = 0; i < obs.size(); ++i) position[std::size_t(obs[i].index)] = int(i);
+  for (std::size_t j = 0; j < estimate.other_directions.size(); ++j) {
+    const BasicOtherDirection<S>& other = estimate.other_directions[j];
+    if (int(other.segments.size()) < least || std::abs(other.direction.dot(up)) > gate) continue;
+    const int label = 4 + int(j);  // past the frame's 1–3
+    for (const int i : other.segments) {
+      if (position[std::size_t(i)] >= 0) labels[std::size_t(position[std::size_t(i)])] = label;
+    }
+    FreePoint<S> point;
+    if (free_point(obs, labels, label - 1, other.direction, model, point)) out.push_back(point);
+  }
+  return out;
 }
 
 /// The fixed-point iteration from one start: estimate at c, c from the free
@@ -277,17 +578,18 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
     for (std::size_t i = 0; i < obs.size(); ++i) labels[i] = estimate.labels[std::size_t(obs[i].index)];
     const Matrix3<S> r = estimate.rotation.as_matrix();
     std::array<FreePoint<S>, 3> points;
-    std::array<bool, 3> have{};
-    // a group starved by a wrong c takes no part (kMinGroupSupport)
-    const int largest = *std::max_element(estimate.support.begin(), estimate.support.end());
-    for (int k = 0; k < 3; ++k) {
-      have[std::size_t(k)] = estimate.support[std::size_t(k)] >= std::max(kMinGroupSupport, largest / kGroupShareDivisor) &&
-                             free_point(obs, labels, k, r.col(k), model, points[std::size_t(k)]);
-    }
-    const DistanceFit<S> fit = fit_principal_distance(points, have, r, io.principal_distance,
-                                                   S(std::sin(refinement.direction_sigma_deg * kDegree)));
+    const std::array<bool, 3> have = frame_free_points(obs, labels, estimate, model, true, refinement.max_log10_nfa, points);
+    const std::vector<FreePoint<S>> others = horizontal_free_points(obs, labels, estimate, model);
+    const DistanceFit<S> fit = fit_principal_distance(points, have, others, r, vertical_column(r),
+                                                      io.principal_distance,
+                                                      S(std::sin(refinement.direction_sigma_deg * kDegree)));
     if (!fit.ok) {
-      info.message = "fewer than two finite vanishing points of orthogonal directions: c cannot be estimated";
+      info.message = fit.unchecked_orthogonality
+                         ? "c rests only on the frame's two horizontal directions being orthogonal, which the "
+                           "other horizontal directions put in doubt (the zenith is too far to tell c): c cannot "
+                           "be estimated"
+                         : "fewer than two finite vanishing points of directions at known angles (the vertical and a "
+                           "horizontal one, or two of the frame): c cannot be estimated";
       break;
     }
     const S c = fit.value;
@@ -298,7 +600,11 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
     info.estimated = true;
     info.vanishing_points = fit.finite;
     info.sigma = fit.sigma;
+    info.horizontal = fit.horizontal;
     info.message = "estimated from " + std::to_string(info.vanishing_points) + " vanishing points";
+    if (fit.horizontal > 0) {
+      info.message += " (" + std::to_string(fit.horizontal) + " of them of horizontal directions outside the frame)";
+    }
     if (std::abs(c - io.principal_distance) < options.tolerance * io.principal_distance) break;
     io.principal_distance = c;
     if (it + 1 == options.max_iterations) {
@@ -354,7 +660,7 @@ BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<Bas
       if (ratio != 1.0) continue;
       start.principal_distance = initial;
     }
-    const bool agrees = have_best && best_info.vanishing_points == 3 && run.vanishing_points == 3 &&
+    const bool agrees = have_best && best_info.vanishing_points >= 3 && run.vanishing_points >= 3 &&
                         std::abs(run.value - best_info.value) < detail::kStartsAgreeRelative * best_info.value;
     if (!have_best || detail::total_support(e) > detail::total_support(best) ||
         (run.estimated && !best_info.estimated)) {

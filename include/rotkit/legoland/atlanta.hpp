@@ -1,0 +1,321 @@
+#pragma once
+// rotkit::legoland — the Atlanta world (Schindler & Dellaert 2004): one
+// vertical and any number of horizontal directions, not necessarily
+// orthogonal to each other — the street of several buildings at angles.
+//
+// It grows from a Manhattan estimate: the frame's column closest to the
+// image's vertical is the vertical, its two others are horizontal and
+// orthogonal to each other (one building), and every other direction the
+// estimate found beyond the frame (other_directions.hpp: each beat chance
+// on its own) that is horizontal is added with an angle φ_j of its own
+// about the vertical. The frame and the angles are then fitted to the free
+// vanishing directions of all groups, each with its covariance
+// (self_calibration.hpp's fit_frame, c held), and a direction that is not
+// horizontal within its covariance (a roof, a ramp) is rejected by a χ²
+// test. The vertical, and so the horizon, is then fixed by every
+// horizontal direction, not by one building alone.
+//
+// The model the evidence prefers: atlanta when at least one horizontal
+// direction outside the frame survives both tests, else manhattan, whose
+// estimate is then the Manhattan one unchanged.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "rotkit/groups.hpp"
+#include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/estimate.hpp"
+#include "rotkit/legoland/estimator.hpp"
+#include "rotkit/legoland/horizon.hpp"
+#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/self_calibration.hpp"
+
+namespace rotkit {
+namespace legoland {
+
+/// Which scene model an estimate is.
+enum class Model { manhattan, atlanta };
+
+inline const char* to_string(Model m) { return m == Model::atlanta ? "atlanta" : "manhattan"; }
+
+/// One direction of an Atlanta estimate.
+template <typename S = double>
+struct BasicSceneDirection {
+  Vector3<S> direction = Vector3<S>::Zero();        ///< unit, camera frame
+  Vector3<S> vanishing_point = Vector3<S>::Zero();  ///< K d, homogeneous with w ≥ 0 (w = 0: at infinity)
+  int support = 0;                                  ///< its segments
+  S log10_nfa = std::numeric_limits<S>::quiet_NaN();  ///< its evidence against random directions
+};
+using SceneDirection = BasicSceneDirection<double>;
+
+/// An Atlanta-world estimate.
+template <typename S = double>
+struct BasicAtlantaEstimate {
+  Status status = Status::too_few_segments;
+  std::string message;
+  Model model = Model::manhattan;
+  BasicSceneDirection<S> vertical;
+  /// The horizontal directions, best supported first: the frame's two and
+  /// those beyond it.
+  std::vector<BasicSceneDirection<S>> horizontal;
+  /// The frame of the vertical and the best-supported horizontal direction
+  /// (the third column their cross product), reduced to the central cell of
+  /// the octahedral group as a ManhattanEstimate's rotation.
+  Rotation<S> rotation;
+  /// Covariance of the rotation's left error (camera frame); NaN without an estimate.
+  Matrix3<S> covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
+  BasicHorizon<S> horizon;
+  /// Per input segment: 0 background, 1 the vertical, 2 + j horizontal[j].
+  std::vector<int> labels;
+
+  bool ok() const { return status == Status::ok; }
+};
+using AtlantaEstimate = BasicAtlantaEstimate<double>;
+
+/// Options of estimate_atlanta.
+struct AtlantaOptions {
+  /// The Manhattan estimator the Atlanta estimate grows from; its
+  /// refinement() is the noise model of the free directions too.
+  ManhattanEstimator estimator{};
+  /// The image's width for the horizon's band (pixels); 0: 2 x0 + 1, an
+  /// image centred on the principal point.
+  double image_width = 0;
+
+  void validate(const char* where) const {
+    rotkit::detail::require_option(image_width >= 0 && std::isfinite(image_width), where,
+                                   "AtlantaOptions::image_width", image_width, "finite and ≥ 0");
+  }
+};
+
+namespace detail {
+
+template <typename S>
+BasicSceneDirection<S> scene_direction(const Vector3<S>& d, int support, S log10_nfa,
+                                       const BasicInteriorOrientation<S>& io) {
+  BasicSceneDirection<S> out;
+  out.direction = d.normalized();
+  out.vanishing_point = vanishing_point_from_direction(out.direction, io);
+  out.support = support;
+  out.log10_nfa = log10_nfa;
+  return out;
+}
+
+}  // namespace detail
+
+/// The Atlanta estimate grown from the Manhattan estimate `e` of `segments`
+/// at `io` (see the header comment). `refinement` is the noise model e was
+/// computed with; `principal_distance_sigma` is the σ of a c known only to
+/// it (e's covariance then includes c's effect, as estimate_camera's does):
+/// it widens the rotation's covariance and the horizon's band, the band by
+/// the horizon's total derivative in c (the fit repeated at c ± σ_c);
+/// `width` is the image's (the band's columns). An estimate that is not ok
+/// stays so.
+template <typename S = double>
+BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
+                                     const BasicInteriorOrientation<S>& io, const RefinementOptions& refinement,
+                                     detail::NonDeduced<S> width, detail::NonDeduced<S> principal_distance_sigma = 0) {
+  BasicAtlantaEstimate<S> out;
+  out.status = e.status;
+  out.message = e.message;
+  out.labels.assign(segments.size(), 0);
+  if (!e.ok()) return out;
+  const detail::NoiseModel<S> model(refinement);
+  const std::vector<detail::Observation<S>> obs = detail::prepare(segments, io, S(0), "legoland::estimate_atlanta");
+  std::vector<int> labels(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) labels[i] = e.labels[std::size_t(obs[i].index)];
+  const Matrix3<S> r = e.rotation.as_matrix();
+  const int up = vertical_column(r), a = (up + 1) % 3, b = (up + 2) % 3;
+  std::array<detail::FreePoint<S>, 3> points;
+  const std::array<bool, 3> have = detail::frame_free_points(obs, labels, e, model, false, refinement.max_log10_nfa, points);
+  // the other directions offered, and which of them each free point is
+  std::vector<detail::FreePoint<S>> others;
+  std::vector<std::size_t> source;
+  {
+    const Vector3<S> vertical = r.col(up);
+    const S gate = S(std::sin(detail::kHorizontalGateDeg * kDegree));
+    for (std::size_t j = 0; j < e.other_directions.size(); ++j) {
+      const BasicOtherDirection<S>& other = e.other_directions[j];
+      if (int(other.segments.size()) < detail::kMinGroupSupport || std::abs(other.direction.dot(vertical)) > gate) {
+        continue;
+      }
+      std::vector<int> with = labels;
+      for (std::size_t i = 0; i < obs.size(); ++i) {
+        if (std::binary_search(other.segments.begin(), other.segments.end(), obs[i].index)) with[i] = 4;
+      }
+      detail::FreePoint<S> point;
+      if (detail::free_point(obs, with, 3, other.direction, model, point)) {
+        others.push_back(point);
+        source.push_back(j);
+      }
+    }
+  }
+  Matrix3<S> frame = r;
+  Matrix3<S> covariance = e.covariance;
+  std::vector<std::size_t> kept;
+  std::vector<S> angles;
+  const S sd = S(std::sin(refinement.direction_sigma_deg * kDegree));
+  // the final fit's configuration, refitted at another c for c's effect
+  std::vector<detail::FreePoint<S>> kept_points;
+  bool orthogonal = true;
+  Matrix3<S> fixed_c_covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
+  // the model needs its vertical observed: the horizontals alone would tilt it freely
+  if (have[std::size_t(up)]) {
+    const detail::FrameFit<S> fit = others.empty()
+                                        ? detail::fit_frame(points, have, others, r, up, sd, false)
+                                        : detail::fit_frame_tested(points, have, others, r, up, sd, false, &orthogonal);
+    Vector3<S> column;
+    Matrix3<S> inverse;
+    bool invertible = fit.ok;
+    for (int k = 0; invertible && k < 3; ++k) {
+      invertible = rotkit::detail::cholesky_solve<S, 3>(fit.normal.template topLeftCorner<3, 3>(),
+                                                        Vector3<S>(Vector3<S>::Unit(k)), column);
+      inverse.col(k) = column;
+    }
+    if (invertible) {
+      fixed_c_covariance = detail::variance_factor(fit) * inverse;
+      for (std::size_t j = 0; j < others.size(); ++j) {
+        if (!fit.kept[j]) continue;
+        kept.push_back(source[j]);
+        kept_points.push_back(others[j]);
+        angles.push_back(fit.angles[j]);
+      }
+    }
+    if (!kept.empty()) {
+      frame = fit.r;
+      covariance = fixed_c_covariance;
+    }
+  }
+  // c's effect, for a c known to σ_c: the fit repeated at c ± h. The
+  // horizon passes through the horizontal vanishing points whatever c is,
+  // so the vertical's turn with c and K's change largely cancel in it: its
+  // band takes the total derivative, not the two apart.
+  bool total_derivative = false;
+  std::array<S, 2> horizon_rate{};
+  if (principal_distance_sigma > 0 && fixed_c_covariance.allFinite()) {
+    const S c = io.principal_distance, h = std::min<S>(principal_distance_sigma, S(0.5) * c);
+    auto refit = [&](S shifted) {
+      const S t0 = std::log(shifted / c);
+      return orthogonal ? detail::fit_frame(points, have, kept_points, r, up, sd, false, t0)
+                        : detail::fit_frame_unorthogonal(points, have, kept_points, r, up, sd, false, t0);
+    };
+    const detail::FrameFit<S> plus = refit(c + h), minus = refit(c - h);
+    if (plus.ok && minus.ok) {
+      const BasicInteriorOrientation<S> io_plus{io.principal_point, c + h}, io_minus{io.principal_point, c - h};
+      const Vector3<S> l_plus = vanishing_line(Vector3<S>(plus.r.col(up)), io_plus),
+                       l_minus = vanishing_line(Vector3<S>(minus.r.col(up)), io_minus);
+      const std::array<S, 2> xs{{S(0), width - 1}};
+      for (std::size_t i = 0; i < 2; ++i) {
+        horizon_rate[i] = (line_height(l_plus, xs[i]) - line_height(l_minus, xs[i])) / (2 * h);
+      }
+      total_derivative = std::isfinite(horizon_rate[0]) && std::isfinite(horizon_rate[1]);
+      if (!kept.empty()) {
+        // the rotation's own response to c (left error), as for a Manhattan estimate
+        const Vector3<S> j = (Rotation<S>::from_matrix(plus.r) * Rotation<S>::from_matrix(minus.r).inverse())
+                                 .as_rotation_vector() /
+                             (2 * h);
+        covariance += principal_distance_sigma * principal_distance_sigma * j * j.transpose();
+      }
+    }
+  }
+  // the directions and their segments: vertical 1, horizontal 2 + j
+  out.vertical = detail::scene_direction<S>(frame.col(up), e.support[std::size_t(up)],
+                                            e.direction_log10_nfa[std::size_t(up)], io);
+  struct Candidate {
+    BasicSceneDirection<S> direction;
+    int frame_label;                  ///< 1–3 for a frame column, else 0
+    const std::vector<int>* segments;  ///< of an other direction
+  };
+  std::vector<Candidate> candidates;
+  for (const int k : {a, b}) {
+    if (e.support[std::size_t(k)] < 2) continue;
+    candidates.push_back({detail::scene_direction<S>(frame.col(k), e.support[std::size_t(k)],
+                                                     e.direction_log10_nfa[std::size_t(k)], io),
+                          k + 1, nullptr});
+  }
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    const BasicOtherDirection<S>& other = e.other_directions[kept[j]];
+    const Vector3<S> d = std::cos(angles[j]) * frame.col(a) + std::sin(angles[j]) * frame.col(b);
+    candidates.push_back(
+        {detail::scene_direction<S>(d, int(other.segments.size()), other.log10_nfa, io), 0, &other.segments});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+    return x.direction.support > y.direction.support;
+  });
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (e.labels[i] == up + 1) out.labels[i] = 1;
+  }
+  for (std::size_t h = 0; h < candidates.size(); ++h) {
+    out.horizontal.push_back(candidates[h].direction);
+    const int label = 2 + int(h);
+    if (candidates[h].segments) {
+      for (const int i : *candidates[h].segments) out.labels[std::size_t(i)] = label;
+    } else {
+      for (std::size_t i = 0; i < segments.size(); ++i) {
+        if (e.labels[i] == candidates[h].frame_label) out.labels[i] = label;
+      }
+    }
+  }
+  out.model = kept.empty() ? Model::manhattan : Model::atlanta;
+  // The rotation: the frame turned about the vertical onto the best-supported
+  // horizontal direction, then reduced (a Manhattan scene: e's own).
+  if (out.model == Model::manhattan || candidates.empty() || candidates.front().frame_label != 0) {
+    out.rotation = out.model == Model::manhattan ? e.rotation : Rotation<S>::from_matrix(frame);
+  } else {
+    const Vector3<S> h = candidates.front().direction.direction;
+    Matrix3<S> turned;
+    turned.col(up) = frame.col(up);
+    turned.col(a) = h;
+    turned.col(b) = frame.col(up).cross(h).normalized();
+    if (turned.determinant() < 0) turned.col(b) = -turned.col(b);
+    out.rotation = Rotation<S>::from_matrix(turned);
+  }
+  if (out.model == Model::atlanta) {
+    out.rotation = FiniteGroup<S>::octahedral().reduce(out.rotation).rotation;
+    out.message += "; Atlanta world: " + std::to_string(out.horizontal.size()) + " horizontal directions";
+  }
+  out.covariance = covariance;
+  if (total_derivative) {
+    out.horizon = horizon(out.rotation, fixed_c_covariance, io, width);
+    for (std::size_t i = 0; i < 2; ++i) {
+      out.horizon.sigma[i] = std::hypot(out.horizon.sigma[i], horizon_rate[i] * principal_distance_sigma);
+    }
+  } else {
+    out.horizon = horizon(out.rotation, out.covariance, io, width, principal_distance_sigma);
+  }
+  return out;
+}
+
+/// The Atlanta estimate of `segments` at `io`: options.estimator's Manhattan
+/// estimate grown by atlanta_from. Throws invalid_input for bad options,
+/// interior orientation or segments.
+template <typename S = double>
+BasicAtlantaEstimate<S> estimate_atlanta(const std::vector<BasicSegment<S>>& segments,
+                                         const BasicInteriorOrientation<S>& io,
+                                         const AtlantaOptions& options = AtlantaOptions()) {
+  const char* where = "legoland::estimate_atlanta";
+  options.validate(where);
+  detail::check_interior_orientation(io, where);
+  const BasicManhattanEstimate<S> e = options.estimator(segments, io);
+  const S width = options.image_width > 0 ? S(options.image_width) : 2 * io.principal_point.x() + 1;
+  return atlanta_from(e, segments, io, options.estimator.refinement(), width);
+}
+
+}  // namespace legoland
+}  // namespace rotkit
+
+// The double versions: with ROTKIT_LEGOLAND_PRECOMPILED declared extern here
+// and compiled once in rotkit::legoland_precompiled.
+#define ROTKIT_LEGOLAND_ATLANTA_INSTANTIATIONS(EXTERN) \
+  namespace rotkit { \
+  namespace legoland { \
+  EXTERN template AtlantaEstimate estimate_atlanta<double>(const std::vector<Segment>&, const InteriorOrientation&, const AtlantaOptions&); \
+  EXTERN template AtlantaEstimate atlanta_from<double>(const ManhattanEstimate&, const std::vector<Segment>&, const InteriorOrientation&, const RefinementOptions&, double, double); \
+  } \
+  }
+#ifdef ROTKIT_LEGOLAND_PRECOMPILED
+ROTKIT_LEGOLAND_ATLANTA_INSTANTIATIONS(extern)
+#endif
