@@ -164,9 +164,14 @@ BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const s
   Matrix3<S> fixed_c_covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   // the model needs its vertical observed: the horizontals alone would tilt it freely
   if (have[std::size_t(up)]) {
-    const detail::FrameFit<S> fit = others.empty()
-                                        ? detail::fit_frame(points, have, others, r, up, sd, false)
-                                        : detail::fit_frame_tested(points, have, others, r, up, sd, false, &orthogonal);
+    detail::TestedFrameFit<S> tested;
+    if (others.empty()) {
+      tested.rigid = detail::fit_frame(points, have, others, r, up, sd, false);
+    } else {
+      tested = detail::fit_frame_tested(points, have, others, r, up, sd, false);
+    }
+    orthogonal = tested.orthogonal;
+    const detail::FrameFit<S>& fit = tested.fit();
     Vector3<S> column;
     Matrix3<S> inverse;
     bool invertible = fit.ok;

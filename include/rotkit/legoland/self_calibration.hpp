@@ -259,6 +259,8 @@ FrameFit<S> fit_frame(const std::array<FreePoint<S>, 3>& points, const std::arra
   const int a = (vertical + 1) % 3, b = (vertical + 2) % 3;
   fit.kept.assign(others.size(), 1);
   fit.angles.assign(others.size(), S(0));
+  // the frame alone, against which the others' rise is tested (once)
+  std::optional<FrameFit<S>> alone;
   for (;;) {
     fit.r = r0;
     fit.t = t0;
@@ -353,11 +355,11 @@ FrameFit<S> fit_frame(const std::array<FreePoint<S>, 3>& points, const std::arra
     }
     if (!solved) return fit;
     if (kept > 0) {
-      // the frame alone, and the rise the others bring
-      const FrameFit<S> alone = fit_frame(points, have, std::vector<FreePoint<S>>{}, r0, vertical, direction_sigma,
-                                          estimate_c, t0);
-      if (!alone.ok) return fit;
-      if (fit.misclosure - alone.misclosure > S(chi2_quantile_99(kept))) {
+      if (!alone) {
+        alone = fit_frame(points, have, std::vector<FreePoint<S>>{}, r0, vertical, direction_sigma, estimate_c, t0);
+      }
+      if (!alone->ok) return fit;
+      if (fit.misclosure - alone->misclosure > S(chi2_quantile_99(kept))) {
         std::size_t worst = others.size();
         for (std::size_t j = 0; j < others.size(); ++j) {
           if (fit.kept[j] && (worst == others.size() || chi2[j] > chi2[worst])) worst = j;
@@ -396,25 +398,35 @@ FrameFit<S> fit_frame_unorthogonal(const std::array<FreePoint<S>, 3>& points, co
   return free;
 }
 
+/// The fits of fit_frame_tested: the rigid frame's, the one without the
+/// frame's orthogonality (fit_frame_unorthogonal; not ok where it was not
+/// needed), and which of the two stands.
+template <typename S = double>
+struct TestedFrameFit {
+  FrameFit<S> rigid, unorthogonal;
+  bool orthogonal = true;  ///< the frame's orthogonality stands: rigid is the fit
+  const FrameFit<S>& fit() const { return orthogonal ? rigid : unorthogonal; }
+};
+
 /// fit_frame, with the frame's own orthogonality tested: the two horizontal
 /// columns of the frame may be two buildings at an angle near 90° rather
 /// than one, so the second is also fitted with an angle of its own
 /// (fit_frame_unorthogonal); when that lowers Σ ρᵀWρ by more than the 99 %
 /// quantile of χ² with one degree of freedom, the frame's orthogonality is
-/// rejected and the freer fit is the one returned (`orthogonal` false).
+/// rejected and the freer fit is the one that stands.
 template <typename S = double>
-FrameFit<S> fit_frame_tested(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
-                             const std::vector<FreePoint<S>>& others, const Matrix3<S>& r0, int vertical,
-                             detail::NonDeduced<S> direction_sigma, bool estimate_c, bool* orthogonal = nullptr) {
-  if (orthogonal) *orthogonal = true;
-  FrameFit<S> rigid = fit_frame(points, have, others, r0, vertical, direction_sigma, estimate_c);
-  if (!rigid.ok) return rigid;
+TestedFrameFit<S> fit_frame_tested(const std::array<FreePoint<S>, 3>& points, const std::array<bool, 3>& have,
+                                   const std::vector<FreePoint<S>>& others, const Matrix3<S>& r0, int vertical,
+                                   detail::NonDeduced<S> direction_sigma, bool estimate_c) {
+  TestedFrameFit<S> out;
+  out.rigid = fit_frame(points, have, others, r0, vertical, direction_sigma, estimate_c);
+  if (!out.rigid.ok) return out;
   bool freed_kept = false;
-  FrameFit<S> free = fit_frame_unorthogonal(points, have, others, r0, vertical, direction_sigma, estimate_c, S(0),
-                                         &freed_kept);
-  if (!free.ok || !freed_kept || !(rigid.misclosure - free.misclosure > S(chi2_quantile_99(1)))) return rigid;
-  if (orthogonal) *orthogonal = false;
-  return free;
+  out.unorthogonal =
+      fit_frame_unorthogonal(points, have, others, r0, vertical, direction_sigma, estimate_c, S(0), &freed_kept);
+  out.orthogonal = !(out.unorthogonal.ok && freed_kept &&
+                     out.rigid.misclosure - out.unorthogonal.misclosure > S(chi2_quantile_99(1)));
+  return out;
 }
 
 /// The information of a fit on t = ln c: the Schur complement
@@ -469,19 +481,18 @@ DistanceFit<S> fit_principal_distance(const std::array<FreePoint<S>, 3>& points,
                                       const std::vector<FreePoint<S>>& others, const Matrix3<S>& r, int vertical,
                                       detail::NonDeduced<S> c0, detail::NonDeduced<S> direction_sigma) {
   DistanceFit<S> fit;
-  bool orthogonal = true;
-  const FrameFit<S> frame = fit_frame_tested(points, have, others, r, vertical, direction_sigma, true, &orthogonal);
+  const TestedFrameFit<S> tested = fit_frame_tested(points, have, others, r, vertical, direction_sigma, true);
+  const FrameFit<S>& frame = tested.fit();
   fit.finite = frame.finite;
   const S information = distance_information(frame);
   if (!(information > 0)) return fit;
   const S factor = variance_factor(frame);
   fit.horizontal = int(std::count(frame.kept.begin(), frame.kept.end(), char(1)));
   const std::size_t a = std::size_t((vertical + 1) % 3), b = std::size_t((vertical + 2) % 3);
-  if (orthogonal && fit.horizontal > 0 && have[a] && have[b]) {
-    const FrameFit<S> free = fit_frame_unorthogonal(points, have, others, r, vertical, direction_sigma, true);
-    const S free_information = distance_information(free);
+  if (tested.orthogonal && fit.horizontal > 0 && have[a] && have[b]) {
+    const S free_information = distance_information(tested.unorthogonal);
     if (!(free_information > 0) ||
-        std::sqrt(variance_factor(free) / free_information) > S(kUncheckedOrthogonalityRelativeSigma)) {
+        std::sqrt(variance_factor(tested.unorthogonal) / free_information) > S(kUncheckedOrthogonalityRelativeSigma)) {
       fit.unchecked_orthogonality = true;
       return fit;
     }
