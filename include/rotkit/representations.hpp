@@ -225,14 +225,23 @@ template <typename S>
 EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_rotation_vector(const Vector3<S>& v) {
   using std::cos;
   using std::sin;
+  using std::sqrt;
   const S theta2 = v.squaredNorm();
+  // Hot path: φ² neither below the series threshold nor overflowed (nor
+  // NaN), so φ = √(φ²) is accurate and q = (cos φ/2, (sin(φ/2)/φ) v).
+  if (EIGEN_PREDICT_TRUE(theta2 >= Tolerances<S>::series_threshold() && theta2 <= std::numeric_limits<S>::max())) {
+    const S theta = sqrt(theta2);
+    const S half = S(0.5) * theta;
+    const S k = sin(half) / theta;
+    return Quaternion<S>(cos(half), k * v.x(), k * v.y(), k * v.z());
+  }
   if (theta2 < Tolerances<S>::series_threshold()) {
     const S w = S(1) - theta2 / S(8);
     const S k = S(0.5) - theta2 / S(48);
     return Quaternion<S>(w, k * v.x(), k * v.y(), k * v.z());
   }
-  // With h = v/2 (exact here: v is not tiny), q = (cos|h|, sin|h| h/|h|).
-  // |h| ≤ (√3/2)·max never overflows, where |v|, and |v|², may.
+  // |v|² overflowed (or v is not finite). With h = v/2 (exact: v is not
+  // tiny), q = (cos|h|, sin|h| h/|h|); |h| ≤ (√3/2)·max never overflows.
   const Vector3<S> h = S(0.5) * v;
   const S half = detail::norm_robust(h);
   const S k = sin(half) / half;
@@ -502,7 +511,6 @@ EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_euler(const EulerSequence& seq
 template <typename S>
 Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequence& seq) {
   using std::atan2;
-  using std::hypot;
   // Work on the extrinsic form: intrinsic "IJK" (a, b, c) equals extrinsic
   // "kji" (c, b, a).
   const auto& written = seq.axes();
@@ -525,7 +533,11 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
   } else {
     a = qw - qj, b = qi + qk, c = qj + qw, d = qk - qi;
   }
-  const S hab = hypot(a, b), hcd = hypot(c, d);
+  // |a|, |b|, |c|, |d| ≤ √2, so the squares cannot overflow; when they
+  // underflow, hab or hcd is below 1e-150 and only decides the gimbal lock
+  // below, as the exact value would: no need for hypot's care (or its cost).
+  using std::sqrt;
+  const S hab = sqrt(a * a + b * b), hcd = sqrt(c * c + d * d);
   // Middle angle. Proper: 2 atan2(|(c,d)|, |(a,b)|). Tait–Bryan: that minus
   // π/2, computed directly as atan2(sin, cos) with sin = 2(w q_j − q_i q_k),
   // cos = |(a,b)| |(c,d)|, which keeps full absolute accuracy near 0.
@@ -548,15 +560,13 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
       first = atan2(b * c - a * d, a * c + b * d);
       third = atan2(b * c + a * d, a * c - b * d);
     } else {
-      // Near the lock only Σ ± Δ' is well conditioned; the errors of the two
-      // outer angles then cancel in the rotation.
       // Near the lock only Σ ± Δ' is well conditioned, and doubling the half
       // angles would double their errors. So take the first angle from them,
       // and the third from the residual rotation q e_i(−first) e_j(−middle),
       // which is elementary about the third axis: its error then compensates
       // those of the first two (Eigen's eulerAngles does the same on matrices).
       const S half_sum = atan2(b, a), half_diff = atan2(d, c);
-      first = detail::wrapped_sum(half_sum, -half_diff);
+      first = detail::wrap_angle(detail::wrapped_sum(half_sum, -half_diff));
       const int last = proper ? i : k;
       const Quaternion<S> r = detail::times_elementary(detail::times_elementary(q, i, -first), j, -middle);
       const S rw = r.w(), rl = r.vec()(last);
@@ -570,15 +580,14 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
     const S sum = S(2) * atan2(b, a), diff = -S(2) * atan2(d, c);  // a + c, a − c
     if (!intrinsic) {
       third = S(0);
-      first = lock_zero ? sum : diff;
+      first = detail::wrap_angle(lock_zero ? sum : diff);
     } else {
       first = S(0);
-      third = lock_zero ? sum : -diff;
+      third = detail::wrap_angle(lock_zero ? sum : -diff);
     }
   }
+  // Each branch leaves both angles in [−π, π] (an atan2, or wrapped).
   if (!proper && !third_is_final) third *= sign;
-  first = detail::wrap_angle(first);
-  third = detail::wrap_angle(third);
   return intrinsic ? Vector3<S>(third, middle, first) : Vector3<S>(first, middle, third);
 }
 
