@@ -94,6 +94,19 @@ struct SegmentEvidence {
 /// determinant by less than w of one segment's share) and is skipped.
 constexpr double kMinResponsibility = 1e-6;
 
+/// A term's responsibility w = (γ/m) ρ / Λ is at most this times its ρ
+/// (γ/(1 − γ) at the largest γ, m ≥ 1, Λ ≥ 1 − γ), so a term with
+/// ρ · kMaxResponsibilityPerRatio ≤ kMinResponsibility is never used and its
+/// information need not be computed.
+constexpr double kMaxResponsibilityPerRatio = kInlierFractions[0] / (1 - kInlierFractions[0]);
+
+/// Whether a term of likelihood ratio `ratio` can reach kMinResponsibility
+/// (with a tenth of a percent of room for the rounding of w, in float too).
+template <typename S>
+bool can_be_responsible(S ratio) {
+  return ratio * S(kMaxResponsibilityPerRatio) > S(kMinResponsibility) * S(0.999);
+}
+
 /// log10 NFA = −log10 B from the segments' terms, `directions` of them per
 /// segment with the prior γ/directions each, V the volume of the parameter
 /// space. For each γ the Laplace factor uses the information weighted by
@@ -146,11 +159,13 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   for (std::size_t i = 0; i < obs.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       const Vector3<S> d = r.col(k);
-      terms[i].ratio[std::size_t(k)] = direction_likelihood_ratio(obs[i], d, model);
+      const S ratio = direction_likelihood_ratio(obs[i], d, model);
+      terms[i].ratio[std::size_t(k)] = ratio;
+      terms[i].information[std::size_t(k)].setZero();
+      if (!can_be_responsible(ratio)) continue;
       S res, var;
       model.residual(obs[i], d, res, var);
       const Vector3<S> j = d.cross(obs[i].n);  // ∂r/∂δ for the left error δ
-      terms[i].information[std::size_t(k)].setZero();
       add_information(terms[i].information[std::size_t(k)], j, var);
     }
   }
@@ -166,10 +181,11 @@ S direction_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonD
   std::vector<SegmentEvidence<S, 2>> terms(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     terms[i].ratio[0] = direction_likelihood_ratio(obs[i], d, model);
+    terms[i].information[0].setZero();
+    if (!can_be_responsible(terms[i].ratio[0])) continue;
     S res, var;
     model.residual(obs[i], d, res, var);
     const Vector2<S> j = t.transpose() * obs[i].n;  // ∂r/∂(tangent step of d)
-    terms[i].information[0].setZero();
     add_information(terms[i].information[0], j, var);
   }
   return log10_nfa_of<S, 2>(terms, 1, S(std::log(2 * kPi)));

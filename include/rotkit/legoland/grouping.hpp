@@ -268,13 +268,13 @@ class GroupingSearch {
   bool second_stage(Vector3<S> p1, int from_try) {
     std::vector<int> labels(scoring_.size(), 0);
     for (std::size_t i = 0; i < scoring_.size(); ++i) {
-      labels[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1) ? 1 : 0;
+      labels[i] = within_threshold(scoring_[i], p1) ? 1 : 0;
     }
     Matrix3<S> frame = Matrix3<S>::Identity();
     frame.col(0) = p1;
     p1 = directions_alone(scoring_, labels, frame, model_).directions.col(0);
     for (std::size_t i = 0; i < scoring_.size(); ++i) {
-      in_first_[i] = model_.z2(scoring_[i], p1) <= model_.threshold2 && admissible(scoring_[i], p1);
+      in_first_[i] = within_threshold(scoring_[i], p1);
     }
     const auto seconds = circle_peaks(scoring_, p1, pi<S>() / 2, in_first_, -1, model_, options_,
                                       S(options_.min_second_votes), options_.peaks_per_histogram);
@@ -343,6 +343,11 @@ class GroupingSearch {
   int first_only() const { return first_only_; }
 
  private:
+  bool within_threshold(const Observation<S>& o, const Vector3<S>& d) const {
+    S z2;
+    return model_.z2_at_most(o, d, model_.threshold2, z2) && admissible(o, d);
+  }
+
   const std::vector<Observation<S>>& scoring_;
   const NoiseModel<S>& model_;
   const GroupingOptions& options_;

@@ -47,17 +47,24 @@ constexpr double kHalfPi = kPi / 2;
 /// A usable segment, prepared once.
 template <typename S = double>
 struct Observation {
+  // What classifying a segment reads first (NoiseModel::z2_at_most) comes
+  // first, in one cache line.
   Vector3<S> n;  // unit normal of the interpretation plane
+  S inv_m2;      // 1 / |a × b|²
+  S spread2;     // (|a|² + |b|²) / |a × b|²: bounds var r over all d (NoiseModel::variance_bound)
+  S covariance_trace = 0;  // of cross_covariance
+  /// The segment's own covariance (Segment::covariance) and its image
+  /// normal ν, when it has one; else the isotropic endpoint σ applies.
+  bool has_covariance = false;
   Vector3<S> a;  // ray of the start point (x − x0, y − y0, c)
   Vector3<S> b;  // ray of the end point
   Vector3<S> along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
   Vector3<S> along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
-  S inv_m2;      // 1 / |a × b|²
+  S inv_m;       // 1 / |a × b|
+  S log_turn_bound2;  // 2 log of a bound of NoiseModel::turn_slope over all unit d
   S length;      // pixels
   int index;          // position in the input
-  /// The segment's own covariance (Segment::covariance) and its image
-  /// normal ν, when it has one; else the isotropic endpoint σ applies.
-  bool has_covariance = false;
+  Vector2<S> turn_nu;  // unit image normal of the segment, for NoiseModel::turn_slope
   Vector2<S> nu = Vector2<S>::Zero();
   Matrix2<S> cross_covariance = Matrix2<S>::Zero();
 };
@@ -89,6 +96,12 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
     o.along_a = o.n.cross(o.a) / o.a.norm();
     o.along_b = o.b.cross(o.n) / o.b.norm();
     o.inv_m2 = 1 / m2;
+    o.inv_m = std::sqrt(o.inv_m2);
+    o.spread2 = (o.a.squaredNorm() + o.b.squaredNorm()) * o.inv_m2;
+    const Vector2<S> t = (o.b - o.a).template head<2>().normalized();
+    o.turn_nu = Vector2<S>(-t.y(), t.x());
+    // |ν·(d × a)_xy| ≤ |a| and |ν·(b × d)_xy| ≤ |b| in turn_slope
+    o.log_turn_bound2 = 2 * std::log(S(0.5) * length * (o.a.norm() + o.b.norm()) * o.inv_m);
     o.length = length;
     o.index = int(i);
     if (s.covariance) {
@@ -105,11 +118,17 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
       o.has_covariance = true;
       o.nu = Vector2<S>(-t.y(), t.x());
       o.cross_covariance = c;
+      o.covariance_trace = c.trace();
     }
     obs.push_back(o);
   }
   return obs;
 }
+
+/// The relative room variance_bound leaves for rounding: residual()'s
+/// variance is computed to a few ulps, the bound is loose by far more.
+template <typename S>
+constexpr S kVarianceBoundSlack = 64 * std::numeric_limits<S>::epsilon();
 
 /// The noise model in the units of r = n·d.
 template <typename S = double>
@@ -164,15 +183,32 @@ struct NoiseModel {
     return r * r / var;
   }
 
+  /// An upper bound of var r over all unit d, with room for the rounding of
+  /// residual(): |(b × d)_xy| ≤ |b| and |(d × a)_xy| ≤ |a|, and a segment's
+  /// own covariance adds at most its trace (it is positive semi-definite).
+  S variance_bound(const Observation<S>& o) const {
+    const S scale = o.has_covariance ? covariance_scale * o.covariance_trace : sigma2;
+    return (scale * o.spread2 + floor2) * (1 + kVarianceBoundSlack<S>);
+  }
+
+  /// Whether z² ≤ `bound` at d, with z² then in `z2` (the value z2() gives).
+  /// Most segments are far from most directions: their residual alone,
+  /// beyond `bound` even at the largest variance they can have, decides.
+  bool z2_at_most(const Observation<S>& o, const Vector3<S>& d, S bound, S& z2_out) const {
+    const S r = o.n.dot(d);
+    if (r * r > bound * variance_bound(o)) return false;
+    z2_out = z2(o, d);
+    return z2_out <= bound;
+  }
+
   /// |dr/dθ| for a turn of the segment about its midpoint by θ: its endpoints
   /// move by ∓(L/2) dθ along the image normal ν, and dr = (dp_s·(b × d)_xy +
   /// dp_e·(d × a)_xy) / |m| (the propagation of residual()).
   static S turn_slope(const Observation<S>& o, const Vector3<S>& d) {
-    const Vector2<S> t = (o.b - o.a).template head<2>().normalized();
-    const Vector2<S> nu(-t.y(), t.x());
+    const Vector2<S>& nu = o.turn_nu;
     const Vector2<S> bd(o.b.y() * d.z() - o.b.z() * d.y(), o.b.z() * d.x() - o.b.x() * d.z());
     const Vector2<S> da(d.y() * o.a.z() - d.z() * o.a.y(), d.z() * o.a.x() - d.x() * o.a.z());
-    return S(0.5) * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * std::sqrt(o.inv_m2);
+    return S(0.5) * o.length * std::abs(nu.dot(da) - nu.dot(bd)) * o.inv_m;
   }
 
   /// σ_θ = √(var r) / |dr/dθ|: the segment's angular precision in the image
@@ -242,15 +278,26 @@ void circle_votes(const std::vector<Observation<S>>& pool, const Vector3<S>& axi
 /// a += j jᵀ / var: the information that one residual of variance var with
 /// the Jacobian j adds (for j = n, the normal of a segment, about the
 /// direction d of r = n·d). Each symmetric pair is computed once.
-template <typename S, int N>
-void add_information(Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& j, S var) {
-  for (int c = 0; c < N; ++c) {
-    for (int r = c; r < N; ++r) {
-      const S v = j(r) * j(c) / var;
-      a(r, c) += v;
-      if (r != c) a(c, r) += v;
+/// Entry (R, C) and on, column by column through the lower triangle, unrolled
+/// at compile time (GCC at -O2 keeps the loops, which cost a third of a
+/// grouping estimate's time).
+template <int R, int C, typename S, int N>
+EIGEN_STRONG_INLINE void add_information_from(Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& j, S var) {
+  if constexpr (C < N) {
+    if constexpr (R < N) {
+      const S v = j(R) * j(C) / var;
+      a(R, C) += v;
+      if constexpr (R != C) a(C, R) += v;
+      add_information_from<R + 1, C>(a, j, var);
+    } else {
+      add_information_from<C + 1, C + 1>(a, j, var);
     }
   }
+}
+
+template <typename S, int N>
+EIGEN_STRONG_INLINE void add_information(Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& j, S var) {
+  add_information_from<0, 0>(a, j, var);
 }
 
 /// The vanishing direction of a group of segments alone (erratum 8): the

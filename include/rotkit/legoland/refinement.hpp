@@ -45,11 +45,25 @@ template <typename S = double>
 S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r, const NoiseModel<S>& model,
                             detail::NonDeduced<S> prior) {
   const S k = prior * std::sqrt(pi<S>() / 2) / (3 * (1 - prior));
+  // A bound without the variance first: g = log x − z² with x = (K/σ_θ)²
+  // ≤ K² turn_bound² / σ_model² (var r ≥ σ_model²) and z² ≥ r²/variance_bound,
+  // so a residual with r² ≥ (log x_max − best) variance_bound cannot gain
+  // (with room for rounding): most pairs of a segment and a direction.
+  const S log_k2_over_floor2 = std::log(k * k / model.floor2);
+  const S slack = S(1024) * std::numeric_limits<S>::epsilon();
   S cost = 0;
   for (const Observation<S>& o : obs) {
     S best = 0;
+    const S variance_bound = model.variance_bound(o);
+    const S log_x_max = log_k2_over_floor2 + o.log_turn_bound2;
     for (int j = 0; j < 3; ++j) {
       const Vector3<S> d = r.col(j);
+      const S r_only = o.n.dot(d);
+      if (std::isfinite(log_x_max) &&
+          r_only * r_only >=
+              (log_x_max - best + slack * (1 + std::abs(log_x_max) + std::abs(best))) * variance_bound * (1 + slack)) {
+        continue;
+      }
       S res, var;
       model.residual(o, d, res, var);
       const S slope = NoiseModel<S>::turn_slope(o, d);
@@ -81,8 +95,8 @@ S classify(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matr
   for (std::size_t i = 0; i < obs.size(); ++i) {
     S best = model.threshold2;
     for (int k = 0; k < 3; ++k) {
-      const S z2 = model.z2(obs[i], r.col(k));
-      if (z2 <= best && admissible(obs[i], r.col(k))) {
+      S z2;
+      if (model.z2_at_most(obs[i], r.col(k), best, z2) && admissible(obs[i], r.col(k))) {
         best = z2;
         labels[i] = k + 1;
       }
