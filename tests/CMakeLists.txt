@@ -41,6 +41,7 @@ rotkit_add_tests(rotkit_core_tests
     test_means.cpp
     test_alignment.cpp
     test_absolute_orientation.cpp
+    test_symmetric_eigen.cpp
   LIBRARIES rotkit::rotkit)
 
 rotkit_add_tests(rotkit_legoland_tests

@@ -7,7 +7,7 @@
 // estimators.hpp.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
@@ -18,6 +18,7 @@
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/detail/estimation.hpp"
+#include "rotkit/detail/symmetric_eigen.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
 
@@ -157,8 +158,7 @@ Rotation<S> rotation_from_h_quaternion(const Matrix3<S>& h) {
       syz - szy, sxx - syy - szz, sxy + syx, szx + sxz,   //
       szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy,  //
       sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<S, 4, 4>> eig(n);
-  return Rotation<S>::from_wxyz(eig.eigenvectors().col(3));
+  return Rotation<S>::from_wxyz(symmetric_eigen<S, 4>(n).vectors.col(3));
 }
 
 /// The paper's linear Cayley solution (eq. 19) for the pairs (R0 x_i, y_i):

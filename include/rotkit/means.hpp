@@ -7,8 +7,6 @@
 // estimators.hpp.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include <cmath>
 #include <limits>
@@ -16,6 +14,7 @@
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/detail/estimation.hpp"
+#include "rotkit/detail/symmetric_eigen.hpp"
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
@@ -96,13 +95,13 @@ RotationMean<S> mean_chordal(const std::vector<Rotation<S>>& rotations, const Ve
     const Vector4<S> v(q.w(), q.x(), q.y(), q.z());
     m.noalias() += w(static_cast<Eigen::Index>(i)) * v * v.transpose();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<S, 4, 4>> eig(m);
-  const Vector4<S> lambda = eig.eigenvalues();  // ascending
+  const detail::SymmetricEigen<S, 4> eig = detail::symmetric_eigen<S, 4>(m);
+  const Vector4<S> lambda = eig.values;  // ascending
   const S total = w.sum();
   if (!(lambda(3) - lambda(2) > Tolerances<S>::degenerate_relative() * total)) {
     detail::fail(where, "the rotations have no unique mean (they are spread too evenly)");
   }
-  const Vector4<S> q = eig.eigenvectors().col(3);
+  const Vector4<S> q = eig.vectors.col(3);
   const Eigen::Index used = detail::count_positive(w);
   const S sigma = used < 2 ? std::numeric_limits<S>::quiet_NaN()
                            : sqrt(max(S(0), S(4) * (total - lambda(3))) / S(used - 1));
