@@ -342,6 +342,7 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
   OverlayOptions options;
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
   options.caption = overlay_caption(r.camera, job.width);
+  if (r.camera.atlanta.ok()) options.drawn_horizon = r.camera.atlanta.horizon;  // the JSON's and the caption's
   draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io, options);
   bool written = false;
   try {

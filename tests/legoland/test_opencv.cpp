@@ -125,6 +125,22 @@ TEST_CASE("the overlay colours segments by label and keeps the picture's size", 
   band.principal_distance_sigma = -1;
   CHECK_THROWS_AS(draw_overlay(untouched, scene.segments, e, scene.io, band), rotkit::invalid_input);
 
+  // A horizon given (the command line's, the Atlanta estimate's) is the one
+  // drawn: a level line at y = 400, in the horizon's colour (BGR 0, 220, 255).
+  OverlayOptions given;
+  given.legend = false;
+  given.vanishing_points = false;
+  given.drawn_horizon = Horizon{};
+  given.drawn_horizon->line = Eigen::Vector3d(0, 1, -400);
+  ManhattanEstimate bare = e;  // its rotation, none of its segments
+  bare.labels.clear();
+  bare.other_directions.clear();
+  cv::Mat level(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  draw_overlay(level, {}, bare, scene.io, given);
+  const cv::Vec3b on = level.at<cv::Vec3b>(400, 320), off = level.at<cv::Vec3b>(300, 320);
+  CHECK((on[0] < 60 && on[1] > 150 && on[2] > 200));
+  CHECK(off == cv::Vec3b(0, 0, 0));
+
   // No estimate: the segments are drawn grey (BGR 150, 150, 150) and nothing
   // else fails. The legend alone draws ~40 800 non-zero pixels, so look at
   // the segments' midpoints outside it.

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -319,6 +320,30 @@ inline std::vector<Segment> refine_segments(const cv::Mat& image, const std::vec
       .segments;
 }
 
+namespace detail {
+
+/// The chosen detector's raw lines on the 8-bit grey image.
+inline std::vector<cv::Vec4f> detector_lines(const cv::Mat& grey, const DetectorOptions& options) {
+  std::vector<cv::Vec4f> lines;
+  if (options.detector == Detector::lsd) {
+    const LsdOptions& l = options.lsd;
+    const cv::Ptr<cv::LineSegmentDetector> lsd = cv::createLineSegmentDetector(
+        cv::LSD_REFINE_STD, l.scale, l.sigma_scale, l.quant, l.angle_threshold_deg, l.log_eps, l.density_threshold,
+        l.bins);
+    lsd->detect(grey, lines);
+  } else {
+    const cv::Ptr<cv::ximgproc::EdgeDrawing> ed = cv::ximgproc::createEdgeDrawing();
+    // EDLines' own minimum is in pixels of the edge chain; the length test
+    // of detect_segments is the one that counts.
+    ed->params.MinLineLength = std::max(10, int(std::floor(options.min_length)));
+    ed->detectEdges(grey);
+    ed->detectLines(lines);
+  }
+  return lines;
+}
+
+}  // namespace detail
+
 /// detect_segments, with the counts of each step.
 inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOptions& options = DetectorOptions()) {
   const char* where = "legoland::detect_segments";
@@ -336,21 +361,7 @@ inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOpt
     cv::resize(image, working, size, 0, 0, cv::INTER_AREA);
   }
   const cv::Mat grey = detail::grey_8bit(working, where);
-  std::vector<cv::Vec4f> lines;
-  if (options.detector == Detector::lsd) {
-    const LsdOptions& l = options.lsd;
-    const cv::Ptr<cv::LineSegmentDetector> lsd = cv::createLineSegmentDetector(
-        cv::LSD_REFINE_STD, l.scale, l.sigma_scale, l.quant, l.angle_threshold_deg, l.log_eps, l.density_threshold,
-        l.bins);
-    lsd->detect(grey, lines);
-  } else {
-    const cv::Ptr<cv::ximgproc::EdgeDrawing> ed = cv::ximgproc::createEdgeDrawing();
-    // EDLines' own minimum is in pixels of the edge chain; the length test
-    // below is the one that counts.
-    ed->params.MinLineLength = std::max(10, int(std::floor(options.min_length)));
-    ed->detectEdges(grey);
-    ed->detectLines(lines);
-  }
+  const std::vector<cv::Vec4f> lines = detail::detector_lines(grey, options);
   // Pieces shorter than min_length may still join into a line long enough.
   const bool join = options.refine && options.join;
   const double keep = join ? std::min(options.min_length, options.join_options.min_piece_length) : options.min_length;
@@ -431,6 +442,9 @@ struct OverlayOptions {
   bool vanishing_points = true;
   /// σ of the principal distance (pixels) for the horizon's 1σ band; 0: c known.
   double principal_distance_sigma = 0;
+  /// The horizon to draw, with its band, when set (the command line draws
+  /// the Atlanta estimate's, the JSON's); else the Manhattan estimate's.
+  std::optional<Horizon> drawn_horizon;
   /// Lines of text drawn in a box at the bottom left (e.g. overlay_caption
   /// of image_record.hpp: the rotation, c and the horizon in numbers).
   std::vector<std::string> caption;
@@ -446,13 +460,108 @@ struct OverlayOptions {
   }
 };
 
+namespace detail {
+
+/// The overlay's colours (BGR): background, directions 1–3, other directions.
+inline const cv::Scalar& label_colour(int label) {
+  static const cv::Scalar colours[5] = {cv::Scalar(150, 150, 150), cv::Scalar(40, 40, 230), cv::Scalar(40, 200, 40),
+                                        cv::Scalar(230, 120, 30), cv::Scalar(200, 60, 200)};
+  return colours[label];
+}
+constexpr int kOtherLabel = 4;
+/// The legend's box (pixels): its names and counts fit.
+constexpr int kLegendWidth = 170;
+
+/// Draws the segments coloured by label (kOtherLabel for the background
+/// segments of estimate.other_directions); returns how many of each label.
+inline std::array<int, 5> draw_segments(cv::Mat& image, const std::vector<Segment>& segments,
+                                        const ManhattanEstimate& estimate, int thickness) {
+  std::vector<char> other(segments.size(), 0);
+  for (const OtherDirection& d : estimate.other_directions) {
+    for (int i : d.segments) {
+      if (i >= 0 && std::size_t(i) < segments.size()) other[std::size_t(i)] = 1;
+    }
+  }
+  std::array<int, 5> counts{{0, 0, 0, 0, 0}};
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    int label = estimate.labels.empty() ? 0 : std::clamp(estimate.labels[i], 0, 3);
+    if (label == 0 && other[i]) label = kOtherLabel;
+    ++counts[std::size_t(label)];
+    cv::line(image, to_cv(segments[i].start), to_cv(segments[i].end), label_colour(label), label == 0 ? 1 : thickness,
+             cv::LINE_AA);
+  }
+  return counts;
+}
+
+/// The horizon where it crosses the image and its 1σ band: dashed lines σ
+/// above and below it at the left and right edges.
+inline void draw_horizon(cv::Mat& image, const Horizon& h) {
+  const double width = image.cols, height = image.rows;
+  const cv::Scalar colour(0, 220, 255);
+  cv::Point2d a, b;
+  if (clip_line(h.line, width - 1, height - 1, a, b)) cv::line(image, a, b, colour, 1, cv::LINE_AA);
+  if (!std::isfinite(h.sigma[0]) || !std::isfinite(h.sigma[1])) return;
+  constexpr int kDashes = 20;
+  for (const double side : {-1.0, 1.0}) {
+    const cv::Point2d left(0, line_height(h.line, 0) + side * h.sigma[0]);
+    const cv::Point2d right(width - 1, line_height(h.line, width - 1) + side * h.sigma[1]);
+    for (int k = 0; k < 2 * kDashes; k += 2) {
+      cv::line(image, left + (right - left) * (k / (2.0 * kDashes)), left + (right - left) * ((k + 1) / (2.0 * kDashes)),
+               colour, 1, cv::LINE_AA);
+    }
+  }
+}
+
+/// The vanishing points that lie in the image or within a quarter of its
+/// size outside it.
+inline void draw_vanishing_points(cv::Mat& image, const ManhattanEstimate& estimate) {
+  const double width = image.cols, height = image.rows;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d v = estimate.vanishing_points[std::size_t(k)];
+    if (std::abs(v.z()) < LegolandTolerances::finite_vanishing_point()) continue;
+    const Eigen::Vector2d p = v.head<2>() / v.z();
+    if (p.x() < -0.25 * width || p.x() > 1.25 * width || p.y() < -0.25 * height || p.y() > 1.25 * height) continue;
+    cv::circle(image, to_cv(p), 6, label_colour(k + 1), 2, cv::LINE_AA);
+    cv::drawMarker(image, to_cv(p), label_colour(k + 1), cv::MARKER_CROSS, 14, 1, cv::LINE_AA);
+  }
+}
+
+/// Lines of text in a white box, one row each, from (left, top): `width`
+/// pixels wide, or as wide as the text for 0; with `swatch`, line k starts
+/// with a stroke in label k's colour.
+inline void draw_text_box(cv::Mat& image, const std::vector<std::string>& lines, int left, int top, int width,
+                          bool swatch) {
+  constexpr int kRow = 18;
+  constexpr double kScale = 0.42;
+  int box_width = 0;
+  for (const std::string& line : lines) {
+    int baseline = 0;
+    box_width = std::max(box_width, cv::getTextSize(line, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline).width);
+  }
+  const int rows = int(lines.size());
+  const int indent = swatch ? 32 : 6;
+  cv::rectangle(image, cv::Rect(left, top, width > 0 ? width : box_width + indent + 6, rows * kRow + 8),
+                cv::Scalar(255, 255, 255), cv::FILLED);
+  for (int k = 0; k < rows; ++k) {
+    const int y = top + kRow * (k + 1);
+    if (swatch) {
+      cv::line(image, cv::Point(left + 6, y - 5), cv::Point(left + 26, y - 5), label_colour(k), 2, cv::LINE_AA);
+    }
+    cv::putText(image, lines[std::size_t(k)], cv::Point(left + indent, y), cv::FONT_HERSHEY_SIMPLEX, kScale,
+                cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+  }
+}
+
+}  // namespace detail
+
 /// Draws an estimate over `image` (converted to 3-channel BGR if needed):
 /// segments coloured by their direction label (1 red, 2 green, 3 blue,
 /// background grey; the segments of other directions outside the frame,
 /// estimate.other_directions, magenta), the vanishing points that lie in or near the image,
-/// the horizon — the vanishing line of the plane ⊥ the direction closest to
-/// the image's vertical — where it crosses the image, and a legend. Throws
-/// invalid_input when labels and segments differ in number.
+/// the horizon (options.drawn_horizon, else the vanishing line of the plane ⊥
+/// the direction closest to the image's vertical) where it crosses the
+/// image, a legend and the caption. Throws invalid_input when labels and
+/// segments differ in number.
 inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, const ManhattanEstimate& estimate,
                          const InteriorOrientation& io, const OverlayOptions& options = OverlayOptions()) {
   const char* where = "legoland::draw_overlay";
@@ -465,85 +574,23 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
   if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
   if (image.depth() != CV_8U) image.convertTo(image, CV_8U);
-  const cv::Scalar colours[4] = {cv::Scalar(150, 150, 150), cv::Scalar(40, 40, 230), cv::Scalar(40, 200, 40),
-                                 cv::Scalar(230, 120, 30)};
-  const cv::Scalar other_colour(200, 60, 200);
-  const double width = image.cols, height = image.rows;
-  std::vector<char> other(segments.size(), 0);
-  int other_count = 0;
-  for (const OtherDirection& d : estimate.other_directions) {
-    for (int i : d.segments) {
-      if (i >= 0 && std::size_t(i) < segments.size() && !other[std::size_t(i)]) {
-        other[std::size_t(i)] = 1;
-        ++other_count;
-      }
-    }
+  const std::array<int, 5> counts = detail::draw_segments(image, segments, estimate, options.thickness);
+  if (estimate.ok() && options.horizon) {
+    detail::draw_horizon(image, options.drawn_horizon ? *options.drawn_horizon
+                                                      : horizon(estimate, io, image.cols, options.principal_distance_sigma));
   }
-  std::array<int, 4> counts{{0, 0, 0, 0}};
-  for (std::size_t i = 0; i < segments.size(); ++i) {
-    const int label = estimate.labels.empty() ? 0 : std::clamp(estimate.labels[i], 0, 3);
-    const bool is_other = label == 0 && other[i];
-    if (!is_other) ++counts[std::size_t(label)];
-    cv::line(image, detail::to_cv(segments[i].start), detail::to_cv(segments[i].end),
-             is_other ? other_colour : colours[label], label == 0 && !is_other ? 1 : options.thickness, cv::LINE_AA);
-  }
-  if (estimate.ok()) {
-    if (options.horizon) {
-      // The horizon (horizon.hpp) and its 1σ band: dashed lines σ above and
-      // below it at the left and right edges.
-      const Horizon h = horizon(estimate, io, width, options.principal_distance_sigma);
-      const cv::Scalar colour(0, 220, 255);
-      cv::Point2d a, b;
-      if (detail::clip_line(h.line, width - 1, height - 1, a, b)) cv::line(image, a, b, colour, 1, cv::LINE_AA);
-      if (std::isfinite(h.sigma[0]) && std::isfinite(h.sigma[1])) {
-        for (const double side : {-1.0, 1.0}) {
-          const cv::Point2d left(0, line_height(h.line, 0) + side * h.sigma[0]);
-          const cv::Point2d right(width - 1, line_height(h.line, width - 1) + side * h.sigma[1]);
-          for (int k = 0; k < 40; k += 2) {  // dashed
-            cv::line(image, left + (right - left) * (k / 40.0), left + (right - left) * ((k + 1) / 40.0), colour, 1,
-                     cv::LINE_AA);
-          }
-        }
-      }
-    }
-    if (options.vanishing_points) {
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3d v = estimate.vanishing_points[std::size_t(k)];
-        if (std::abs(v.z()) < 1e-9) continue;
-        const Eigen::Vector2d p = v.head<2>() / v.z();
-        if (p.x() < -0.25 * width || p.x() > 1.25 * width || p.y() < -0.25 * height || p.y() > 1.25 * height) continue;
-        cv::circle(image, detail::to_cv(p), 6, colours[k + 1], 2, cv::LINE_AA);
-        cv::drawMarker(image, detail::to_cv(p), colours[k + 1], cv::MARKER_CROSS, 14, 1, cv::LINE_AA);
-      }
-    }
-  }
+  if (estimate.ok() && options.vanishing_points) detail::draw_vanishing_points(image, estimate);
   if (options.legend) {
     const char* names[5] = {"background", "direction 1", "direction 2", "direction 3", "other directions"};
-    const int row = 18, rows = estimate.other_directions.empty() ? 4 : 5;
-    cv::rectangle(image, cv::Rect(4, 4, 170, rows * row + 8), cv::Scalar(255, 255, 255), cv::FILLED);
-    for (int k = 0; k < rows; ++k) {
-      const int y = 4 + row * (k + 1);
-      cv::line(image, cv::Point(10, y - 5), cv::Point(30, y - 5), k < 4 ? colours[k] : other_colour, 2, cv::LINE_AA);
-      std::ostringstream text;
-      text << names[k] << " (" << (k < 4 ? counts[std::size_t(k)] : other_count) << ")";
-      cv::putText(image, text.str(), cv::Point(36, y), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(20, 20, 20), 1,
-                  cv::LINE_AA);
+    std::vector<std::string> lines;
+    for (std::size_t k = 0; k < (estimate.other_directions.empty() ? 4u : 5u); ++k) {
+      lines.push_back(std::string(names[k]) + " (" + std::to_string(counts[k]) + ")");
     }
+    detail::draw_text_box(image, lines, 4, 4, detail::kLegendWidth, true);
   }
   if (!options.caption.empty()) {
-    const int row = 18;
-    int box_width = 0;
-    for (const std::string& line : options.caption) {
-      int baseline = 0;
-      box_width = std::max(box_width, cv::getTextSize(line, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline).width);
-    }
-    const int rows = int(options.caption.size());
-    const int top = std::max(0, image.rows - 4 - rows * row - 8);
-    cv::rectangle(image, cv::Rect(4, top, box_width + 12, rows * row + 8), cv::Scalar(255, 255, 255), cv::FILLED);
-    for (int k = 0; k < rows; ++k) {
-      cv::putText(image, options.caption[std::size_t(k)], cv::Point(10, top + row * (k + 1)), cv::FONT_HERSHEY_SIMPLEX,
-                  0.42, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
-    }
+    const int top = std::max(0, image.rows - 4 - int(options.caption.size()) * 18 - 8);
+    detail::draw_text_box(image, options.caption, 4, top, 0, false);
   }
 }
 
