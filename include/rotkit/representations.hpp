@@ -24,6 +24,8 @@
 #include <cmath>
 #include <string>
 #include <string_view>
+#include <tuple>
+#include <utility>
 
 #include "rotkit/constants.hpp"
 #include "rotkit/detail/checks.hpp"
@@ -498,6 +500,39 @@ EIGEN_STRONG_INLINE Quaternion<S> quaternion_from_euler(const EulerSequence& seq
   return detail::product_of_elementary(ax[2], angles(2), ax[1], angles(1), ax[0], angles(0));
 }
 
+namespace detail {
+
+/// The outer angles (first, third, extrinsic order) near the gimbal lock of
+/// euler_from_unit_quaternion, from its (a, b, c, d) and middle angle: only
+/// Σ ± Δ' is well conditioned there, and doubling the half angles would
+/// double their errors. So the first angle comes from them, and the third
+/// from the residual rotation q e_i(−first) e_j(−middle), which is
+/// elementary about the third axis `last`: its error then compensates those
+/// of the first two (Eigen's eulerAngles does the same on matrices).
+template <typename S>
+std::pair<S, S> euler_outer_near_lock(const Quaternion<S>& q, int i, int j, int last, S middle, S a, S b, S c, S d) {
+  using std::atan2;
+  const S half_sum = atan2(b, a), half_diff = atan2(d, c);
+  const S first = wrap_angle(wrapped_sum(half_sum, -half_diff));
+  const Quaternion<S> r = times_elementary(times_elementary(q, i, -first), j, -middle);
+  const S rw = r.w(), rl = r.vec()(last);
+  return {first, atan2(S(2) * rw * rl, rw * rw - rl * rl)};  // 2 atan2(rl, rw) in (−π, π]
+}
+
+/// The outer angles at the gimbal lock: only Σ (middle = 0) or Δ (middle =
+/// π) is determined. The user's third angle is set to 0: that is the
+/// extrinsic third for a lower-case sequence and the extrinsic first for an
+/// upper-case one.
+template <typename S>
+std::pair<S, S> euler_outer_at_lock(bool intrinsic, bool lock_zero, S a, S b, S c, S d) {
+  using std::atan2;
+  const S sum = S(2) * atan2(b, a), diff = -S(2) * atan2(d, c);  // a + c, a − c
+  if (!intrinsic) return {wrap_angle(lock_zero ? sum : diff), S(0)};
+  return {S(0), wrap_angle(lock_zero ? sum : -diff)};
+}
+
+}  // namespace detail
+
 /// Euler angles of a unit quaternion, in scipy's canonical ranges: first and
 /// third in [−π, π], the middle one in [−π/2, π/2] (Tait–Bryan) or [0, π]
 /// (proper Euler). At gimbal lock (middle angle within
@@ -560,31 +595,11 @@ Vector3<S> euler_from_unit_quaternion(const Quaternion<S>& q, const EulerSequenc
       first = atan2(b * c - a * d, a * c + b * d);
       third = atan2(b * c + a * d, a * c - b * d);
     } else {
-      // Near the lock only Σ ± Δ' is well conditioned, and doubling the half
-      // angles would double their errors. So take the first angle from them,
-      // and the third from the residual rotation q e_i(−first) e_j(−middle),
-      // which is elementary about the third axis: its error then compensates
-      // those of the first two (Eigen's eulerAngles does the same on matrices).
-      const S half_sum = atan2(b, a), half_diff = atan2(d, c);
-      first = detail::wrap_angle(detail::wrapped_sum(half_sum, -half_diff));
-      const int last = proper ? i : k;
-      const Quaternion<S> r = detail::times_elementary(detail::times_elementary(q, i, -first), j, -middle);
-      const S rw = r.w(), rl = r.vec()(last);
-      third = atan2(S(2) * rw * rl, rw * rw - rl * rl);  // 2 atan2(rl, rw) in (−π, π]
+      std::tie(first, third) = detail::euler_outer_near_lock(q, i, j, proper ? i : k, middle, a, b, c, d);
       third_is_final = true;
     }
   } else {
-    // Only Σ (middle = 0) or Δ (middle = π) is determined. The user's third
-    // angle is set to 0: that is the extrinsic third for a lower-case
-    // sequence and the extrinsic first for an upper-case one.
-    const S sum = S(2) * atan2(b, a), diff = -S(2) * atan2(d, c);  // a + c, a − c
-    if (!intrinsic) {
-      third = S(0);
-      first = detail::wrap_angle(lock_zero ? sum : diff);
-    } else {
-      first = S(0);
-      third = detail::wrap_angle(lock_zero ? sum : -diff);
-    }
+    std::tie(first, third) = detail::euler_outer_at_lock(intrinsic, lock_zero, a, b, c, d);
   }
   // Each branch leaves both angles in [−π, π] (an atan2, or wrapped).
   if (!proper && !third_is_final) third *= sign;

@@ -104,6 +104,198 @@ BasicSceneDirection<S> scene_direction(const Vector3<S>& d, int support, S log10
   return out;
 }
 
+/// The horizontal directions beyond the frame that e offers (each with at
+/// least a group's support and within kHorizontalGateDeg of horizontal),
+/// as free points, and which of e.other_directions each is.
+template <typename S>
+struct OfferedDirections {
+  std::vector<FreePoint<S>> points;
+  std::vector<std::size_t> source;
+};
+
+template <typename S>
+OfferedDirections<S> offered_horizontals(const BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& obs,
+                                         const std::vector<int>& labels, const Vector3<S>& vertical,
+                                         const NoiseModel<S>& model) {
+  OfferedDirections<S> out;
+  const S gate = S(std::sin(kHorizontalGateDeg * kDegree));
+  for (std::size_t j = 0; j < e.other_directions.size(); ++j) {
+    const BasicOtherDirection<S>& other = e.other_directions[j];
+    if (int(other.segments.size()) < kMinGroupSupport || std::abs(other.direction.dot(vertical)) > gate) continue;
+    std::vector<int> with = labels;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      if (std::binary_search(other.segments.begin(), other.segments.end(), obs[i].index)) with[i] = 4;
+    }
+    FreePoint<S> point;
+    if (free_point(obs, with, 3, other.direction, model, point)) {
+      out.points.push_back(point);
+      out.source.push_back(j);
+    }
+  }
+  return out;
+}
+
+/// The fit of the frame and the offered directions at e's c: the frame, the
+/// covariance of its left error (e's when no direction is kept), the kept
+/// directions (indices into e.other_directions, their free points, their
+/// angles about the vertical), whether the frame's horizontals stayed
+/// orthogonal, and the covariance at a fixed c (NaN when not fitted).
+template <typename S>
+struct AtlantaFrameFit {
+  Matrix3<S> frame;
+  Matrix3<S> covariance;
+  std::vector<std::size_t> kept;
+  std::vector<FreePoint<S>> kept_points;
+  std::vector<S> angles;
+  bool orthogonal = true;
+  Matrix3<S> fixed_c_covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
+};
+
+template <typename S>
+AtlantaFrameFit<S> fit_atlanta_frame(const BasicManhattanEstimate<S>& e, const std::array<FreePoint<S>, 3>& points,
+                                     const std::array<bool, 3>& have, const OfferedDirections<S>& offered, int up,
+                                     S sd) {
+  const Matrix3<S> r = e.rotation.as_matrix();
+  AtlantaFrameFit<S> out{r, e.covariance, {}, {}, {}};
+  // the model needs its vertical observed: the horizontals alone would tilt it freely
+  if (!have[std::size_t(up)]) return out;
+  TestedFrameFit<S> tested;
+  if (offered.points.empty()) {
+    tested.rigid = fit_frame(points, have, offered.points, r, up, sd, false);
+  } else {
+    tested = fit_frame_tested(points, have, offered.points, r, up, sd, false);
+  }
+  out.orthogonal = tested.orthogonal;
+  const FrameFit<S>& fit = tested.fit();
+  Vector3<S> column;
+  Matrix3<S> inverse;
+  bool invertible = fit.ok;
+  for (int k = 0; invertible && k < 3; ++k) {
+    invertible = rotkit::detail::cholesky_solve<S, 3>(fit.normal.template topLeftCorner<3, 3>(),
+                                                      Vector3<S>(Vector3<S>::Unit(k)), column);
+    inverse.col(k) = column;
+  }
+  if (invertible) {
+    out.fixed_c_covariance = variance_factor(fit) * inverse;
+    for (std::size_t j = 0; j < offered.points.size(); ++j) {
+      if (!fit.kept[j]) continue;
+      out.kept.push_back(offered.source[j]);
+      out.kept_points.push_back(offered.points[j]);
+      out.angles.push_back(fit.angles[j]);
+    }
+  }
+  if (!out.kept.empty()) {
+    out.frame = fit.r;
+    out.covariance = out.fixed_c_covariance;
+  }
+  return out;
+}
+
+/// c's effect, for a c known to σ_c: the fit repeated at c ± h. The horizon
+/// passes through the horizontal vanishing points whatever c is, so the
+/// vertical's turn with c and K's change largely cancel in it: its band
+/// takes the total derivative (`rate`, pixels per pixel of c at the image's
+/// first and last column), not the two apart. When directions were kept,
+/// the rotation's own response to c is added to fit.covariance.
+template <typename S>
+struct HorizonRate {
+  bool ok = false;
+  std::array<S, 2> rate{};
+};
+
+template <typename S>
+HorizonRate<S> horizon_rate_in_c(AtlantaFrameFit<S>& fit, const std::array<FreePoint<S>, 3>& points,
+                                 const std::array<bool, 3>& have, const Matrix3<S>& r, int up, S sd,
+                                 const BasicInteriorOrientation<S>& io, S width, S principal_distance_sigma) {
+  HorizonRate<S> out;
+  if (!(principal_distance_sigma > 0) || !fit.fixed_c_covariance.allFinite()) return out;
+  const S c = io.principal_distance, h = std::min<S>(principal_distance_sigma, S(0.5) * c);
+  auto refit = [&](S shifted) {
+    const S t0 = std::log(shifted / c);
+    return fit.orthogonal ? fit_frame(points, have, fit.kept_points, r, up, sd, false, t0)
+                          : fit_frame_unorthogonal(points, have, fit.kept_points, r, up, sd, false, t0);
+  };
+  const FrameFit<S> plus = refit(c + h), minus = refit(c - h);
+  if (!plus.ok || !minus.ok) return out;
+  const BasicInteriorOrientation<S> io_plus{io.principal_point, c + h}, io_minus{io.principal_point, c - h};
+  const Vector3<S> l_plus = vanishing_line(Vector3<S>(plus.r.col(up)), io_plus),
+                   l_minus = vanishing_line(Vector3<S>(minus.r.col(up)), io_minus);
+  const std::array<S, 2> xs{{S(0), width - 1}};
+  for (std::size_t i = 0; i < 2; ++i) {
+    out.rate[i] = (line_height(l_plus, xs[i]) - line_height(l_minus, xs[i])) / (2 * h);
+  }
+  out.ok = std::isfinite(out.rate[0]) && std::isfinite(out.rate[1]);
+  if (!fit.kept.empty()) {
+    // the rotation's own response to c (left error), as for a Manhattan estimate
+    const Vector3<S> j =
+        (Rotation<S>::from_matrix(plus.r) * Rotation<S>::from_matrix(minus.r).inverse()).as_rotation_vector() / (2 * h);
+    fit.covariance += principal_distance_sigma * principal_distance_sigma * j * j.transpose();
+  }
+  return out;
+}
+
+/// The directions of the estimate and their segments (vertical 1,
+/// horizontal 2 + j, best supported first), its model and its rotation: the
+/// frame turned about the vertical onto the best-supported horizontal
+/// direction, then reduced (a Manhattan scene: e's own).
+template <typename S>
+void describe_directions(BasicAtlantaEstimate<S>& out, const BasicManhattanEstimate<S>& e,
+                         const AtlantaFrameFit<S>& fit, int up, const BasicInteriorOrientation<S>& io) {
+  const Matrix3<S>& frame = fit.frame;
+  const int a = (up + 1) % 3, b = (up + 2) % 3;
+  out.vertical = scene_direction<S>(frame.col(up), e.support[std::size_t(up)], e.direction_log10_nfa[std::size_t(up)], io);
+  struct Candidate {
+    BasicSceneDirection<S> direction;
+    int frame_label;                  ///< 1–3 for a frame column, else 0
+    const std::vector<int>* segments;  ///< of an other direction
+  };
+  std::vector<Candidate> candidates;
+  for (const int k : {a, b}) {
+    if (e.support[std::size_t(k)] < 2) continue;
+    candidates.push_back(
+        {scene_direction<S>(frame.col(k), e.support[std::size_t(k)], e.direction_log10_nfa[std::size_t(k)], io), k + 1,
+         nullptr});
+  }
+  for (std::size_t j = 0; j < fit.kept.size(); ++j) {
+    const BasicOtherDirection<S>& other = e.other_directions[fit.kept[j]];
+    const Vector3<S> d = std::cos(fit.angles[j]) * frame.col(a) + std::sin(fit.angles[j]) * frame.col(b);
+    candidates.push_back({scene_direction<S>(d, int(other.segments.size()), other.log10_nfa, io), 0, &other.segments});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+    return x.direction.support > y.direction.support;
+  });
+  for (std::size_t i = 0; i < out.labels.size(); ++i) {
+    if (e.labels[i] == up + 1) out.labels[i] = 1;
+  }
+  for (std::size_t h = 0; h < candidates.size(); ++h) {
+    out.horizontal.push_back(candidates[h].direction);
+    const int label = 2 + int(h);
+    if (candidates[h].segments) {
+      for (const int i : *candidates[h].segments) out.labels[std::size_t(i)] = label;
+    } else {
+      for (std::size_t i = 0; i < out.labels.size(); ++i) {
+        if (e.labels[i] == candidates[h].frame_label) out.labels[i] = label;
+      }
+    }
+  }
+  out.model = fit.kept.empty() ? Model::manhattan : Model::atlanta;
+  if (out.model == Model::manhattan || candidates.empty() || candidates.front().frame_label != 0) {
+    out.rotation = out.model == Model::manhattan ? e.rotation : Rotation<S>::from_matrix(frame);
+  } else {
+    const Vector3<S> h = candidates.front().direction.direction;
+    Matrix3<S> turned;
+    turned.col(up) = frame.col(up);
+    turned.col(a) = h;
+    turned.col(b) = frame.col(up).cross(h).normalized();
+    if (turned.determinant() < 0) turned.col(b) = -turned.col(b);
+    out.rotation = Rotation<S>::from_matrix(turned);
+  }
+  if (out.model == Model::atlanta) {
+    out.rotation = FiniteGroup<S>::octahedral().reduce(out.rotation).rotation;
+    out.message += "; Atlanta world: " + std::to_string(out.horizontal.size()) + " horizontal directions";
+  }
+}
+
 }  // namespace detail
 
 /// The Atlanta estimate grown from the Manhattan estimate `e` of `segments`
@@ -128,165 +320,20 @@ BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const s
   std::vector<int> labels(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) labels[i] = e.labels[std::size_t(obs[i].index)];
   const Matrix3<S> r = e.rotation.as_matrix();
-  const int up = vertical_column(r), a = (up + 1) % 3, b = (up + 2) % 3;
+  const int up = vertical_column(r);
   std::array<detail::FreePoint<S>, 3> points;
   const std::array<bool, 3> have = detail::frame_free_points(obs, labels, e, model, false, refinement.max_log10_nfa, points);
-  // the other directions offered, and which of them each free point is
-  std::vector<detail::FreePoint<S>> others;
-  std::vector<std::size_t> source;
-  {
-    const Vector3<S> vertical = r.col(up);
-    const S gate = S(std::sin(detail::kHorizontalGateDeg * kDegree));
-    for (std::size_t j = 0; j < e.other_directions.size(); ++j) {
-      const BasicOtherDirection<S>& other = e.other_directions[j];
-      if (int(other.segments.size()) < detail::kMinGroupSupport || std::abs(other.direction.dot(vertical)) > gate) {
-        continue;
-      }
-      std::vector<int> with = labels;
-      for (std::size_t i = 0; i < obs.size(); ++i) {
-        if (std::binary_search(other.segments.begin(), other.segments.end(), obs[i].index)) with[i] = 4;
-      }
-      detail::FreePoint<S> point;
-      if (detail::free_point(obs, with, 3, other.direction, model, point)) {
-        others.push_back(point);
-        source.push_back(j);
-      }
-    }
-  }
-  Matrix3<S> frame = r;
-  Matrix3<S> covariance = e.covariance;
-  std::vector<std::size_t> kept;
-  std::vector<S> angles;
+  const detail::OfferedDirections<S> offered = detail::offered_horizontals(e, obs, labels, Vector3<S>(r.col(up)), model);
   const S sd = S(std::sin(refinement.direction_sigma_deg * kDegree));
-  // the final fit's configuration, refitted at another c for c's effect
-  std::vector<detail::FreePoint<S>> kept_points;
-  bool orthogonal = true;
-  Matrix3<S> fixed_c_covariance = Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
-  // the model needs its vertical observed: the horizontals alone would tilt it freely
-  if (have[std::size_t(up)]) {
-    detail::TestedFrameFit<S> tested;
-    if (others.empty()) {
-      tested.rigid = detail::fit_frame(points, have, others, r, up, sd, false);
-    } else {
-      tested = detail::fit_frame_tested(points, have, others, r, up, sd, false);
-    }
-    orthogonal = tested.orthogonal;
-    const detail::FrameFit<S>& fit = tested.fit();
-    Vector3<S> column;
-    Matrix3<S> inverse;
-    bool invertible = fit.ok;
-    for (int k = 0; invertible && k < 3; ++k) {
-      invertible = rotkit::detail::cholesky_solve<S, 3>(fit.normal.template topLeftCorner<3, 3>(),
-                                                        Vector3<S>(Vector3<S>::Unit(k)), column);
-      inverse.col(k) = column;
-    }
-    if (invertible) {
-      fixed_c_covariance = detail::variance_factor(fit) * inverse;
-      for (std::size_t j = 0; j < others.size(); ++j) {
-        if (!fit.kept[j]) continue;
-        kept.push_back(source[j]);
-        kept_points.push_back(others[j]);
-        angles.push_back(fit.angles[j]);
-      }
-    }
-    if (!kept.empty()) {
-      frame = fit.r;
-      covariance = fixed_c_covariance;
-    }
-  }
-  // c's effect, for a c known to σ_c: the fit repeated at c ± h. The
-  // horizon passes through the horizontal vanishing points whatever c is,
-  // so the vertical's turn with c and K's change largely cancel in it: its
-  // band takes the total derivative, not the two apart.
-  bool total_derivative = false;
-  std::array<S, 2> horizon_rate{};
-  if (principal_distance_sigma > 0 && fixed_c_covariance.allFinite()) {
-    const S c = io.principal_distance, h = std::min<S>(principal_distance_sigma, S(0.5) * c);
-    auto refit = [&](S shifted) {
-      const S t0 = std::log(shifted / c);
-      return orthogonal ? detail::fit_frame(points, have, kept_points, r, up, sd, false, t0)
-                        : detail::fit_frame_unorthogonal(points, have, kept_points, r, up, sd, false, t0);
-    };
-    const detail::FrameFit<S> plus = refit(c + h), minus = refit(c - h);
-    if (plus.ok && minus.ok) {
-      const BasicInteriorOrientation<S> io_plus{io.principal_point, c + h}, io_minus{io.principal_point, c - h};
-      const Vector3<S> l_plus = vanishing_line(Vector3<S>(plus.r.col(up)), io_plus),
-                       l_minus = vanishing_line(Vector3<S>(minus.r.col(up)), io_minus);
-      const std::array<S, 2> xs{{S(0), width - 1}};
-      for (std::size_t i = 0; i < 2; ++i) {
-        horizon_rate[i] = (line_height(l_plus, xs[i]) - line_height(l_minus, xs[i])) / (2 * h);
-      }
-      total_derivative = std::isfinite(horizon_rate[0]) && std::isfinite(horizon_rate[1]);
-      if (!kept.empty()) {
-        // the rotation's own response to c (left error), as for a Manhattan estimate
-        const Vector3<S> j = (Rotation<S>::from_matrix(plus.r) * Rotation<S>::from_matrix(minus.r).inverse())
-                                 .as_rotation_vector() /
-                             (2 * h);
-        covariance += principal_distance_sigma * principal_distance_sigma * j * j.transpose();
-      }
-    }
-  }
-  // the directions and their segments: vertical 1, horizontal 2 + j
-  out.vertical = detail::scene_direction<S>(frame.col(up), e.support[std::size_t(up)],
-                                            e.direction_log10_nfa[std::size_t(up)], io);
-  struct Candidate {
-    BasicSceneDirection<S> direction;
-    int frame_label;                  ///< 1–3 for a frame column, else 0
-    const std::vector<int>* segments;  ///< of an other direction
-  };
-  std::vector<Candidate> candidates;
-  for (const int k : {a, b}) {
-    if (e.support[std::size_t(k)] < 2) continue;
-    candidates.push_back({detail::scene_direction<S>(frame.col(k), e.support[std::size_t(k)],
-                                                     e.direction_log10_nfa[std::size_t(k)], io),
-                          k + 1, nullptr});
-  }
-  for (std::size_t j = 0; j < kept.size(); ++j) {
-    const BasicOtherDirection<S>& other = e.other_directions[kept[j]];
-    const Vector3<S> d = std::cos(angles[j]) * frame.col(a) + std::sin(angles[j]) * frame.col(b);
-    candidates.push_back(
-        {detail::scene_direction<S>(d, int(other.segments.size()), other.log10_nfa, io), 0, &other.segments});
-  }
-  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
-    return x.direction.support > y.direction.support;
-  });
-  for (std::size_t i = 0; i < segments.size(); ++i) {
-    if (e.labels[i] == up + 1) out.labels[i] = 1;
-  }
-  for (std::size_t h = 0; h < candidates.size(); ++h) {
-    out.horizontal.push_back(candidates[h].direction);
-    const int label = 2 + int(h);
-    if (candidates[h].segments) {
-      for (const int i : *candidates[h].segments) out.labels[std::size_t(i)] = label;
-    } else {
-      for (std::size_t i = 0; i < segments.size(); ++i) {
-        if (e.labels[i] == candidates[h].frame_label) out.labels[i] = label;
-      }
-    }
-  }
-  out.model = kept.empty() ? Model::manhattan : Model::atlanta;
-  // The rotation: the frame turned about the vertical onto the best-supported
-  // horizontal direction, then reduced (a Manhattan scene: e's own).
-  if (out.model == Model::manhattan || candidates.empty() || candidates.front().frame_label != 0) {
-    out.rotation = out.model == Model::manhattan ? e.rotation : Rotation<S>::from_matrix(frame);
-  } else {
-    const Vector3<S> h = candidates.front().direction.direction;
-    Matrix3<S> turned;
-    turned.col(up) = frame.col(up);
-    turned.col(a) = h;
-    turned.col(b) = frame.col(up).cross(h).normalized();
-    if (turned.determinant() < 0) turned.col(b) = -turned.col(b);
-    out.rotation = Rotation<S>::from_matrix(turned);
-  }
-  if (out.model == Model::atlanta) {
-    out.rotation = FiniteGroup<S>::octahedral().reduce(out.rotation).rotation;
-    out.message += "; Atlanta world: " + std::to_string(out.horizontal.size()) + " horizontal directions";
-  }
-  out.covariance = covariance;
-  if (total_derivative) {
-    out.horizon = horizon(out.rotation, fixed_c_covariance, io, width);
+  detail::AtlantaFrameFit<S> fit = detail::fit_atlanta_frame(e, points, have, offered, up, sd);
+  const detail::HorizonRate<S> rate =
+      detail::horizon_rate_in_c(fit, points, have, r, up, sd, io, S(width), S(principal_distance_sigma));
+  detail::describe_directions(out, e, fit, up, io);
+  out.covariance = fit.covariance;
+  if (rate.ok) {
+    out.horizon = horizon(out.rotation, fit.fixed_c_covariance, io, width);
     for (std::size_t i = 0; i < 2; ++i) {
-      out.horizon.sigma[i] = std::hypot(out.horizon.sigma[i], horizon_rate[i] * principal_distance_sigma);
+      out.horizon.sigma[i] = std::hypot(out.horizon.sigma[i], rate.rate[i] * principal_distance_sigma);
     }
   } else {
     out.horizon = horizon(out.rotation, out.covariance, io, width, principal_distance_sigma);

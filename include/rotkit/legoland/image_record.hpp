@@ -113,22 +113,21 @@ inline std::array<int, 4> label_counts(const ManhattanEstimate& e, std::size_t n
   return counts;
 }
 
-/// The record of one estimate (the README's "JSON output" lists its keys).
-/// Non-finite numbers are null.
-inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstimate& camera, Method method,
-                                      double estimation_ms) {
+namespace detail {
+
+inline nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+/// The Manhattan estimate's keys: rotation, covariance, vanishing points,
+/// support, evidence and the directions beyond the frame.
+inline void add_manhattan_keys(nlohmann::json& out, const ManhattanEstimate& e) {
   using nlohmann::json;
-  const ManhattanEstimate& e = camera.estimate;
-  json out;
-  out["input"] = input.name;
   out["status"] = to_string(e.status);
   out["message"] = e.message;
-  out["method"] = to_string(method);
   if (e.ok()) {
-    out["rotation"] = detail::matrix_json(e.rotation.as_matrix());
-    out["rotation_covariance"] = detail::matrix_json(e.covariance);
+    out["rotation"] = matrix_json(e.rotation.as_matrix());
+    out["rotation_covariance"] = matrix_json(e.covariance);
     json vps = json::array();
-    for (const Eigen::Vector3d& v : e.vanishing_points) vps.push_back({v.x(), v.y(), v.z()});
+    for (const Eigen::Vector3d& v : e.vanishing_points) vps.push_back(vector_json(v));
     out["vanishing_points"] = vps;
   } else {
     out["rotation"] = nullptr;
@@ -137,21 +136,27 @@ inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstim
   }
   out["directions_found"] = e.directions_found;
   out["support"] = {e.support[0], e.support[1], e.support[2]};
-  out["sigma0"] = detail::number_or_null(e.sigma0);
-  out["log10_nfa"] = detail::number_or_null(e.log10_nfa);
+  out["sigma0"] = number_or_null(e.sigma0);
+  out["log10_nfa"] = number_or_null(e.log10_nfa);
   json direction_nfa = json::array();
-  for (double v : e.direction_log10_nfa) direction_nfa.push_back(detail::number_or_null(v));
+  for (double v : e.direction_log10_nfa) direction_nfa.push_back(number_or_null(v));
   out["direction_log10_nfa"] = direction_nfa;
   json others = json::array();
   for (const OtherDirection& d : e.other_directions) {
-    others.push_back({{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
-                      {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
+    others.push_back({{"direction", vector_json(d.direction)},
+                      {"vanishing_point", vector_json(d.vanishing_point)},
                       {"support", d.segments.size()},
                       {"segments", d.segments},
-                      {"log10_nfa", detail::number_or_null(d.log10_nfa)},
+                      {"log10_nfa", number_or_null(d.log10_nfa)},
                       {"angle_to_frame_deg", d.angle_to_frame_deg}});
   }
   out["other_directions"] = others;
+}
+
+/// The camera's keys: image size, principal point and distance with their
+/// sources, and the EXIF the distance's prior came from.
+inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const CameraEstimate& camera) {
+  using nlohmann::json;
   out["image_size"] = input.width > 0 ? json{input.width, input.height} : json(nullptr);
   out["principal_point"] = {camera.io.principal_point.x(), camera.io.principal_point.y()};
   out["principal_point_source"] = camera.principal_point_given ? "given" : "image centre";
@@ -172,15 +177,18 @@ inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstim
   } else {
     out["exif"] = nullptr;
   }
-  // The model the evidence prefers (atlanta.hpp) and its directions; the
-  // horizon is its, from every horizontal direction.
-  const AtlantaEstimate& atlanta = camera.atlanta;
+}
+
+/// The model the evidence prefers (atlanta.hpp), its directions and the
+/// horizon, which is its, from every horizontal direction.
+inline void add_atlanta_keys(nlohmann::json& out, const ImageInput& input, const AtlantaEstimate& atlanta) {
+  using nlohmann::json;
   out["model"] = to_string(atlanta.model);
   auto scene_direction = [](const SceneDirection& d) {
-    return json{{"direction", {d.direction.x(), d.direction.y(), d.direction.z()}},
-                {"vanishing_point", {d.vanishing_point.x(), d.vanishing_point.y(), d.vanishing_point.z()}},
+    return json{{"direction", vector_json(d.direction)},
+                {"vanishing_point", vector_json(d.vanishing_point)},
                 {"support", d.support},
-                {"log10_nfa", detail::number_or_null(d.log10_nfa)}};
+                {"log10_nfa", number_or_null(d.log10_nfa)}};
   };
   if (atlanta.ok()) {
     out["vertical"] = scene_direction(atlanta.vertical);
@@ -195,32 +203,52 @@ inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstim
   }
   if (atlanta.ok() && input.width > 0) {
     const Horizon& h = atlanta.horizon;
-    out["horizon"] = {h.line.x(), h.line.y(), h.line.z()};
-    out["horizon_sigma"] = {detail::number_or_null(h.sigma[0]), detail::number_or_null(h.sigma[1])};
+    out["horizon"] = vector_json(h.line);
+    out["horizon_sigma"] = {number_or_null(h.sigma[0]), number_or_null(h.sigma[1])};
   } else {
     out["horizon"] = nullptr;
     out["horizon_sigma"] = nullptr;
   }
+}
+
+/// The segments' keys: each segment, its own covariance (its endpoints'
+/// displacements across it, pixels², as [c_ss, c_se, c_ee], null where it
+/// has none), its label and the counts.
+inline void add_segment_keys(nlohmann::json& out, const ImageInput& input, const ManhattanEstimate& e) {
+  using nlohmann::json;
   out["labels"] = e.labels.empty() ? std::vector<int>(input.segments.size(), 0) : e.labels;
   json segments = json::array();
-  for (const Segment& s : input.segments) segments.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
-  out["segments"] = segments;
-  // Each segment's own covariance (its endpoints' displacements across it,
-  // pixels², as [c_ss, c_se, c_ee]), null where it has none.
   json covariances = json::array();
   for (const Segment& s : input.segments) {
+    segments.push_back({s.start.x(), s.start.y(), s.end.x(), s.end.y()});
     if (s.covariance) {
       covariances.push_back({(*s.covariance)(0, 0), (*s.covariance)(0, 1), (*s.covariance)(1, 1)});
     } else {
       covariances.push_back(nullptr);
     }
   }
+  out["segments"] = segments;
   out["segment_covariances"] = covariances;
   const auto counts = label_counts(e, input.segments.size());
   out["segment_counts"] = {{"used", input.segments.size()}, {"read", input.segments_read},
                            {"background", counts[0]},      {"direction_1", counts[1]},
                            {"direction_2", counts[2]},     {"direction_3", counts[3]}};
   out["segments_source"] = input.segments_source;
+}
+
+}  // namespace detail
+
+/// The record of one estimate (the README's "JSON output" lists its keys).
+/// Non-finite numbers are null.
+inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstimate& camera, Method method,
+                                      double estimation_ms) {
+  nlohmann::json out;
+  out["input"] = input.name;
+  out["method"] = to_string(method);
+  detail::add_manhattan_keys(out, camera.estimate);
+  detail::add_camera_keys(out, input, camera);
+  detail::add_atlanta_keys(out, input, camera.atlanta);
+  detail::add_segment_keys(out, input, camera.estimate);
   out["timings_ms"] = {{"detection", input.detection_ms},
                        {"estimation", estimation_ms},
                        {"total", input.detection_ms + estimation_ms}};

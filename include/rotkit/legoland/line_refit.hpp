@@ -249,6 +249,113 @@ double edge_polarity(const GradientView<T>& g, const Segment& s, const Eigen::Ve
   return sum < 0 ? -1.0 : 1.0;
 }
 
+/// Step 1–2 of the refit: the edge points found at the stations, the
+/// integer major coordinates from `extension` before the segment's start
+/// to `extension` past its end, in (s, e) about the segment (ordered by s),
+/// and how many stations lie on the segment itself.
+struct StationPoints {
+  std::vector<EdgePoint> points;
+  int stations = 0;
+};
+
+template <typename T>
+StationPoints station_points(const GradientView<T>& g, const Segment& segment, const Eigen::Vector2d& t,
+                             const Eigen::Vector2d& nu, double length, double polarity, const RefitOptions& options) {
+  StationPoints out;
+  const bool x_major = std::abs(t.x()) >= std::abs(t.y());
+  const double t_major = x_major ? t.x() : t.y();
+  const double cos_max_angle = std::cos(options.max_angle_deg * kDegree);
+  const double min_peak = options.min_peak_snr * g.noise_sigma;
+  const double u_start = x_major ? segment.start.x() : segment.start.y();
+  const double u_end = x_major ? segment.end.x() : segment.end.y();
+  const double reach = options.extension * std::abs(t_major);
+  const double u_lo = std::min(u_start, u_end) - reach, u_hi = std::max(u_start, u_end) + reach;
+  out.points.reserve(std::size_t(u_hi - u_lo) + 2);
+  for (int u = int(std::ceil(u_lo)); u <= int(std::floor(u_hi)); ++u) {
+    const double s = (u - u_start) / t_major;
+    if (s >= 0 && s <= length) ++out.stations;
+    Eigen::Vector2d point;
+    double curvature = 0;
+    if (!station_edge_point(g, segment.start + s * t, x_major, nu, polarity, options.search_halfwidth, cos_max_angle,
+                            min_peak, point, curvature)) {
+      continue;
+    }
+    const Eigen::Vector2d rel = point - segment.start;
+    out.points.push_back(EdgePoint{rel.dot(t), rel.dot(nu), curvature * curvature});
+  }
+  if (t_major < 0) std::reverse(out.points.begin(), out.points.end());  // ordered by s
+  return out;
+}
+
+/// Step 3: the weighted line through the points, robustly. The scale comes
+/// from the median absolute weighted residual of the fit to all points,
+/// then three rounds of rejection beyond `threshold` σ and refit. Nothing
+/// when fewer than `needed` points stay or the fit is degenerate.
+struct RobustLine {
+  WeightedLine line;
+  std::vector<char> in;
+  int inliers = 0;
+};
+
+inline std::optional<RobustLine> robust_line(const std::vector<EdgePoint>& points, int needed, double threshold) {
+  RobustLine out;
+  out.in.assign(points.size(), 1);
+  out.line = fit_weighted_line(points, out.in);
+  std::vector<double> scaled(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    scaled[k] = std::abs(residual(out.line, points[k])) * std::sqrt(points[k].w);
+  }
+  std::nth_element(scaled.begin(), scaled.begin() + std::ptrdiff_t(scaled.size() / 2), scaled.end());
+  constexpr double kMadToSigma = 1.4826;  // σ of a normal distribution over its median absolute deviation
+  double sigma = kMadToSigma * scaled[scaled.size() / 2];
+  out.inliers = int(points.size());
+  for (int round = 0; round < 3; ++round) {
+    if (!(sigma > 0)) sigma = std::sqrt(std::max(out.line.sigma0_2, 0.0));
+    if (!(sigma > 0)) break;  // an exact line: nothing to reject
+    out.inliers = 0;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      out.in[k] = std::abs(residual(out.line, points[k])) * std::sqrt(points[k].w) <= threshold * sigma;
+      out.inliers += out.in[k];
+    }
+    if (out.inliers < needed) return std::nullopt;
+    out.line = fit_weighted_line(points, out.in);
+    sigma = std::sqrt(std::max(out.line.sigma0_2, 0.0));
+  }
+  if (!(out.line.sum_wss > 0) || !std::isfinite(out.line.a) || !std::isfinite(out.line.b)) return std::nullopt;
+  return out;
+}
+
+/// Step 4: the lag-one autocorrelation of the standardised residuals of
+/// neighbouring inliers, clipped to [0, 0.95] (negative correlation would
+/// shrink the covariance below the independent case, which a smoothed image
+/// does not give), and the first and last inlier's s.
+struct ResidualCorrelation {
+  double rho = 0;
+  double s_first = 0, s_last = 0;
+};
+
+inline ResidualCorrelation residual_correlation(const std::vector<EdgePoint>& points, const RobustLine& fit) {
+  ResidualCorrelation out;
+  double lag0 = 0, lag1 = 0, previous = 0;
+  bool have_previous = false, first = true;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    if (!fit.in[k]) {
+      have_previous = false;
+      continue;
+    }
+    const double r = residual(fit.line, points[k]) * std::sqrt(points[k].w);
+    lag0 += r * r;
+    if (have_previous) lag1 += r * previous;
+    previous = r;
+    have_previous = true;
+    if (first) out.s_first = points[k].s;
+    out.s_last = points[k].s;
+    first = false;
+  }
+  out.rho = lag0 > 0 ? std::clamp(lag1 / lag0, 0.0, 0.95) : 0.0;
+  return out;
+}
+
 }  // namespace detail
 
 /// Refits one segment on a gradient field (the header comment's five steps).
@@ -256,104 +363,39 @@ double edge_polarity(const GradientView<T>& g, const Segment& s, const Eigen::Ve
 /// few edge points, or a degenerate fit.
 template <typename T>
 LineFit refit_segment(const GradientView<T>& g, const Segment& segment, const RefitOptions& options) {
-  using detail::EdgePoint;
   LineFit fit;
   const Eigen::Vector2d d = segment.end - segment.start;
   const double length = d.norm();
   if (!(length > 0) || !segment.start.allFinite() || !segment.end.allFinite()) return fit;
   const Eigen::Vector2d t = d / length, nu(-t.y(), t.x());
-  const bool x_major = std::abs(t.x()) >= std::abs(t.y());
-  const double t_major = x_major ? t.x() : t.y();
   const double polarity = detail::edge_polarity(g, segment, nu);
-  const double cos_max_angle = std::cos(options.max_angle_deg * kDegree);
-  const double min_peak = options.min_peak_snr * g.noise_sigma;
-
-  // Stations at the integer major coordinates from `extension` before the
-  // start to `extension` past the end (in arc length s along the segment).
-  const double u_start = x_major ? segment.start.x() : segment.start.y();
-  const double u_end = x_major ? segment.end.x() : segment.end.y();
-  const double reach = options.extension * std::abs(t_major);
-  const double u_lo = std::min(u_start, u_end) - reach, u_hi = std::max(u_start, u_end) + reach;
-  std::vector<EdgePoint> points;
-  points.reserve(std::size_t(u_hi - u_lo) + 2);
-  for (int u = int(std::ceil(u_lo)); u <= int(std::floor(u_hi)); ++u) {
-    const double s = (u - u_start) / t_major;
-    if (s >= 0 && s <= length) ++fit.stations;
-    Eigen::Vector2d point;
-    double curvature = 0;
-    if (!detail::station_edge_point(g, segment.start + s * t, x_major, nu, polarity, options.search_halfwidth,
-                                    cos_max_angle, min_peak, point, curvature)) {
-      continue;
-    }
-    const Eigen::Vector2d rel = point - segment.start;
-    points.push_back(EdgePoint{rel.dot(t), rel.dot(nu), curvature * curvature});
-  }
-  if (t_major < 0) std::reverse(points.begin(), points.end());  // ordered by s
+  const detail::StationPoints found = detail::station_points(g, segment, t, nu, length, polarity, options);
+  const std::vector<detail::EdgePoint>& points = found.points;
+  fit.stations = found.stations;
   const int needed = std::max(options.min_points, int(std::ceil(options.min_support * fit.stations)));
   if (int(points.size()) < needed) return fit;
 
   // The mean weight scales σ̂₀ back to pixels for the diagnostics.
   double mean_w = 0;
-  for (const EdgePoint& p : points) mean_w += p.w;
+  for (const detail::EdgePoint& p : points) mean_w += p.w;
   mean_w /= double(points.size());
   if (!(mean_w > 0)) return fit;
 
-  // Robust start: the scale from the median absolute weighted residual of
-  // the fit to all points, then three rounds of rejection and refit.
-  std::vector<char> in(points.size(), 1);
-  detail::WeightedLine line = detail::fit_weighted_line(points, in);
-  std::vector<double> scaled(points.size());
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    scaled[k] = std::abs(detail::residual(line, points[k])) * std::sqrt(points[k].w);
-  }
-  std::nth_element(scaled.begin(), scaled.begin() + std::ptrdiff_t(scaled.size() / 2), scaled.end());
-  constexpr double kMadToSigma = 1.4826;  // σ of a normal distribution over its median absolute deviation
-  double sigma = kMadToSigma * scaled[scaled.size() / 2];
-  int inliers = int(points.size());
-  for (int round = 0; round < 3; ++round) {
-    if (!(sigma > 0)) sigma = std::sqrt(std::max(line.sigma0_2, 0.0));
-    if (!(sigma > 0)) break;  // an exact line: nothing to reject
-    inliers = 0;
-    for (std::size_t k = 0; k < points.size(); ++k) {
-      in[k] = std::abs(detail::residual(line, points[k])) * std::sqrt(points[k].w) <= options.outlier_threshold * sigma;
-      inliers += in[k];
-    }
-    if (inliers < needed) return fit;
-    line = detail::fit_weighted_line(points, in);
-    sigma = std::sqrt(std::max(line.sigma0_2, 0.0));
-  }
-  if (!(line.sum_wss > 0) || !std::isfinite(line.a) || !std::isfinite(line.b)) return fit;
-
-  // Lag-one autocorrelation of the standardised residuals of neighbouring
-  // inliers (step 4), clipped to [0, 0.95]: negative correlation would
-  // shrink the covariance below the independent case, which a smoothed
-  // image does not give.
-  double lag0 = 0, lag1 = 0, previous = 0;
-  bool have_previous = false;
-  double s_first = 0, s_last = 0;
-  bool first = true;
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    if (!in[k]) {
-      have_previous = false;
-      continue;
-    }
-    const double r = detail::residual(line, points[k]) * std::sqrt(points[k].w);
-    lag0 += r * r;
-    if (have_previous) lag1 += r * previous;
-    previous = r;
-    have_previous = true;
-    if (first) s_first = points[k].s;
-    s_last = points[k].s;
-    first = false;
-  }
-  const double rho = lag0 > 0 ? std::clamp(lag1 / lag0, 0.0, 0.95) : 0.0;
+  const std::optional<detail::RobustLine> robust = detail::robust_line(points, needed, options.outlier_threshold);
+  if (!robust) return fit;
+  const detail::WeightedLine& line = robust->line;
+  const detail::ResidualCorrelation correlation = detail::residual_correlation(points, *robust);
+  const double rho = correlation.rho;
   const double inflation = (1 + rho) / (1 - rho);
   const double var_a = inflation * line.sigma0_2 / line.sum_w;
   const double var_b = inflation * line.sigma0_2 / line.sum_wss;
 
+  // Step 5: the endpoints on the line at the first and last inlier, and
+  // their covariance across it.
   auto on_line = [&](double s) {
     return Eigen::Vector2d(segment.start + s * t + (line.a + line.b * (s - line.s_bar)) * nu);
   };
+  const double s_first = correlation.s_first, s_last = correlation.s_last;
   Segment out;
   out.start = on_line(s_first);
   out.end = on_line(s_last);
@@ -363,7 +405,7 @@ LineFit refit_segment(const GradientView<T>& g, const Segment& segment, const Re
   c << var_a + j1 * j1 * var_b, var_a + j1 * j2 * var_b, var_a + j1 * j2 * var_b, var_a + j2 * j2 * var_b;
   out.covariance = c;
   fit.segment = out;
-  fit.points = inliers;
+  fit.points = robust->inliers;
   fit.sigma0 = std::sqrt(std::max(line.sigma0_2, 0.0) / mean_w);
   fit.rho = rho;
   fit.polarity = polarity;

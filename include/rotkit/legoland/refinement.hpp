@@ -329,6 +329,46 @@ bool fuse_directions(const std::vector<Observation<S>>& obs, const std::vector<i
   return true;
 }
 
+/// The frame q replaces out's when its classification costs less.
+template <typename S>
+void keep_if_better(Refined<S>& out, const std::vector<Observation<S>>& obs, const Matrix3<S>& q,
+                    const NoiseModel<S>& model) {
+  std::vector<int> labels;
+  const S cost = classify(obs, q, model, labels);
+  if (cost < out.cost) {
+    out.r = q;
+    out.cost = cost;
+    out.labels = labels;
+  }
+}
+
+/// Step 1 of refine: grouping by angle, |n·d| ≤ sin(tolerance), the
+/// tolerance shrinking from start_tolerance_deg by kCoarseShrink, each step
+/// followed by the joint estimate on its groups; the frame of lowest cost is
+/// kept in `out`.
+template <typename S>
+void coarse_start(Refined<S>& out, const std::vector<Observation<S>>& obs, const NoiseModel<S>& model,
+                  const RefinementOptions& options) {
+  Matrix3<S> q = out.r;
+  S tolerance = S(options.start_tolerance_deg);
+  for (int step = 0; step < kCoarseSteps; ++step, tolerance /= S(kCoarseShrink)) {
+    const S coarse = std::sin(tolerance * degree<S>());
+    std::vector<int> coarse_labels(obs.size(), 0);
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      S best = coarse;
+      for (int k = 0; k < 3; ++k) {
+        const S a = std::abs(obs[i].n.dot(q.col(k)));
+        if (a <= best && admissible(obs[i], q.col(k))) {
+          best = a;
+          coarse_labels[i] = k + 1;
+        }
+      }
+    }
+    q = gauss_newton(obs, coarse_labels, q, model, kCoarseIterations);
+    keep_if_better(out, obs, q, model);
+  }
+}
+
 /// The joint estimate (erratum 8, 4.2.2 steps 3–4) from a hypothesis R0:
 ///  1. A hypothesis is good to about a degree, which the statistical test of a
 ///     long segment (σ of a tenth of a degree) would reject; so first group
@@ -349,38 +389,10 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   out.r = r0;
   out.cost = classify(obs, out.r, model, out.labels);
   out.ok = false;
-  auto keep_if_better = [&](const Matrix3<S>& q) {
-    std::vector<int> labels;
-    const S cost = classify(obs, q, model, labels);
-    if (cost < out.cost) {
-      out.r = q;
-      out.cost = cost;
-      out.labels = labels;
-    }
-  };
-  {
-    Matrix3<S> q = out.r;
-    S tolerance = S(options.start_tolerance_deg);
-    for (int step = 0; step < kCoarseSteps; ++step, tolerance /= S(kCoarseShrink)) {
-      const S coarse = std::sin(tolerance * degree<S>());
-      std::vector<int> coarse_labels(obs.size(), 0);
-      for (std::size_t i = 0; i < obs.size(); ++i) {
-        S best = coarse;
-        for (int k = 0; k < 3; ++k) {
-          const S a = std::abs(obs[i].n.dot(q.col(k)));
-          if (a <= best && admissible(obs[i], q.col(k))) {
-            best = a;
-            coarse_labels[i] = k + 1;
-          }
-        }
-      }
-      q = gauss_newton(obs, coarse_labels, q, model, kCoarseIterations);
-      keep_if_better(q);
-    }
-  }
+  coarse_start(out, obs, model, options);
   {
     const Matrix3<S> p = directions_alone(obs, out.labels, out.r, model).directions;
-    if (p.determinant() > S(kMinFrameDeterminant)) keep_if_better(orthonormalize<S>(p).as_matrix());
+    if (p.determinant() > S(kMinFrameDeterminant)) keep_if_better(out, obs, Matrix3<S>(orthonormalize<S>(p).as_matrix()), model);
   }
   for (int round = 0; round <= options.max_reclassifications; ++round) {
     out.r = gauss_newton(obs, out.labels, out.r, model, options.max_iterations);

@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -163,128 +164,127 @@ inline double direction_variance(const EdgePiece& p, double length) {
   return (c(0, 0) + c(1, 1) - 2 * c(0, 1)) / (length * length);
 }
 
-}  // namespace detail
+/// The pieces of one edge, as join_segments sees them: each piece's frame,
+/// and whether it can be judged (it has a covariance and a length).
+struct PieceSet {
+  const std::vector<EdgePiece>& pieces;
+  std::vector<PieceFrame> frames;
+  std::vector<char> usable;
 
-/// Joins the refitted pieces of one edge and drops curves (the header
-/// comment); `fits` are the refit's outcomes of `pieces` (pieces without a
-/// covariance are passed through untouched), `g` the gradient they were
-/// refitted on.
-template <typename T>
-JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePiece>& pieces,
-                             const RefitOptions& refit, const JoinOptions& options) {
-  const char* where = "legoland::join_segments";
-  options.validate(where);
-  refit.validate(where);
-  const std::size_t n = pieces.size();
-  std::vector<detail::PieceFrame> frames(n);
-  std::vector<char> usable(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    usable[i] = pieces[i].segment.covariance.has_value() && pieces[i].segment.length() > 0;
-    if (usable[i]) frames[i] = detail::frame_of(pieces[i]);
+  explicit PieceSet(const std::vector<EdgePiece>& p) : pieces(p), frames(p.size()), usable(p.size(), 0) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      usable[i] = p[i].segment.covariance.has_value() && p[i].segment.length() > 0;
+      if (usable[i]) frames[i] = frame_of(p[i]);
+    }
   }
+  std::size_t size() const { return pieces.size(); }
+};
 
-  // Candidate pairs, compared within bins of the gradient's direction.
+/// The groups of pieces on one line: pairs within max_angle_deg of each
+/// other (compared within bins of the gradient's direction) that each find
+/// the other on their line are joined, transitively (union–find).
+inline std::vector<std::vector<int>> collinear_groups(const PieceSet& set, const JoinOptions& options) {
+  const std::size_t n = set.size();
   const double cos_gate = std::cos(options.max_angle_deg * kDegree);
-  const double chi2_2 = detail::chi2_quantile(2, detail::kNormalQuantile99);
+  const double chi2_2 = chi2_quantile(2, kNormalQuantile99);
   const int bins = std::max(1, int(std::floor(360 / options.max_angle_deg)));
   std::vector<std::vector<int>> by_angle{std::size_t(bins)};
   auto bin_of = [&](std::size_t i) {
-    const Eigen::Vector2d& gn = frames[i].gradient_normal;
+    const Eigen::Vector2d& gn = set.frames[i].gradient_normal;
     const double angle = std::atan2(gn.y(), gn.x()) + kPi;  // [0, 2π]
     return std::min(bins - 1, int(angle / (2 * kPi) * bins));
   };
   for (std::size_t i = 0; i < n; ++i) {
-    if (usable[i]) by_angle[std::size_t(bin_of(i))].push_back(int(i));
+    if (set.usable[i]) by_angle[std::size_t(bin_of(i))].push_back(int(i));
   }
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!usable[i]) continue;
+    if (!set.usable[i]) continue;
     const int b = bin_of(i);
     for (int db = -1; db <= 1; ++db) {
       for (int j : by_angle[std::size_t((b + db + bins) % bins)]) {
         if (j <= int(i)) continue;
         const std::size_t uj = std::size_t(j);
-        if (frames[i].gradient_normal.dot(frames[uj].gradient_normal) < cos_gate) continue;
-        if (detail::on_one_line(pieces[i], frames[i], pieces[uj], options.max_gap, chi2_2) &&
-            detail::on_one_line(pieces[uj], frames[uj], pieces[i], options.max_gap, chi2_2)) {
-          parent[std::size_t(detail::find_root(parent, int(i)))] = detail::find_root(parent, j);
+        if (set.frames[i].gradient_normal.dot(set.frames[uj].gradient_normal) < cos_gate) continue;
+        if (on_one_line(set.pieces[i], set.frames[i], set.pieces[uj], options.max_gap, chi2_2) &&
+            on_one_line(set.pieces[uj], set.frames[uj], set.pieces[i], options.max_gap, chi2_2)) {
+          parent[std::size_t(find_root(parent, int(i)))] = find_root(parent, j);
         }
       }
     }
   }
-
-  JoinedSegments out;
   std::vector<std::vector<int>> groups(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (usable[i]) groups[std::size_t(detail::find_root(parent, int(i)))].push_back(int(i));
+    if (set.usable[i]) groups[std::size_t(find_root(parent, int(i)))].push_back(int(i));
   }
-  std::vector<char> consumed(n, 0);
-  for (const std::vector<int>& group : groups) {
-    if (group.size() < 2) continue;
-    // The union along the longest piece's direction, over the group's extent.
-    int longest = group[0];
-    for (int i : group) {
-      if (frames[std::size_t(i)].length > frames[std::size_t(longest)].length) longest = i;
-    }
-    const EdgePiece& base = pieces[std::size_t(longest)];
-    const Eigen::Vector2d t = frames[std::size_t(longest)].t;
-    double lo = 0, hi = 0;
-    double rss = 0, dof = 0;
-    for (int i : group) {
-      const EdgePiece& p = pieces[std::size_t(i)];
-      for (const Eigen::Vector2d& q : {p.segment.start, p.segment.end}) {
-        const double s = (q - base.segment.start).dot(t);
-        lo = std::min(lo, s);
-        hi = std::max(hi, s);
-      }
-    }
-    const Segment span{base.segment.start + lo * t, base.segment.start + hi * t};
-    const LineFit joined = refit_segment(g, span, refit);
-    if (!joined.segment) continue;
-    for (int i : group) {
-      const EdgePiece& p = pieces[std::size_t(i)];
-      rss += p.sigma0 * p.sigma0 * (p.points - 2);
-      dof += p.points - 2;
-    }
-    if (!(dof > 0)) continue;
-    const double rss_joined = joined.sigma0 * joined.sigma0 * (joined.points - 2);
-    const double extra_dof = 2.0 * double(group.size() - 1);
-    const double pooled = rss / dof;
-    const double f = pooled > 0 ? std::max(0.0, rss_joined - rss) / extra_dof / pooled : 0;
-    const double widening = (1 + joined.rho) / (1 - joined.rho);
-    if (f > widening * detail::chi2_quantile(extra_dof, detail::kNormalQuantile99) / extra_dof) continue;
-    out.segments.push_back(*joined.segment);
-    out.pieces_joined += int(group.size());
-    ++out.lines_joined;
-    for (int i : group) consumed[std::size_t(i)] = 1;
-  }
+  return groups;
+}
 
-  // Curves among the pieces left: link each piece's end to the nearest end
-  // of another within max_gap, when their edges have the same polarity.
-  std::vector<char> curve(n, 0);
+/// The group's pieces refitted as one segment along the longest piece's
+/// direction over the group's extent, when the joined fit's residuals are
+/// no worse than the pieces' own (an F test at 99 %, widened for the
+/// correlation of neighbouring gradient samples); else nothing.
+template <typename T>
+std::optional<Segment> joined_segment(const GradientView<T>& g, const PieceSet& set, const std::vector<int>& group,
+                                      const RefitOptions& refit) {
+  int longest = group[0];
+  for (int i : group) {
+    if (set.frames[std::size_t(i)].length > set.frames[std::size_t(longest)].length) longest = i;
+  }
+  const EdgePiece& base = set.pieces[std::size_t(longest)];
+  const Eigen::Vector2d t = set.frames[std::size_t(longest)].t;
+  double lo = 0, hi = 0;
+  for (int i : group) {
+    const EdgePiece& p = set.pieces[std::size_t(i)];
+    for (const Eigen::Vector2d& q : {p.segment.start, p.segment.end}) {
+      const double s = (q - base.segment.start).dot(t);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+  }
+  const Segment span{base.segment.start + lo * t, base.segment.start + hi * t};
+  const LineFit joined = refit_segment(g, span, refit);
+  if (!joined.segment) return std::nullopt;
+  double rss = 0, dof = 0;
+  for (int i : group) {
+    const EdgePiece& p = set.pieces[std::size_t(i)];
+    rss += p.sigma0 * p.sigma0 * (p.points - 2);
+    dof += p.points - 2;
+  }
+  if (!(dof > 0)) return std::nullopt;
+  const double rss_joined = joined.sigma0 * joined.sigma0 * (joined.points - 2);
+  const double extra_dof = 2.0 * double(group.size() - 1);
+  const double pooled = rss / dof;
+  const double f = pooled > 0 ? std::max(0.0, rss_joined - rss) / extra_dof / pooled : 0;
+  const double widening = (1 + joined.rho) / (1 - joined.rho);
+  if (f > widening * chi2_quantile(extra_dof, kNormalQuantile99) / extra_dof) return std::nullopt;
+  return joined.segment;
+}
+
+/// Each end of the pieces left (not `consumed`) linked to the nearest end
+/// of another within `reach` whose edge turns by less than max_turn_deg:
+/// neighbour[2i + k] is the piece linked at end k (0 start, 1 end) of piece
+/// i, or −1. The ends lie in a grid of cells `reach` wide: an end's links
+/// are in its cell and the eight around it.
+inline std::vector<int> end_links(const PieceSet& set, const std::vector<char>& consumed, double reach,
+                                  const JoinOptions& options) {
+  const std::size_t n = set.size();
   const double cos_turn = std::cos(options.max_turn_deg * kDegree);
-  // neighbour[2i + k]: the piece linked at end k (0 start, 1 end) of piece i, or −1
   std::vector<int> neighbour(2 * n, -1);
-  // The refit extends each piece up to `extension` beyond its detected end
-  // while the edge goes on, so the refitted pieces of a chain overlap by up
-  // to twice that: ends are linked within max_gap plus it.
-  const double reach = options.max_gap + 2 * refit.extension;
-  // The ends in a grid of cells `reach` wide: an end's links are in its
-  // cell and the eight around it.
   const double cell = std::max(reach, 1.0);
   auto cell_of = [&](const Eigen::Vector2d& q) {
     return std::make_pair(long(std::floor(q.x() / cell)), long(std::floor(q.y() / cell)));
   };
   std::vector<std::pair<std::pair<long, long>, int>> ends;  // (cell, 2 piece + end)
   for (std::size_t i = 0; i < n; ++i) {
-    if (!usable[i] || consumed[i]) continue;
-    ends.push_back({cell_of(pieces[i].segment.start), int(2 * i)});
-    ends.push_back({cell_of(pieces[i].segment.end), int(2 * i + 1)});
+    if (!set.usable[i] || consumed[i]) continue;
+    ends.push_back({cell_of(set.pieces[i].segment.start), int(2 * i)});
+    ends.push_back({cell_of(set.pieces[i].segment.end), int(2 * i + 1)});
   }
   std::sort(ends.begin(), ends.end());
   auto end_point = [&](int e) {
-    const Segment& s = pieces[std::size_t(e / 2)].segment;
+    const Segment& s = set.pieces[std::size_t(e / 2)].segment;
     return e % 2 == 0 ? s.start : s.end;
   };
   for (const auto& [c, e] : ends) {
@@ -297,7 +297,7 @@ JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePie
         auto it = std::lower_bound(ends.begin(), ends.end(), std::make_pair(key, -1));
         for (; it != ends.end() && it->first == key; ++it) {
           const std::size_t j = std::size_t(it->second / 2);
-          if (j == i || frames[i].gradient_normal.dot(frames[j].gradient_normal) < cos_turn) continue;
+          if (j == i || set.frames[i].gradient_normal.dot(set.frames[j].gradient_normal) < cos_turn) continue;
           const double d = (end_point(it->second) - end_i).norm();
           if (d <= best) {
             best = d;
@@ -307,13 +307,19 @@ JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePie
       }
     }
   }
-  // Walk each chain from one of its ends; a piece is in at most one chain.
+  return neighbour;
+}
+
+/// The chains of mutually linked pieces (end_links), each walked from one
+/// of its ends; a piece is in at most one chain.
+inline std::vector<std::vector<int>> linked_chains(const PieceSet& set, const std::vector<char>& consumed,
+                                                   const std::vector<int>& neighbour) {
+  const std::size_t n = set.size();
+  std::vector<std::vector<int>> chains;
   std::vector<char> walked(n, 0);
-  auto linked = [&](std::size_t a, int b) {
-    return neighbour[2 * a] == b || neighbour[2 * a + 1] == b;
-  };
+  auto linked = [&](std::size_t a, int b) { return neighbour[2 * a] == b || neighbour[2 * a + 1] == b; };
   for (std::size_t first = 0; first < n; ++first) {
-    if (!usable[first] || consumed[first] || walked[first]) continue;
+    if (!set.usable[first] || consumed[first] || walked[first]) continue;
     // an end of a chain: at most one mutual link
     int links = 0;
     for (int k = 0; k < 2; ++k) {
@@ -334,36 +340,77 @@ JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePie
       walked[std::size_t(next)] = 1;
       chain.push_back(next);
     }
-    if (int(chain.size()) < options.min_curve_pieces) continue;
-    // Orient the pieces along the chain and measure the turns between them.
-    int sense = 0;
-    bool steady = true;
-    Eigen::Vector2d previous_t = Eigen::Vector2d::Zero();
-    for (std::size_t c = 0; c < chain.size() && steady; ++c) {
-      const std::size_t i = std::size_t(chain[c]);
-      // towards the next piece's midpoint; the last piece along the one before
-      const Eigen::Vector2d towards =
-          c + 1 < chain.size() ? Eigen::Vector2d(pieces[std::size_t(chain[c + 1])].segment.start +
-                                                 pieces[std::size_t(chain[c + 1])].segment.end) / 2 -
-                                     (pieces[i].segment.start + pieces[i].segment.end) / 2
-                               : previous_t;
-      const Eigen::Vector2d ti = frames[i].t.dot(towards) < 0 ? Eigen::Vector2d(-frames[i].t) : frames[i].t;
-      if (c > 0) {
-        const std::size_t p = std::size_t(chain[c - 1]);
-        const double turn = std::atan2(previous_t.x() * ti.y() - previous_t.y() * ti.x(), previous_t.dot(ti));
-        const double sigma = std::sqrt(detail::direction_variance(pieces[p], frames[p].length) +
-                                       detail::direction_variance(pieces[i], frames[i].length));
-        const int s = turn > 0 ? 1 : -1;
-        if (!(std::abs(turn) > 3 * sigma) || (sense != 0 && s != sense)) steady = false;
-        sense = s;
-      }
-      previous_t = ti;
+    chains.push_back(std::move(chain));
+  }
+  return chains;
+}
+
+/// Whether a chain of pieces is a curve: oriented along the chain, each
+/// piece turns from the one before by more than 3σ of the two directions,
+/// always the same way.
+inline bool turns_steadily(const PieceSet& set, const std::vector<int>& chain) {
+  int sense = 0;
+  Eigen::Vector2d previous_t = Eigen::Vector2d::Zero();
+  for (std::size_t c = 0; c < chain.size(); ++c) {
+    const std::size_t i = std::size_t(chain[c]);
+    const Segment& si = set.pieces[i].segment;
+    // towards the next piece's midpoint; the last piece along the one before
+    const Eigen::Vector2d towards =
+        c + 1 < chain.size() ? Eigen::Vector2d((set.pieces[std::size_t(chain[c + 1])].segment.start +
+                                                set.pieces[std::size_t(chain[c + 1])].segment.end) / 2 -
+                                               (si.start + si.end) / 2)
+                             : previous_t;
+    const Eigen::Vector2d ti = set.frames[i].t.dot(towards) < 0 ? Eigen::Vector2d(-set.frames[i].t) : set.frames[i].t;
+    if (c > 0) {
+      const std::size_t p = std::size_t(chain[c - 1]);
+      const double turn = std::atan2(previous_t.x() * ti.y() - previous_t.y() * ti.x(), previous_t.dot(ti));
+      const double sigma = std::sqrt(direction_variance(set.pieces[p], set.frames[p].length) +
+                                     direction_variance(set.pieces[i], set.frames[i].length));
+      const int s = turn > 0 ? 1 : -1;
+      if (!(std::abs(turn) > 3 * sigma) || (sense != 0 && s != sense)) return false;
+      sense = s;
     }
-    if (!steady) continue;
+    previous_t = ti;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+/// Joins the refitted pieces of edges and drops curves (the header
+/// comment): `pieces` are the refit's outcomes (those without a covariance
+/// are passed through untouched), `g` the gradient they were refitted on.
+template <typename T>
+JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePiece>& pieces,
+                             const RefitOptions& refit, const JoinOptions& options) {
+  const char* where = "legoland::join_segments";
+  options.validate(where);
+  refit.validate(where);
+  const detail::PieceSet set(pieces);
+  const std::size_t n = set.size();
+  JoinedSegments out;
+  std::vector<char> consumed(n, 0);
+  for (const std::vector<int>& group : detail::collinear_groups(set, options)) {
+    if (group.size() < 2) continue;
+    const std::optional<Segment> joined = detail::joined_segment(g, set, group, refit);
+    if (!joined) continue;
+    out.segments.push_back(*joined);
+    out.pieces_joined += int(group.size());
+    ++out.lines_joined;
+    for (int i : group) consumed[std::size_t(i)] = 1;
+  }
+  // Curves among the pieces left. The refit extends each piece up to
+  // `extension` beyond its detected end while the edge goes on, so the
+  // refitted pieces of a chain overlap by up to twice that: ends are linked
+  // within max_gap plus it.
+  const double reach = options.max_gap + 2 * refit.extension;
+  const std::vector<int> neighbour = detail::end_links(set, consumed, reach, options);
+  std::vector<char> curve(n, 0);
+  for (const std::vector<int>& chain : detail::linked_chains(set, consumed, neighbour)) {
+    if (int(chain.size()) < options.min_curve_pieces || !detail::turns_steadily(set, chain)) continue;
     for (int i : chain) curve[std::size_t(i)] = 1;
     out.curve_pieces += int(chain.size());
   }
-
   for (std::size_t i = 0; i < n; ++i) {
     if (consumed[i] || (options.drop_curves && curve[i])) continue;
     out.segments.push_back(pieces[i].segment);

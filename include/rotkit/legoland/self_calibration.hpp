@@ -233,6 +233,95 @@ S variance_factor(const FrameFit<S>& fit) {
   return fit.redundancy > 0 ? std::max(S(1), fit.misclosure / S(fit.redundancy)) : S(1);
 }
 
+/// One round of fit_frame: Gauss–Newton from fit's start (fit.r, fit.t,
+/// fit.angles) on the frame's free points and the kept others, each angle
+/// φ_j eliminated by its Schur complement; fills fit.normal and
+/// fit.misclosure, and gives each kept other's χ² at the end. Not solved
+/// (and no χ²) when a step cannot be (a singular system, a direction
+/// without weight), at whichever iteration.
+template <typename S>
+struct FrameSteps {
+  bool solved = false;
+  std::vector<S> chi2;
+};
+
+template <typename S>
+FrameSteps<S> frame_gauss_newton(FrameFit<S>& fit, const std::array<FreePoint<S>, 3>& points,
+                                 const std::array<bool, 3>& have, const std::vector<FreePoint<S>>& others,
+                                 int vertical, S sd2, bool estimate_c) {
+  FrameSteps<S> out;
+  out.chi2.assign(others.size(), S(0));
+  std::vector<S>& chi2 = out.chi2;
+  const int a = (vertical + 1) % 3, b = (vertical + 2) % 3;
+  for (int it = 0; it < kDistanceFitIterations; ++it) {
+    const S scale = std::exp(-fit.t);  // s = c0 / c
+    Matrix4<S> normal = Matrix4<S>::Zero();
+    Vector4<S> gradient = Vector4<S>::Zero();
+    fit.misclosure = 0;
+    auto jacobian_of = [](const DirectionResidual<S>& res, const Vector3<S>& x) {
+      Eigen::Matrix<S, 2, 4> j;
+      j.template leftCols<3>() = -res.tangent_t * skew(x);
+      j.col(3) = res.d_t;
+      return j;
+    };
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!have[k]) continue;
+      const Vector3<S> x = fit.r.col(int(k));
+      const DirectionResidual<S> res = direction_residual(points[k], x, scale, sd2);
+      const Eigen::Matrix<S, 2, 4> j = jacobian_of(res, x);
+      normal.noalias() += j.transpose() * res.weight * j;
+      gradient.noalias() += j.transpose() * res.weight * res.rho;
+      fit.misclosure += res.rho.dot(res.weight * res.rho);
+    }
+    // each angle's own block, kept for its back substitution
+    std::vector<Vector4<S>> coupling(others.size(), Vector4<S>::Zero());
+    std::vector<S> own(others.size(), S(1)), own_gradient(others.size(), S(0));
+    for (std::size_t j = 0; j < others.size(); ++j) {
+      if (!fit.kept[j]) continue;
+      const S phi = fit.angles[j];
+      const Vector3<S> x = std::cos(phi) * fit.r.col(a) + std::sin(phi) * fit.r.col(b);
+      const Vector3<S> x_phi = -std::sin(phi) * fit.r.col(a) + std::cos(phi) * fit.r.col(b);
+      const DirectionResidual<S> res = direction_residual(others[j], x, scale, sd2);
+      const Eigen::Matrix<S, 2, 4> jx = jacobian_of(res, x);
+      const Vector2<S> jp = res.tangent_t * x_phi;
+      const Vector2<S> wjp = res.weight * jp;
+      normal.noalias() += jx.transpose() * res.weight * jx;
+      gradient.noalias() += jx.transpose() * res.weight * res.rho;
+      coupling[j] = jx.transpose() * wjp;
+      own[j] = jp.dot(wjp);
+      own_gradient[j] = wjp.dot(res.rho);
+      chi2[j] = res.rho.dot(res.weight * res.rho);
+      fit.misclosure += chi2[j];
+      if (!(own[j] > 0)) return FrameSteps<S>{};
+      normal.noalias() -= coupling[j] * coupling[j].transpose() / own[j];
+      gradient.noalias() -= coupling[j] * (own_gradient[j] / own[j]);
+    }
+    if (!estimate_c) {
+      normal.template topRightCorner<3, 1>().setZero();
+      normal.template bottomLeftCorner<1, 3>().setZero();
+      normal(3, 3) = 1;
+      gradient(3) = 0;
+    }
+    fit.normal = normal;
+    Vector4<S> step;
+    if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step) || !step.allFinite()) return FrameSteps<S>{};
+    S angle_steps = 0;
+    for (std::size_t j = 0; j < others.size(); ++j) {
+      if (!fit.kept[j]) continue;
+      const S dphi = -(own_gradient[j] + coupling[j].dot(step)) / own[j];
+      fit.angles[j] += dphi;
+      angle_steps += dphi * dphi;
+    }
+    fit.r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * fit.r;
+    fit.t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
+    out.solved = true;
+    if (step.squaredNorm() + angle_steps < LegolandTolerances::gauss_newton_step() * LegolandTolerances::gauss_newton_step()) {
+      break;
+    }
+  }
+  return out;
+}
+
 /// The frame R (and c) fitted to free directions: the frame's three
 /// (`points`, where `have`) as R's columns, and `others`, directions of an
 /// Atlanta world's further horizontal structures, each as
@@ -285,75 +374,9 @@ FrameFit<S> fit_frame(const std::array<FreePoint<S>, 3>& points, const std::arra
       }
     }
     if (used < 2 || (estimate_c && fit.finite < 2)) return fit;
-    std::vector<S> chi2(others.size(), S(0));
-    bool solved = false;
-    for (int it = 0; it < kDistanceFitIterations; ++it) {
-      const S scale = std::exp(-fit.t);  // s = c0 / c
-      Matrix4<S> normal = Matrix4<S>::Zero();
-      Vector4<S> gradient = Vector4<S>::Zero();
-      fit.misclosure = 0;
-      auto jacobian_of = [](const DirectionResidual<S>& res, const Vector3<S>& x) {
-        Eigen::Matrix<S, 2, 4> j;
-        j.template leftCols<3>() = -res.tangent_t * skew(x);
-        j.col(3) = res.d_t;
-        return j;
-      };
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (!have[k]) continue;
-        const Vector3<S> x = fit.r.col(int(k));
-        const DirectionResidual<S> res = direction_residual(points[k], x, scale, sd2);
-        const Eigen::Matrix<S, 2, 4> j = jacobian_of(res, x);
-        normal.noalias() += j.transpose() * res.weight * j;
-        gradient.noalias() += j.transpose() * res.weight * res.rho;
-        fit.misclosure += res.rho.dot(res.weight * res.rho);
-      }
-      // each angle's own block, kept for its back substitution
-      std::vector<Vector4<S>> coupling(others.size(), Vector4<S>::Zero());
-      std::vector<S> own(others.size(), S(1)), own_gradient(others.size(), S(0));
-      for (std::size_t j = 0; j < others.size(); ++j) {
-        if (!fit.kept[j]) continue;
-        const S phi = fit.angles[j];
-        const Vector3<S> x = std::cos(phi) * fit.r.col(a) + std::sin(phi) * fit.r.col(b);
-        const Vector3<S> x_phi = -std::sin(phi) * fit.r.col(a) + std::cos(phi) * fit.r.col(b);
-        const DirectionResidual<S> res = direction_residual(others[j], x, scale, sd2);
-        const Eigen::Matrix<S, 2, 4> jx = jacobian_of(res, x);
-        const Vector2<S> jp = res.tangent_t * x_phi;
-        const Vector2<S> wjp = res.weight * jp;
-        normal.noalias() += jx.transpose() * res.weight * jx;
-        gradient.noalias() += jx.transpose() * res.weight * res.rho;
-        coupling[j] = jx.transpose() * wjp;
-        own[j] = jp.dot(wjp);
-        own_gradient[j] = wjp.dot(res.rho);
-        chi2[j] = res.rho.dot(res.weight * res.rho);
-        fit.misclosure += chi2[j];
-        if (!(own[j] > 0)) return fit;
-        normal.noalias() -= coupling[j] * coupling[j].transpose() / own[j];
-        gradient.noalias() -= coupling[j] * (own_gradient[j] / own[j]);
-      }
-      if (!estimate_c) {
-        normal.template topRightCorner<3, 1>().setZero();
-        normal.template bottomLeftCorner<1, 3>().setZero();
-        normal(3, 3) = 1;
-        gradient(3) = 0;
-      }
-      fit.normal = normal;
-      Vector4<S> step;
-      if (!rotkit::detail::cholesky_solve<S, 4>(normal, -gradient, step) || !step.allFinite()) return fit;
-      S angle_steps = 0;
-      for (std::size_t j = 0; j < others.size(); ++j) {
-        if (!fit.kept[j]) continue;
-        const S dphi = -(own_gradient[j] + coupling[j].dot(step)) / own[j];
-        fit.angles[j] += dphi;
-        angle_steps += dphi * dphi;
-      }
-      fit.r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * fit.r;
-      fit.t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
-      solved = true;
-      if (step.squaredNorm() + angle_steps < LegolandTolerances::gauss_newton_step() * LegolandTolerances::gauss_newton_step()) {
-        break;
-      }
-    }
-    if (!solved) return fit;
+    const FrameSteps<S> steps = frame_gauss_newton(fit, points, have, others, vertical, sd2, estimate_c);
+    if (!steps.solved) return fit;
+    const std::vector<S>& chi2 = steps.chi2;
     if (kept > 0) {
       if (!alone) {
         alone = fit_frame(points, have, std::vector<FreePoint<S>>{}, r0, vertical, direction_sigma, estimate_c, t0);
