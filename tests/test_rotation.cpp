@@ -225,6 +225,24 @@ TEST_CASE("every from_* rejects malformed input with a message", "[rotation][err
   CHECK_THROWS_AS(R::from_euler("xyq", Eigen::Vector3d::Zero()), rotkit::invalid_input);
 }
 
+TEMPLATE_TEST_CASE("from_rotation_vector rejects every non-finite vector, however its norm comes out", "[rotation][errors]",
+                   float, double) {
+  using R = rotkit::Rotation<TestType>;
+  using V = rotkit::Vector3<TestType>;
+  const TestType inf = std::numeric_limits<TestType>::infinity(), nan = std::numeric_limits<TestType>::quiet_NaN();
+  const TestType huge = std::numeric_limits<TestType>::max() / 2;
+  // (0, NaN, 0): a norm that ignores the NaN is 0, and cos 0 = 1 looks
+  // valid (found by fuzz_rotation in float)
+  for (const V& v : {V(0, nan, 0), V(nan, 0, 0), V(0, 0, nan), V(0, inf, 0), V(-inf, 0, 0), V(huge, nan, 0),
+                     V(huge, huge, inf), V(nan, nan, nan), V(TestType(1e-30), nan, 0)}) {
+    CHECK_THROWS_WITH(R::from_rotation_vector(v), Catch::Contains("rotation vector must be finite"));
+  }
+  // finite ones whose |v|² overflows are rotations
+  for (const V& v : {V(huge, huge, 0), V(huge, -huge, huge), V(huge, 0, 0)}) {
+    CHECK(R::from_rotation_vector(v).quaternion().coeffs().allFinite());
+  }
+}
+
 TEST_CASE("Rodrigues and Cayley vectors of a 180 degree rotation throw", "[rotation][errors]") {
   const auto half_turn = rotkit::Rotationd::from_quaternion(0, 0.6, 0.8, 0);
   CHECK_THROWS_WITH(half_turn.as_rodrigues(), Catch::Contains("180°"));

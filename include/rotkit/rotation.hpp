@@ -111,12 +111,13 @@ class Rotation {
 
   /// From a rotation vector v = r φ (exp map); any finite v.
   static Rotation from_rotation_vector(const Vector3<S>& v) {
-    // cos(φ/2) is finite exactly when v is (an infinite or NaN component
-    // makes φ/2 infinite or NaN), so one comparison on the result checks v.
-    using std::abs;
-    const Rotation r(InPlace{}, [&] { return quaternion_from_rotation_vector(v); });
-    if (EIGEN_PREDICT_FALSE(!(abs(r.q_.w()) <= S(1)))) reject_rotation_vector(v);
-    return r;
+    // A finite |v|² proves every component finite (an infinite or NaN one
+    // makes it infinite or NaN), so one comparison checks v; only an
+    // overflowed |v|² needs the components looked at.
+    if (EIGEN_PREDICT_FALSE(!(v.squaredNorm() <= std::numeric_limits<S>::max()))) {
+      detail::require_finite(v, "Rotation::from_rotation_vector", "rotation vector");
+    }
+    return Rotation(InPlace{}, [&] { return quaternion_from_rotation_vector(v); });
   }
 
   /// From a Rodrigues vector m = 2 r tan(φ/2) (eq. 3, Table 1: q = (1, m/2)).
@@ -220,12 +221,6 @@ class Rotation {
     detail::require_finite(angle, where, "angle");
     if (axis.isZero(S(0))) detail::fail(where, "the axis is the zero vector");
     return Rotation(quaternion_from_axis_angle<S>(detail::normalized_by_largest(axis), angle));
-  }
-
-  [[noreturn]] EIGEN_DONT_INLINE static void reject_rotation_vector(const Vector3<S>& v) {
-    const char* where = "Rotation::from_rotation_vector";
-    detail::require_finite(v, where, "rotation vector");
-    detail::fail(where, "the rotation vector " + detail::format_values(v) + " gave no finite quaternion");
   }
 
   [[noreturn]] EIGEN_DONT_INLINE static void reject_matrix(const Matrix3<S>& m) {
