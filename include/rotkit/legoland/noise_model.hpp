@@ -279,8 +279,8 @@ void circle_votes(const std::vector<Observation<S>>& pool, const Vector3<S>& axi
 /// the Jacobian j adds (for j = n, the normal of a segment, about the
 /// direction d of r = n·d). Each symmetric pair is computed once.
 /// Entry (R, C) and on, column by column through the lower triangle, unrolled
-/// at compile time (GCC at -O2 keeps the loops, which cost a third of a
-/// grouping estimate's time).
+/// at compile time (GCC at -O2 kept the loops: a sixth of a grouping
+/// estimate's instructions).
 template <int R, int C, typename S, int N>
 EIGEN_STRONG_INLINE void add_information_from(Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& j, S var) {
   if constexpr (C < N) {

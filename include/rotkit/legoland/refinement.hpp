@@ -56,10 +56,11 @@ S evidence_cost(const std::vector<Observation<S>>& obs, const detail::NonDeduced
     S best = 0;
     const S variance_bound = model.variance_bound(o);
     const S log_x_max = log_k2_over_floor2 + o.log_turn_bound2;
+    const bool bounded = std::isfinite(log_x_max);  // not without a model floor σ_model
     for (int j = 0; j < 3; ++j) {
       const Vector3<S> d = r.col(j);
       const S r_only = o.n.dot(d);
-      if (std::isfinite(log_x_max) &&
+      if (bounded &&
           r_only * r_only >=
               (log_x_max - best + slack * (1 + std::abs(log_x_max) + std::abs(best))) * variance_bound * (1 + slack)) {
         continue;
