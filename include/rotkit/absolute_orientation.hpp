@@ -6,9 +6,7 @@
 // Covariances and weights follow the conventions written at the top of
 // estimators.hpp.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -16,7 +14,9 @@
 #include <sstream>
 
 #include "rotkit/detail/checks.hpp"
+#include "rotkit/detail/cholesky.hpp"
 #include "rotkit/detail/estimation.hpp"
+#include "rotkit/detail/symmetric_eigen.hpp"
 #include "rotkit/representations.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
@@ -62,9 +62,8 @@ PointAlignment<S> align_points_scaled(const Matrix3X<S>& x, const Matrix3X<S>& y
     xx += w(i) * xc.squaredNorm();
   }
   // Collinear points leave the rotation about their line undetermined.
-  Eigen::SelfAdjointEigenSolver<Matrix3<S>> spread;
-  spread.computeDirect(xx * Matrix3<S>::Identity() - sxx);
-  if (!(spread.eigenvalues()(0) > Tolerances<S>::degenerate_relative() * xx) || !(xx > S(0))) {
+  const S least_spread = detail::symmetric_eigen<S, 3>(xx * Matrix3<S>::Identity() - sxx).values(0);
+  if (!(least_spread > Tolerances<S>::degenerate_relative() * xx) || !(xx > S(0))) {
     detail::fail(where, "the points are collinear (or coincide): the rotation is not determined");
   }
   const Eigen::JacobiSVD<Matrix3<S>> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -91,10 +90,15 @@ PointAlignment<S> align_points_scaled(const Matrix3X<S>& x, const Matrix3X<S>& y
   result.rms = sqrt(ssr / total);
   // Three or more points leave a redundancy 3I − 7 ≥ 2 (3I − 6 ≥ 3 without scale).
   const S redundancy = S(3 * used - params);
-  using MatrixXS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-  const MatrixXS nn = normal.topLeftCorner(params, params);
-  result.covariance.topLeftCorner(params, params) =
-      (ssr / redundancy) * nn.ldlt().solve(MatrixXS::Identity(params, params));
+  // Without a scale its row and column are zero; a 1 on the diagonal leaves
+  // the inverse of the other six as it is, and is removed after.
+  if (!with_scale) normal(6, 6) = S(1);
+  Eigen::Matrix<S, 7, 7> inverse;
+  if (!detail::cholesky_inverse<S, 7>(normal, inverse)) {
+    detail::fail(where, "the points are collinear (or coincide): the rotation is not determined");
+  }
+  if (!with_scale) inverse(6, 6) = S(0);
+  result.covariance = (ssr / redundancy) * inverse;
   return result;
 }
 

@@ -7,7 +7,6 @@
 // estimators.hpp.
 
 #include <Eigen/Core>
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
@@ -17,6 +16,7 @@
 #include <sstream>
 
 #include "rotkit/detail/checks.hpp"
+#include "rotkit/detail/cholesky.hpp"
 #include "rotkit/detail/estimation.hpp"
 #include "rotkit/detail/symmetric_eigen.hpp"
 #include "rotkit/rotation.hpp"
@@ -175,12 +175,10 @@ bool cayley_step(const DirectionSums<S>& s, const Matrix3<S>& r0, Vector3<S>& u)
   const Matrix3<S> a = s2 * Matrix3<S>::Identity() - (sxx + s.syy + h + h.transpose());
   // Σ w x × y: (x × y)_0 = x1 y2 − x2 y1 = H(2,1) − H(1,2), cyclically.
   const Vector3<S> b(S(2) * (h(2, 1) - h(1, 2)), S(2) * (h(0, 2) - h(2, 0)), S(2) * (h(1, 0) - h(0, 1)));
-  const Eigen::LDLT<Matrix3<S>> ldlt(a);
-  const Vector3<S> d = ldlt.vectorD();
-  const S scale = a.diagonal().cwiseAbs().maxCoeff();
-  if (ldlt.info() != Eigen::Success || !(d.minCoeff() > Tolerances<S>::degenerate_relative() * scale)) return false;
-  u = ldlt.solve(b);
-  return u.allFinite();
+  // a is positive semi-definite (each pair adds w (|s|² I − s sᵀ)); singular
+  // when a pivot falls to the rounding level of its largest diagonal entry.
+  const S scale = a.diagonal().maxCoeff();
+  return cholesky_solve<S, 3>(a, b, u, Tolerances<S>::degenerate_relative() * scale) && u.allFinite();
 }
 
 template <typename S>

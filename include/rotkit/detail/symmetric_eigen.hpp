@@ -3,7 +3,8 @@
 // Jacobi rotations (Golub & Van Loan, Matrix Computations, 4th ed., 8.5.2).
 //
 // For the 4 × 4 matrices of the quaternion methods (Horn's N in
-// alignment.hpp, Σ w q qᵀ in means.hpp). Eigen's SelfAdjointEigenSolver does
+// alignment.hpp, Σ w q qᵀ in means.hpp) and the 3 × 3 spread of a point set
+// (absolute_orientation.hpp). Eigen's SelfAdjointEigenSolver does
 // the same job by Householder tridiagonalisation and implicit QR, which for a
 // fixed-size 4 × 4 matrix is the costliest template of a translation unit to
 // compile (about 8 s with GCC at -O2, per scalar type); these few loops cost
