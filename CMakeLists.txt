@@ -103,6 +103,15 @@ if(TARGET rotkit_legoland_precompiled)
   rotkit_project_target(rotkit_legoland_precompiled)
 endif()
 
+# The seeded synthetic data that the tests, the benchmarks and
+# rotkit-protocols share (synthetic/: random draws, Manhattan and Atlanta
+# scenes). Not part of the library: never installed.
+if(ROTKIT_BUILD_TESTS OR ROTKIT_BUILD_BENCHMARKS)
+  add_library(rotkit_synthetic INTERFACE)
+  target_include_directories(rotkit_synthetic INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(rotkit_synthetic INTERFACE rotkit_legoland)
+endif()
+
 # Examples first: the tests exercise the rotkit-legoland program.
 if(ROTKIT_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -5,8 +5,7 @@ find_package(benchmark 1.7 REQUIRED)
 function(rotkit_add_benchmark name)
   cmake_parse_arguments(ARG "" "" "LIBRARIES" ${ARGN})
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARG_LIBRARIES})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # seeded draws, the scene generator
+  target_link_libraries(${name} PRIVATE benchmark::benchmark rotkit_synthetic ${ARG_LIBRARIES})
   rotkit_project_target(${name})
 endfunction()
 

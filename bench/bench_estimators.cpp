@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 
 namespace {
 
@@ -33,13 +33,13 @@ const std::vector<DirectionSet>& direction_sets(int n) {
     std::mt19937_64 rng{static_cast<std::uint64_t>(n)};
     std::normal_distribution<double> g, noise(0, 0.01);
     for (int s = 0; s < kSets; ++s) {
-      const Eigen::Vector4d c = rotkit_test::draw<4>(g, rng);
+      const Eigen::Vector4d c = rotkit_synthetic::draw<4>(g, rng);
       Eigen::Quaterniond q(c(0), c(1), c(2), c(3));
       DirectionSet d{rotkit::Rotationd::from_quaternion(q), rotkit::Matrix3X<double>(3, n),
                      rotkit::Matrix3X<double>(3, n)};
       for (int i = 0; i < n; ++i) {
-        d.x.col(i) = rotkit_test::draw<3>(g, rng).normalized();
-        d.y.col(i) = (d.truth * Eigen::Vector3d(d.x.col(i)) + rotkit_test::draw<3>(noise, rng)).normalized();
+        d.x.col(i) = rotkit_synthetic::draw<3>(g, rng).normalized();
+        d.y.col(i) = (d.truth * Eigen::Vector3d(d.x.col(i)) + rotkit_synthetic::draw<3>(noise, rng)).normalized();
       }
       sets.push_back(std::move(d));
     }
@@ -98,10 +98,10 @@ const std::vector<RotationSet>& rotation_sets(int n) {
     std::mt19937_64 rng{static_cast<std::uint64_t>(n) + 1};
     std::normal_distribution<double> g, noise(0, 2 * kDegree);
     for (int s = 0; s < 2; ++s) {
-      RotationSet r{rotkit_test::random_rotation(rng), {}};
+      RotationSet r{rotkit_synthetic::random_rotation(rng), {}};
       for (int i = 0; i < n; ++i) {
         r.rotations.push_back(r.truth * rotkit::Rotationd::from_rotation_vector(
-                                            rotkit_test::draw<3>(noise, rng)));
+                                            rotkit_synthetic::draw<3>(noise, rng)));
       }
       sets.push_back(std::move(r));
     }

@@ -1,7 +1,7 @@
 // Legoland: grouping over segment counts; the accumulator's filling,
 // smoothing and peak search separately over grid sizes; the whole sphere
 // estimate. Scenes: 20 % of the segments along each of the three directions,
-// 40 % background, 0.7 px endpoint noise (tests/support/scene.hpp).
+// 40 % background, 0.7 px endpoint noise (synthetic/scene.hpp).
 // Counters: success (share of the scenes within 2°, modulo the octahedral
 // group) and median_err_deg over the scenes cycled.
 
@@ -15,7 +15,7 @@
 #include <random>
 #include <vector>
 
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 namespace {
 
@@ -23,23 +23,23 @@ using namespace rotkit::legoland;
 using rotkit::kDegree;
 constexpr int kScenes = 8;
 
-const std::vector<rotkit_test::Scene>& scenes(int segments) {
-  static std::map<int, std::vector<rotkit_test::Scene>> cache;
+const std::vector<rotkit_synthetic::Scene>& scenes(int segments) {
+  static std::map<int, std::vector<rotkit_synthetic::Scene>> cache;
   auto& s = cache[segments];
   if (s.empty()) {
-    rotkit_test::SceneOptions o;
+    rotkit_synthetic::SceneOptions o;
     o.segments_per_direction = segments / 5;
     o.background_segments = segments - 3 * o.segments_per_direction;
     for (int k = 0; k < kScenes; ++k) {
       std::mt19937_64 rng(std::uint64_t(1000 * segments + k));
-      s.push_back(rotkit_test::make_scene(rng, o));
+      s.push_back(rotkit_synthetic::make_scene(rng, o));
     }
   }
   return s;
 }
 
 template <typename Estimate>
-void accuracy(benchmark::State& state, const std::vector<rotkit_test::Scene>& set, Estimate estimate) {
+void accuracy(benchmark::State& state, const std::vector<rotkit_synthetic::Scene>& set, Estimate estimate) {
   std::vector<double> errors;
   for (const auto& scene : set) {
     const ManhattanEstimate e = estimate(scene);
@@ -61,12 +61,12 @@ void BM_grouping(benchmark::State& state) {
     const auto& scene = set[i++ % set.size()];
     benchmark::DoNotOptimize(estimate_by_grouping(scene.segments, scene.io, o));
   }
-  accuracy(state, set, [&](const rotkit_test::Scene& s) { return estimate_by_grouping(s.segments, s.io, o); });
+  accuracy(state, set, [&](const rotkit_synthetic::Scene& s) { return estimate_by_grouping(s.segments, s.io, o); });
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 
 /// The normals of a scene's segments, longest first (the voters).
-std::vector<Eigen::Vector3d> normals(const rotkit_test::Scene& scene) {
+std::vector<Eigen::Vector3d> normals(const rotkit_synthetic::Scene& scene) {
   std::vector<Segment> sorted = scene.segments;
   std::sort(sorted.begin(), sorted.end(), [](const Segment& a, const Segment& b) { return a.length() > b.length(); });
   std::vector<Eigen::Vector3d> n;
@@ -131,7 +131,7 @@ void BM_sphere_estimate(benchmark::State& state) {
     benchmark::DoNotOptimize(estimate_by_sphere_clustering(scene.segments, scene.io, o));
   }
   accuracy(state, set,
-           [&](const rotkit_test::Scene& s) { return estimate_by_sphere_clustering(s.segments, s.io, o); });
+           [&](const rotkit_synthetic::Scene& s) { return estimate_by_sphere_clustering(s.segments, s.io, o); });
 }
 
 }  // namespace

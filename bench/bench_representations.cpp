@@ -12,7 +12,7 @@
 #include <random>
 #include <vector>
 
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 
 namespace {
 
@@ -37,7 +37,7 @@ const Inputs& inputs() {
     std::normal_distribution<double> g;
     std::uniform_real_distribution<double> u(0, 1);
     for (std::size_t n = 0; n < kInputs; ++n) {
-      Eigen::Matrix<LD, 3, 1> axis = rotkit_test::draw<3, LD>(g, rng);
+      Eigen::Matrix<LD, 3, 1> axis = rotkit_synthetic::draw<3, LD>(g, rng);
       axis.normalize();
       LD angle = rotkit::pi<long double>() * LD(u(rng));
       if (n % 8 == 0) angle = std::pow(10.0L, -LD(1 + n % 15));
@@ -52,8 +52,8 @@ const Inputs& inputs() {
       d.axes.push_back(axis.cast<double>());
       d.angles.push_back(double(angle));
       d.rotation_vectors.push_back((axis * angle).cast<double>());
-      d.vectors.push_back(rotkit_test::draw<3>(g, rng));
-      d.euler_xyz.push_back((rotkit_test::draw<3>(u, rng) - Eigen::Vector3d::Constant(0.5)).cwiseProduct(Eigen::Vector3d(3, 1.5, 3)));
+      d.vectors.push_back(rotkit_synthetic::draw<3>(g, rng));
+      d.euler_xyz.push_back((rotkit_synthetic::draw<3>(u, rng) - Eigen::Vector3d::Constant(0.5)).cwiseProduct(Eigen::Vector3d(3, 1.5, 3)));
     }
     return d;
   }();

@@ -13,17 +13,30 @@ rotkit_project_target(rotkit_catch_main)
 # -O3 with GCC and a third of clang's -O1 under the sanitizers.
 set_source_files_properties(support/catch_main.cpp PROPERTIES COMPILE_OPTIONS -O0)
 
-# rotkit_add_tests(<executable> SOURCES ... LIBRARIES ...): one Catch2 main per
+# rotkit_add_tests(<executable> SOURCES ... LIBRARIES ... [BATCH n]): one Catch2 main per
 # executable, CTest registration through catch_discover_tests. Each CTest
 # entry runs its test case by name; --warn NoTests makes an entry whose name
 # matches no test case fail instead of passing with nothing run (a ';' in a
 # test case's name splits it into two such entries: CMake's list separator).
+#
+# The files of one executable compile in batches (a unity build, as many
+# files per batch as BATCH): each batch parses Catch2 and Eigen and
+# instantiates the templates its files share (Rotation, the 3×3 products,
+# Catch2's) once instead of once per file: GCC took 300 s for the twelve
+# core test files one by one, 141 s in two batches (all three executables:
+# 633 s, 364 s). Off
+# (-DROTKIT_UNITY_TESTS=OFF) when a change to one test file should rebuild
+# that file alone.
+option(ROTKIT_UNITY_TESTS "Compile each test executable's files in batches (unity build)" ON)
 function(rotkit_add_tests name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "BATCH" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  if(ROTKIT_UNITY_TESTS AND ARG_BATCH)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${ARG_BATCH})
+  endif()
   target_link_libraries(${name} PRIVATE rotkit_catch_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${ARG_LIBRARIES})
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 rotkit_synthetic ${ARG_LIBRARIES})
   rotkit_project_target(${name})
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES ${ARG_PROPERTIES})
 endfunction()
@@ -42,7 +55,8 @@ rotkit_add_tests(rotkit_core_tests
     test_alignment.cpp
     test_absolute_orientation.cpp
     test_symmetric_eigen.cpp
-  LIBRARIES rotkit::rotkit)
+  LIBRARIES rotkit::rotkit
+  BATCH 6)
 
 rotkit_add_tests(rotkit_legoland_tests
   SOURCES
@@ -59,14 +73,15 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_atlanta.cpp
     legoland/test_segments_file.cpp
     legoland/test_float.cpp
-  LIBRARIES ${ROTKIT_LEGOLAND_LINK})
+  LIBRARIES ${ROTKIT_LEGOLAND_LINK}
+  BATCH 7)
 
-# --- the synthetic protocols of the README, on the seeded scenes of support/ --
-# (a program of the tests, not an example: it is built from their support)
+# --- the synthetic protocols of the README, on the seeded scenes of synthetic/ --
+# (a program of the tests, not an example: it runs their protocols)
 find_package(CLI11 QUIET)
 if(ROTKIT_BUILD_YUD_EVAL AND TARGET CLI11::CLI11)
   add_executable(rotkit-protocols protocols/rotkit_protocols.cpp)
-  target_link_libraries(rotkit-protocols PRIVATE ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11)
+  target_link_libraries(rotkit-protocols PRIVATE rotkit_synthetic ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11)
   target_include_directories(rotkit-protocols PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   rotkit_project_target(rotkit-protocols)
 endif()
@@ -84,7 +99,7 @@ if(ROTKIT_HAVE_OPENCV)
     list(APPEND opencv_test_sources cli/test_cli.cpp)
   endif()
   rotkit_add_tests(rotkit_opencv_tests SOURCES ${opencv_test_sources} LIBRARIES ${opencv_test_libraries}
-    PROPERTIES TIMEOUT 300)
+    BATCH 4 PROPERTIES TIMEOUT 300)
   if(TARGET rotkit-legoland)
     target_compile_definitions(rotkit_opencv_tests PRIVATE
       "ROTKIT_LEGOLAND_EXE=\"$<TARGET_FILE:rotkit-legoland>\""

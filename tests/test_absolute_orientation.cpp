@@ -12,12 +12,13 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/estimation.hpp"
 #include "support/matchers.hpp"
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 using namespace rotkit_test::estimation;
 using rotkit::AlignMethod;
 using rotkit::kDegree;
@@ -30,12 +31,12 @@ TEMPLATE_TEST_CASE("align_points recovers a similarity and a rigid motion", "[es
   std::normal_distribution<double> g;
   for (int trial = 0; trial < 200; ++trial) {
     const auto r = random_rotation<S>(rng);
-    const Eigen::Matrix<S, 3, 1> t = rotkit_test::draw<3, S>(g, rng);
+    const Eigen::Matrix<S, 3, 1> t = rotkit_synthetic::draw<3, S>(g, rng);
     const S s = S(0.5 + (trial % 7));
     const int n = 3 + trial % 10;
     rotkit::Matrix3X<S> x(3, n), y(3, n);
     for (int i = 0; i < n; ++i) {
-      x.col(i) = rotkit_test::draw<3, S>(g, rng);
+      x.col(i) = rotkit_synthetic::draw<3, S>(g, rng);
       y.col(i) = s * (r * Eigen::Matrix<S, 3, 1>(x.col(i))) + t;
     }
     const auto a = rotkit::align_points<S>(x, y);
@@ -58,12 +59,12 @@ TEST_CASE("align_points covariance is consistent (NEES of the 7 parameters ~ 7)"
   const int trials = 1000;
   for (int trial = 0; trial < trials; ++trial) {
     const auto r = random_rotation<double>(rng);
-    const Eigen::Vector3d t = rotkit_test::draw<3>(g, rng);
+    const Eigen::Vector3d t = rotkit_synthetic::draw<3>(g, rng);
     const double s = 2;
     rotkit::Matrix3X<double> x(3, 30), y(3, 30);
     for (int i = 0; i < 30; ++i) {
-      x.col(i) = rotkit_test::draw<3>(g, rng);
-      y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t + rotkit_test::draw<3>(noise, rng);
+      x.col(i) = rotkit_synthetic::draw<3>(g, rng);
+      y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t + rotkit_synthetic::draw<3>(noise, rng);
     }
     const auto a = rotkit::align_points<double>(x, y);
     Eigen::Matrix<double, 7, 1> e;  // estimate minus truth: R̂ = exp([δ]×) R
@@ -86,7 +87,7 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
   const Eigen::Vector3d t = 1e-50 * Eigen::Vector3d(1, 2, 3);
   rotkit::Matrix3X<double> x(3, 8), y(3, 8);
   for (int i = 0; i < 8; ++i) {
-    x.col(i) = 1e-200 * rotkit_test::draw<3>(g, rng);
+    x.col(i) = 1e-200 * rotkit_synthetic::draw<3>(g, rng);
     y.col(i) = s * (r * Eigen::Vector3d(x.col(i))) + t;
   }
   const auto a = rotkit::align_points<double>(x, y, Eigen::VectorXd::Constant(8, 1e300));
@@ -98,8 +99,8 @@ TEST_CASE("align_points in any units: coordinates of 1e-200 and 1e-50, weights o
   // The same rotation from the same points in metres and in nanometres.
   rotkit::Matrix3X<double> xm(3, 8), ym(3, 8);
   for (int i = 0; i < 8; ++i) {
-    xm.col(i) = rotkit_test::draw<3>(g, rng);
-    ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + rotkit_test::draw<3>(g, rng) * 1e-3;
+    xm.col(i) = rotkit_synthetic::draw<3>(g, rng);
+    ym.col(i) = r * Eigen::Vector3d(xm.col(i)) + rotkit_synthetic::draw<3>(g, rng) * 1e-3;
   }
   const auto m = rotkit::align_points<double>(xm, ym, {}, rotkit::PointTransform::rigid);
   const auto nm = rotkit::align_points<double>(1e9 * xm, 1e9 * ym, {}, rotkit::PointTransform::rigid);

@@ -12,12 +12,13 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/estimation.hpp"
 #include "support/matchers.hpp"
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 using namespace rotkit_test::estimation;
 using rotkit::AlignMethod;
 using rotkit::kDegree;

@@ -11,6 +11,7 @@
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 TEMPLATE_TEST_CASE("compose_rodrigues and compose_cayley equal the product of rotations", "[compose]", double,
                    float) {

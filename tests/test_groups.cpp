@@ -13,6 +13,7 @@
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 namespace {
 
@@ -33,12 +34,6 @@ const rotkit::FiniteGroup<S>& group_named(const std::string& name) {
 }
 
 const GroupCase kGroups[] = {{"T", 12, 120, 90}, {"O", 24, 90, 62.7994}, {"I", 60, 72, 44.4775}};
-
-template <typename S>
-rotkit::Rotation<S> random_rotation(std::mt19937_64& rng) {
-  const Vec4L q = random_quaternion_ld(rng);
-  return rotkit::Rotation<S>::from_quaternion(S(q(0)), S(q(1)), S(q(2)), S(q(3)));
-}
 
 template <typename S>
 double tol() {

@@ -16,6 +16,7 @@
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 using rotkit::Rotation;
 
 namespace {

@@ -9,11 +9,12 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/matchers.hpp"
 #include "support/reference.hpp"
 
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 using rotkit::Rotation;
 
 namespace {
@@ -116,7 +117,7 @@ TEMPLATE_TEST_CASE("the action on vectors equals the matrix product", "[rotation
   std::mt19937_64 rng(4);
   std::normal_distribution<double> g;
   for (const auto& r : fixtures<S>(4, 1000)) {
-    const Eigen::Matrix<S, 3, 1> x = rotkit_test::draw<3, S>(g, rng);
+    const Eigen::Matrix<S, 3, 1> x = rotkit_synthetic::draw<3, S>(g, rng);
     const Eigen::Matrix<S, 3, 1> y = r * x;
     CHECK_THAT(y, IsMatrixNear(Eigen::Matrix<S, 3, 1>(r.as_matrix() * x), 8 * eps<S>() * double(x.norm())));
     CHECK(std::abs(double(y.norm() - x.norm())) <= 8 * eps<S>() * double(x.norm()));

@@ -13,7 +13,7 @@
 #include <random>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 
 using rotkit::detail::symmetric_eigen;
 
@@ -40,7 +40,7 @@ Eigen::Matrix<S, N, N> random_symmetric(std::mt19937_64& rng, double decades) {
   std::uniform_real_distribution<double> u(-decades, 0.0);
   Eigen::Matrix<double, N, N> q;  // orthonormal, by Gram–Schmidt on Gaussian columns
   for (int c = 0; c < N; ++c) {
-    Eigen::Matrix<double, N, 1> v = rotkit_test::draw<N>(g, rng);
+    Eigen::Matrix<double, N, 1> v = rotkit_synthetic::draw<N>(g, rng);
     for (int k = 0; k < c; ++k) v -= q.col(k).dot(v) * q.col(k);
     for (int k = 0; k < c; ++k) v -= q.col(k).dot(v) * q.col(k);  // twice is enough
     q.col(c) = v.normalized();

@@ -33,7 +33,7 @@
 #include "legoland/exif_writer.hpp"
 #include <rotkit/legoland/demo_scene.hpp>
 #include "support/sanitizers.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using nlohmann::json;
 
@@ -114,7 +114,7 @@ rotkit::Rotationd rotation_of(const json& j) {
   return rotkit::Rotationd::from_matrix(m);
 }
 
-double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) { return rotkit_test::frame_error_deg(a, b); }
+double error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) { return rotkit_synthetic::frame_error_deg(a, b); }
 
 std::string segments_text(const std::vector<rotkit::legoland::Segment>& segments, const std::string& eol = "\n") {
   std::string text;
@@ -126,9 +126,9 @@ std::string segments_text(const std::vector<rotkit::legoland::Segment>& segments
   return text;
 }
 
-std::string size_of(const rotkit_test::Scene&) { return "640x480"; }
+std::string size_of(const rotkit_synthetic::Scene&) { return "640x480"; }
 
-std::string camera_args(const rotkit_test::Scene& s, bool with_c) {
+std::string camera_args(const rotkit_synthetic::Scene& s, bool with_c) {
   char buf[160];
   std::snprintf(buf, sizeof buf, " --principal-point %.9f,%.9f", s.io.principal_point.x(), s.io.principal_point.y());
   std::string args = buf;
@@ -141,20 +141,20 @@ std::string camera_args(const rotkit_test::Scene& s, bool with_c) {
 
 /// A scene written as a segments file with the things real files have: a
 /// header line, comments, blank lines and Windows line endings.
-std::string write_scene(const rotkit_test::Scene& scene, const std::string& name) {
+std::string write_scene(const rotkit_synthetic::Scene& scene, const std::string& name) {
   const std::string path = scratch(name);
   write_file(path, "x1,y1,x2,y2\r\n# a synthetic legoland scene\r\n\r\n" + segments_text(scene.segments, "\r\n") +
                        "# end\r\n");
   return path;
 }
 
-rotkit_test::Scene scene_with_seed(std::uint64_t seed, int per_direction = 12, int background = 20) {
+rotkit_synthetic::Scene scene_with_seed(std::uint64_t seed, int per_direction = 12, int background = 20) {
   std::mt19937_64 rng(seed);
-  rotkit_test::SceneOptions options;
+  rotkit_synthetic::SceneOptions options;
   options.segments_per_direction = per_direction;
   options.background_segments = background;
   options.endpoint_sigma = 0.5;
-  return rotkit_test::make_scene(rng, options);
+  return rotkit_synthetic::make_scene(rng, options);
 }
 
 const std::string& demo_image() {
@@ -246,7 +246,7 @@ TEST_CASE("the README shows the demo's output, the JSON's keys and the batch sta
 TEST_CASE("a segments file with a header, comments and CRLF gives the scene's rotation", "[cli][segments]") {
   for (const std::string method : {"grouping", "sphere"}) {
     for (std::uint64_t seed : {11u, 12u, 13u}) {
-      const rotkit_test::Scene scene = scene_with_seed(seed);
+      const rotkit_synthetic::Scene scene = scene_with_seed(seed);
       const std::string file = write_scene(scene, "scene" + std::to_string(seed) + ".csv");
       const Outcome o = run_cli("--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true) +
                                 " --method " + method + " --json");
@@ -266,7 +266,7 @@ TEST_CASE("a segments file with a header, comments and CRLF gives the scene's ro
 TEST_CASE("without --principal-distance the principal distance is estimated and says so", "[cli][segments]") {
   int estimated = 0;
   for (std::uint64_t seed : {21u, 22u, 23u, 24u}) {
-    const rotkit_test::Scene scene = scene_with_seed(seed, 20, 10);
+    const rotkit_synthetic::Scene scene = scene_with_seed(seed, 20, 10);
     const std::string file = write_scene(scene, "uncalibrated" + std::to_string(seed) + ".csv");
     const Outcome o = run_cli("--segments " + quoted(file) + " --size 640x480" + camera_args(scene, false) + " --json");
     INFO("seed " << seed << ": " << o.err);
@@ -292,7 +292,7 @@ TEST_CASE("without --principal-distance the principal distance is estimated and 
 }
 
 TEST_CASE("segments without an image: --size only where the principal point or the overlay needs it", "[cli][segments]") {
-  const rotkit_test::Scene scene = scene_with_seed(31);
+  const rotkit_synthetic::Scene scene = scene_with_seed(31);
   const std::string file = write_scene(scene, "no_size.csv");
   // a given principal point: no size needed, with or without c
   for (bool with_c : {true, false}) {
@@ -447,7 +447,7 @@ TEST_CASE("images of one camera (--same-camera): one principal distance from all
 }
 
 TEST_CASE("a segments file below the cap keeps all its segments and says nothing of a cap", "[cli][segments]") {
-  const rotkit_test::Scene scene = scene_with_seed(17);
+  const rotkit_synthetic::Scene scene = scene_with_seed(17);
   const std::string file = write_scene(scene, "small.csv");
   const Outcome o = run_cli("--segments " + quoted(file) + " --size 640x480 --json");
   INFO(o.err);
@@ -570,7 +570,7 @@ TEST_CASE("an image without lines: exit 1 with the status message", "[cli][hosti
 TEST_CASE("random segments: exit 1, status no_structure with the evidence, a scene's JSON has the evidence fields",
           "[cli][segments]") {
   std::mt19937_64 rng(77);
-  const rotkit_test::Scene noise = rotkit_test::make_structureless(rng, 200);
+  const rotkit_synthetic::Scene noise = rotkit_synthetic::make_structureless(rng, 200);
   const std::string random_file = write_scene(noise, "random.csv");
   const Outcome o = run_cli("--segments " + quoted(random_file) + " --size 640x480 --principal-distance 600 --json");
   INFO(o.err);
@@ -581,7 +581,7 @@ TEST_CASE("random segments: exit 1, status no_structure with the evidence, a sce
   CHECK(none.at("rotation").is_null());
   CHECK(none.at("log10_nfa").get<double>() > 0);
 
-  const rotkit_test::Scene scene = scene_with_seed(12);
+  const rotkit_synthetic::Scene scene = scene_with_seed(12);
   const std::string file = write_scene(scene, "evidence.csv");
   const Outcome ok = run_cli("--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true) + " --json");
   INFO(ok.err);
@@ -673,7 +673,7 @@ TEST_CASE("malformed segments files: exit 2 naming the line", "[cli][hostile]") 
 }
 
 TEST_CASE("bad arguments: exit 2 with a one-line reason", "[cli][hostile]") {
-  const rotkit_test::Scene scene = scene_with_seed(31);
+  const rotkit_synthetic::Scene scene = scene_with_seed(31);
   const std::string file = write_scene(scene, "args.csv");
   const std::string seg = "--segments " + quoted(file);
   require_usage_error(run_cli(seg), "needs --size");
@@ -695,7 +695,7 @@ TEST_CASE("a million segments: the longest are kept, both methods finish in boun
   // The scene's segments are long; a million short ones (3–15 px) bury them.
   // Keeping the longest up to the documented cap keeps the scene, so the
   // answer is still right, and says what was dropped.
-  const rotkit_test::Scene scene = scene_with_seed(41);
+  const rotkit_synthetic::Scene scene = scene_with_seed(41);
   const std::string path = scratch("million.csv");
   {
     std::mt19937_64 rng(42);

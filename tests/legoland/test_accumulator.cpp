@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/matchers.hpp"
 
 using rotkit::legoland::GnomonicAccumulator;
@@ -163,7 +163,7 @@ TEST_CASE("cells and u map both ways", "[legoland][accumulator]") {
   std::mt19937_64 rng(41);
   std::uniform_real_distribution<double> u(-0.44, 0.44);
   for (int n = 0; n < 10000; ++n) {
-    const Eigen::Vector3d p = rotkit_test::draw<3>(u, rng);
+    const Eigen::Vector3d p = rotkit_synthetic::draw<3>(u, rng);
     const Eigen::Vector3i c = acc.cell_of(p);
     REQUIRE(acc.inside(c));
     CHECK((acc.centre_of(c) - p).cwiseAbs().maxCoeff() <= 0.5 * acc.cell_size() + 1e-15);
@@ -179,7 +179,7 @@ TEST_CASE("conservative: a segment votes in exactly the cells it passes through"
   int compared = 0;
   for (int n = 0; n < 300; ++n) {
     GnomonicAccumulator acc(16, 1, Rasterizer::conservative);
-    const Eigen::Vector3d u0 = rotkit_test::draw<3>(u, rng), u1 = rotkit_test::draw<3>(u, rng);
+    const Eigen::Vector3d u0 = rotkit_synthetic::draw<3>(u, rng), u1 = rotkit_synthetic::draw<3>(u, rng);
     const int visited = acc.add_segment(u0, u1);
     bool ambiguous = false;
     const CellSet want = conservative_reference(acc, u0, u1, ambiguous);
@@ -198,7 +198,7 @@ TEST_CASE("bresenham: a segment votes in the cells of the brute-force reference"
   for (int n = 0; n < 300; ++n) {
     GnomonicAccumulator acc(16, 1);
     REQUIRE(acc.rasterizer() == Rasterizer::bresenham);  // the default
-    const Eigen::Vector3d u0 = rotkit_test::draw<3>(u, rng), u1 = rotkit_test::draw<3>(u, rng);
+    const Eigen::Vector3d u0 = rotkit_synthetic::draw<3>(u, rng), u1 = rotkit_synthetic::draw<3>(u, rng);
     const int visited = acc.add_segment(u0, u1);
     bool ambiguous = false;
     const CellSet want = bresenham_reference(acc, u0, u1, ambiguous);
@@ -218,7 +218,7 @@ TEST_CASE("bresenham: one cell per step of the dominant axis, 26-connected", "[l
   std::normal_distribution<double> g;
   int lines = 0;
   for (int n = 0; n < 300; ++n) {
-    const Eigen::Vector3d p = rotkit_test::draw<3>(u, rng), d = rotkit_test::draw<3>(g, rng);
+    const Eigen::Vector3d p = rotkit_synthetic::draw<3>(u, rng), d = rotkit_synthetic::draw<3>(g, rng);
     int voted = 0;
     const CellSet cells = cells_of_line(32, 2, Rasterizer::bresenham, p, d, &voted);
     if (cells.empty()) continue;
@@ -247,7 +247,7 @@ TEST_CASE("both rasterizers: a reversed line or segment votes the same cells", "
   for (Rasterizer r : {Rasterizer::bresenham, Rasterizer::conservative}) {
     int nonempty = 0;
     for (int n = 0; n < 200; ++n) {
-      const Eigen::Vector3d u0 = rotkit_test::draw<3>(u, rng), u1 = rotkit_test::draw<3>(u, rng);
+      const Eigen::Vector3d u0 = rotkit_synthetic::draw<3>(u, rng), u1 = rotkit_synthetic::draw<3>(u, rng);
       const CellSet forward = cells_of_segment(16, 1, r, u0, u1);
       nonempty += forward.empty() ? 0 : 1;
       CHECK(forward == cells_of_segment(16, 1, r, u1, u0));
@@ -361,7 +361,7 @@ TEST_CASE("smoothing equals the direct 3D convolution with zeros outside the gri
     GnomonicAccumulator acc(cells, 1);
     for (int v = 0; v < 40; ++v) {
       acc.begin_voter();
-      acc.add_segment(rotkit_test::draw<3>(u, rng), rotkit_test::draw<3>(u, rng), float(1 + v % 3));
+      acc.add_segment(rotkit_synthetic::draw<3>(u, rng), rotkit_synthetic::draw<3>(u, rng), float(1 + v % 3));
     }
     acc.smooth(sigma);
     const int n = acc.side(), radius = std::max(1, int(std::lround(3 * sigma)));
@@ -425,7 +425,7 @@ TEST_CASE("peaks: highest first, separated, inside the central cell, refined wit
   auto cluster = [&](const Eigen::Vector3d& at, int voters) {
     for (int v = 0; v < voters; ++v) {
       acc.begin_voter();
-      const Eigen::Vector3d p = at + rotkit_test::draw<3>(g, rng);
+      const Eigen::Vector3d p = at + rotkit_synthetic::draw<3>(g, rng);
       for (int axis = 0; axis < 3; ++axis) acc.add_line(p, Eigen::Vector3d::Unit(axis));
     }
   };

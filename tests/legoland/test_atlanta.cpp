@@ -1,5 +1,5 @@
 // estimate_atlanta and the Atlanta estimate of estimate_camera: one vertical
-// and 2–4 horizontal directions at random angles (tests/support/
+// and 2–4 horizontal directions at random angles (synthetic/
 // atlanta_scene.hpp), level and tilted cameras, clutter. Checked: the
 // horizon and its σ, c and its σ (the z of the errors over many scenes),
 // the directions found, and that a Manhattan scene gives the Manhattan
@@ -14,21 +14,17 @@
 #include <random>
 #include <vector>
 
-#include "support/atlanta_scene.hpp"
+#include "synthetic/atlanta_scene.hpp"
 #include "support/catch.hpp"
-#include "support/scene.hpp"
+#include "support/statistics.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
-using rotkit_test::AtlantaScene;
-using rotkit_test::AtlantaSceneOptions;
+using rotkit_test::median;
+using rotkit_synthetic::AtlantaScene;
+using rotkit_synthetic::AtlantaSceneOptions;
 
 namespace {
-
-double median(std::vector<double> v) {
-  REQUIRE(!v.empty());
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
 
 /// The z of a horizon's error at the image's two edges against its band.
 void horizon_z(const Horizon& found, const AtlantaScene& s, double width, std::vector<double>& z) {
@@ -69,7 +65,7 @@ TEST_CASE("a Manhattan scene gives the Manhattan estimate unchanged", "[atlanta]
   std::mt19937_64 rng(2101);
   int compared = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    const rotkit_test::Scene s = rotkit_test::make_scene(rng);
+    const rotkit_synthetic::Scene s = rotkit_synthetic::make_scene(rng);
     const ManhattanEstimate m = estimate_by_grouping(s.segments, s.io);
     const AtlantaEstimate a = estimate_atlanta(s.segments, s.io);
     REQUIRE(a.status == m.status);
@@ -94,7 +90,7 @@ TEST_CASE("Atlanta scenes with c known: the horizon from every horizontal direct
   for (int trial = 0; trial < 120; ++trial) {
     AtlantaSceneOptions o = options;
     o.level = trial % 3 == 0;  // a third level, the zenith at infinity
-    const AtlantaScene s = rotkit_test::make_atlanta_scene(rng, o);
+    const AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng, o);
     AtlantaOptions atlanta_options;
     atlanta_options.estimator = synthetic_estimator();
     atlanta_options.image_width = o.width;
@@ -108,7 +104,7 @@ TEST_CASE("Atlanta scenes with c known: the horizon from every horizontal direct
     all_found += found_horizontal(e, s) == int(s.horizontal.size());
     // the vertical is the scene's
     CHECK(std::abs(e.vertical.direction.dot(s.vertical)) > std::cos(0.5 * rotkit::kDegree));
-    errors.push_back(rotkit_test::horizon_distance(e.horizon.line, s.horizon(), o.width) / o.height);
+    errors.push_back(rotkit_synthetic::horizon_distance(e.horizon.line, s.horizon(), o.width) / o.height);
     horizon_z(e.horizon, s, o.width, z);
     // labels: the vertical 1, the horizontal directions 2 + j
     for (std::size_t i = 0; i < s.segments.size(); ++i) CHECK(e.labels[i] <= 1 + int(e.horizontal.size()));
@@ -131,7 +127,7 @@ TEST_CASE("Atlanta scenes with c unknown: c and the horizon from every horizonta
   for (int trial = 0; trial < 120; ++trial) {
     AtlantaSceneOptions o;
     o.level = trial % 4 == 0;
-    const AtlantaScene s = rotkit_test::make_atlanta_scene(rng, o);
+    const AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng, o);
     const CameraEstimate camera =
         estimate_camera_with(s.segments, ImageSize{o.width, o.height}, CameraPrior(), synthetic_estimator());
     ++scenes;
@@ -147,7 +143,7 @@ TEST_CASE("Atlanta scenes with c unknown: c and the horizon from every horizonta
       c_z.push_back(std::abs(camera.io.principal_distance - s.io.principal_distance) /
                     camera.principal_distance_sigma);
     }
-    horizon_errors.push_back(rotkit_test::horizon_distance(camera.atlanta.horizon.line, s.horizon(), o.width) /
+    horizon_errors.push_back(rotkit_synthetic::horizon_distance(camera.atlanta.horizon.line, s.horizon(), o.width) /
                              o.height);
     horizon_z(camera.atlanta.horizon, s, o.width, z);
   }
@@ -175,7 +171,7 @@ TEST_CASE("two streets at an angle determine c where the building alone does not
   for (int trial = 0; trial < 12; ++trial) {
     AtlantaSceneOptions o;
     o.max_roll_deg = 0;
-    AtlantaScene s = rotkit_test::make_atlanta_scene(rng, o);
+    AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng, o);
     // replace the horizontal directions by the facade's and the street's
     const Eigen::Vector3d side = s.vertical.cross(Eigen::Vector3d(0, 0, 1)).normalized();
     const Eigen::Vector3d forward = s.vertical.cross(side).normalized();
@@ -199,7 +195,7 @@ TEST_CASE("two streets at an angle determine c where the building alone does not
         const Eigen::Vector3d a = centre - (2 + u(rng)) * d, b = centre + (2 + u(rng)) * d;
         if (a.z() < 1 || b.z() < 1) continue;
         Eigen::Vector2d p = project(a), q = project(b);
-        if (!rotkit_test::scene_detail::clip(p, q, o.width, o.height) || (p - q).norm() < 40) continue;
+        if (!rotkit_synthetic::scene_detail::clip(p, q, o.width, o.height) || (p - q).norm() < 40) continue;
         segments.push_back({p + Eigen::Vector2d(noise(rng), noise(rng)), q + Eigen::Vector2d(noise(rng), noise(rng))});
         ++made;
       }
@@ -220,7 +216,7 @@ TEST_CASE("two streets at an angle determine c where the building alone does not
 
 TEST_CASE("estimate_atlanta rejects bad options and interior orientations", "[atlanta]") {
   std::mt19937_64 rng(2105);
-  const AtlantaScene s = rotkit_test::make_atlanta_scene(rng);
+  const AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng);
   AtlantaOptions bad;
   bad.image_width = -1;
   CHECK_THROWS_AS(estimate_atlanta(s.segments, s.io, bad), rotkit::invalid_input);

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "support/catch.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/matchers.hpp"
 
 using namespace rotkit::legoland;
@@ -31,7 +31,7 @@ TEST_CASE("a segment's normal is perpendicular to its rays and follows its orien
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(0, 640);
   for (int n = 0; n < 1000; ++n) {
-    const Segment s{rotkit_test::draw<2>(u, rng), rotkit_test::draw<2>(u, rng)};
+    const Segment s{rotkit_synthetic::draw<2>(u, rng), rotkit_synthetic::draw<2>(u, rng)};
     const Eigen::Vector3d m = normal(s, kIo);
     CHECK(std::abs(m.norm() - 1) < 1e-15);
     CHECK(std::abs(m.dot(direction(s.start, kIo))) < 1e-15);
@@ -46,7 +46,7 @@ TEST_CASE("vanishing points and directions convert both ways, at infinity too", 
   std::mt19937_64 rng(2);
   std::normal_distribution<double> g;
   for (int n = 0; n < 1000; ++n) {
-    Eigen::Vector3d d = rotkit_test::draw<3>(g, rng);
+    Eigen::Vector3d d = rotkit_synthetic::draw<3>(g, rng);
     if (n % 10 == 0) d.z() = 0;  // parallel to the image plane
     d.normalize();
     const Eigen::Vector3d v = vanishing_point_from_direction(d, kIo);

@@ -13,9 +13,11 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/scene.hpp"
+#include "support/statistics.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
+using rotkit_test::median;
 using rotkit::kDegree;
 using rotkit::Rotationd;
 
@@ -44,7 +46,7 @@ std::vector<Segment> segments_of(const Eigen::Matrix3d& r, const InteriorOrienta
       const Eigen::Vector3d a = centre - half, b = centre + half;
       if (a.z() < 1 || b.z() < 1) continue;
       Eigen::Vector2d p = project(a), q = project(b);
-      if (!rotkit_test::scene_detail::clip(p, q, kWidth, kHeight) || (p - q).norm() < 30) continue;
+      if (!rotkit_synthetic::scene_detail::clip(p, q, kWidth, kHeight) || (p - q).norm() < 30) continue;
       p += Eigen::Vector2d(noise(rng), noise(rng));
       q += Eigen::Vector2d(noise(rng), noise(rng));
       out.push_back({p, q});
@@ -62,17 +64,12 @@ Eigen::Vector3d left_error(const Rotationd& estimate, const Rotationd& truth) {
   return (estimate * aligned.inverse()).as_rotation_vector();
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 }  // namespace
 
 TEST_CASE("a given principal distance is used as is", "[legoland][camera_estimate]") {
   std::mt19937_64 rng(1);
   const InteriorOrientation io{kCentre, 700};
-  const Eigen::Matrix3d r = rotkit_test::random_rotation(rng).as_matrix();
+  const Eigen::Matrix3d r = rotkit_synthetic::random_rotation(rng).as_matrix();
   const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
   CameraPrior prior;
   prior.principal_distance = 700;
@@ -103,7 +100,7 @@ TEST_CASE("c from the vanishing points, with an honest sigma", "[legoland][camer
   for (int n = 0; n < scenes; ++n) {
     const double c = std::uniform_real_distribution<double>(450, 1000)(rng);
     const InteriorOrientation io{kCentre, c};
-    const Eigen::Matrix3d r = rotkit_test::random_rotation(rng).as_matrix();
+    const Eigen::Matrix3d r = rotkit_synthetic::random_rotation(rng).as_matrix();
     const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
     const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping, calibration);
     const CameraEstimate d = estimate_camera(s, ImageSize{kWidth, kHeight});
@@ -179,7 +176,7 @@ TEST_CASE("a prior is fused with the vanishing points, one that disagrees does n
   int fused = 0, rejected = 0;
   for (int n = 0; n < 10; ++n) {
     const InteriorOrientation io{kCentre, 700};
-    const Eigen::Matrix3d r = rotkit_test::random_rotation(rng).as_matrix();
+    const Eigen::Matrix3d r = rotkit_synthetic::random_rotation(rng).as_matrix();
     const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
     // the vanishing points' own c, as estimate_camera computes it (from
     // the larger image side, default options)
@@ -243,7 +240,7 @@ TEST_CASE("with c free the rotation's covariance is true (Monte Carlo)", "[legol
   const ManhattanEstimator grouping{Method::grouping, exact};
   for (int n = 0; n < 120; ++n) {
     const InteriorOrientation io{kCentre, std::uniform_real_distribution<double>(500, 900)(rng)};
-    const Rotationd truth = rotkit_test::random_rotation(rng);
+    const Rotationd truth = rotkit_synthetic::random_rotation(rng);
     const std::vector<Segment> s = segments_of(truth.as_matrix(), io, rng, 10, 0.7);
     const SelfCalibrationOptions calibration;
     const CameraEstimate e = estimate_camera_with(s, ImageSize{kWidth, kHeight}, CameraPrior(), grouping, calibration);
@@ -290,7 +287,7 @@ TEST_CASE("a given principal distance known to a sigma: its uncertainty enters t
           "[legoland][camera_estimate]") {
   std::mt19937_64 rng(8);
   const InteriorOrientation io{kCentre, 650};
-  const std::vector<Segment> s = segments_of(rotkit_test::random_rotation(rng).as_matrix(), io, rng, 12, 0.5);
+  const std::vector<Segment> s = segments_of(rotkit_synthetic::random_rotation(rng).as_matrix(), io, rng, 12, 0.5);
   CameraPrior exact;
   exact.principal_distance = 650;
   CameraPrior known = exact;

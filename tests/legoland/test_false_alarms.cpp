@@ -13,10 +13,10 @@
 #include <random>
 
 #include "support/catch.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
-using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 namespace {
 

@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "support/catch.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
-using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 namespace {
 

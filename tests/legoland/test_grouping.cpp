@@ -9,10 +9,11 @@
 
 #include "support/catch.hpp"
 #include "support/matchers.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 namespace {
 
@@ -22,7 +23,7 @@ using rotkit::kDegree;
 /// no direction deviates (the defaults allow for real buildings), and the
 /// model floor only covers the linearisation of the noise model (0.05°; 0
 /// loses 0.1 % of the protocol's scenes).
-GroupingOptions options_for(double sigma) {
+GroupingOptions grouping_options_for(double sigma) {
   GroupingOptions o;
   o.refinement.endpoint_sigma = sigma;
   o.refinement.model_sigma_deg = 0.05;
@@ -38,7 +39,7 @@ TEST_CASE("grouping recovers a noise-free scene to 1e-9", "[legoland][grouping]"
   so.endpoint_sigma = 0;
   so.segments_per_direction = 8;
   so.background_segments = 0;  // background consistent by chance moves any estimate
-  GroupingOptions o = options_for(0.01);  // a noise model that matches noise-free data
+  GroupingOptions o = grouping_options_for(0.01);  // a noise model that matches noise-free data
   o.refinement.model_sigma_deg = 0;
   for (int s = 0; s < 50; ++s) {
     const Scene scene = make_scene(rng, so);
@@ -60,7 +61,7 @@ TEST_CASE("the error grows with the noise", "[legoland][grouping]") {
     std::vector<double> errors;
     for (int s = 0; s < 60; ++s) {
       const Scene scene = make_scene(rng, so);
-      errors.push_back(error_deg(estimate_by_grouping(scene.segments, scene.io, options_for(sigma)), scene));
+      errors.push_back(error_deg(estimate_by_grouping(scene.segments, scene.io, grouping_options_for(sigma)), scene));
     }
     std::sort(errors.begin(), errors.end());
     const double median = errors[errors.size() / 2];
@@ -81,7 +82,7 @@ TEST_CASE("grouping on the paper's protocol: 5 lines per direction, 30 backgroun
   for (int s = 0; s < 500; ++s) {
     std::mt19937_64 rng(seed + std::uint64_t(s));
     const Scene scene = make_scene(rng, so);
-    const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io, options_for(so.endpoint_sigma));
+    const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io, grouping_options_for(so.endpoint_sigma));
     const double err = error_deg(e, scene);
     errors.push_back(err);
     if (err < 2) {
@@ -117,7 +118,7 @@ TEST_CASE("two directions only", "[legoland][grouping]") {
   int good = 0, with_two = 0;
   for (int s = 0; s < 100; ++s) {
     const Scene scene = make_scene(rng, so);
-    const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io, options_for(so.endpoint_sigma));
+    const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io, grouping_options_for(so.endpoint_sigma));
     good += error_deg(e, scene) < 2 ? 1 : 0;
     with_two += e.ok() && e.directions_found >= 2 ? 1 : 0;
   }
@@ -160,12 +161,12 @@ TEST_CASE("duplicated segments do not break the estimate", "[legoland][grouping]
   const Scene scene = make_scene(rng, SceneOptions());
   std::vector<Segment> doubled = scene.segments;
   doubled.insert(doubled.end(), scene.segments.begin(), scene.segments.end());
-  const ManhattanEstimate e = estimate_by_grouping(doubled, scene.io, options_for(0.7));
+  const ManhattanEstimate e = estimate_by_grouping(doubled, scene.io, grouping_options_for(0.7));
   REQUIRE(e.ok());
   CHECK(e.labels.size() == doubled.size());
   // as accurate as on the scene itself: a duplicate adds no information, so
   // the estimate stays where the single copy puts it
-  const ManhattanEstimate single = estimate_by_grouping(scene.segments, scene.io, options_for(0.7));
+  const ManhattanEstimate single = estimate_by_grouping(scene.segments, scene.io, grouping_options_for(0.7));
   REQUIRE(single.ok());
   CAPTURE(error_deg(e, scene), error_deg(single, scene));
   CHECK(error_deg(e, scene) < 1.0);
@@ -177,7 +178,7 @@ TEST_CASE("duplicated segments do not break the estimate", "[legoland][grouping]
 TEST_CASE("options outside their range are invalid input naming the option, not a status", "[legoland][grouping][errors]") {
   // (before: inlier_prior = 1 and bin_deg = 0 silently gave no_structure)
   std::mt19937_64 rng(5);
-  const rotkit_test::Scene scene = rotkit_test::make_scene(rng);
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng);
   GroupingOptions prior;
   prior.refinement.inlier_prior = 1;
   CHECK_THROWS_WITH(estimate_by_grouping(scene.segments, scene.io, prior), Catch::Contains("inlier_prior"));

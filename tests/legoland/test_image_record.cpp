@@ -20,7 +20,7 @@ using namespace rotkit::legoland;
 
 namespace {
 
-std::string scratch(const std::string& name) {
+std::string record_scratch(const std::string& name) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("rotkit-record-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return (dir / name).string();
@@ -42,7 +42,7 @@ const std::set<std::string>& record_keys() {
 
 TEST_CASE("an image file's record has every key, the estimate and its segments", "[legoland][record]") {
   const demo::DemoScene scene = demo::render_demo_scene();
-  const std::string path = scratch("demo.png");
+  const std::string path = record_scratch("demo.png");
   REQUIRE(cv::imwrite(path, scene.image));
   const nlohmann::json r = image_record(path, CameraPrior(), Method::grouping, DetectorOptions(), true);
   std::set<std::string> keys;
@@ -78,9 +78,9 @@ TEST_CASE("the cap keeps the longest segments and says so only when it drops som
 }
 
 TEST_CASE("an unreadable image is invalid input with the reason", "[legoland][record]") {
-  CHECK_THROWS_WITH(read_image(scratch("missing.png")), Catch::Contains("is not a file"));
+  CHECK_THROWS_WITH(read_image(record_scratch("missing.png")), Catch::Contains("is not a file"));
   CHECK_THROWS_WITH(read_image(std::filesystem::temp_directory_path().string()), Catch::Contains("is not a file"));
-  const std::string text = scratch("text.png");
+  const std::string text = record_scratch("text.png");
   std::ofstream(text) << "not an image";
   CHECK_THROWS_AS(read_image(text), rotkit::invalid_input);
   CHECK_THROWS_WITH(read_image(text), Catch::Contains("not an image OpenCV can read"));

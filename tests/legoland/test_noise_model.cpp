@@ -17,12 +17,12 @@ using namespace rotkit::legoland;
 
 namespace {
 
-const InteriorOrientation kIo{Eigen::Vector2d(320, 240), 600};
+const InteriorOrientation kModelIo{Eigen::Vector2d(320, 240), 600};
 
 /// A direction in the segment's interpretation plane (r = 0), not along
 /// either endpoint ray.
 Eigen::Vector3d direction_in_plane(const Segment& s) {
-  const Eigen::Vector3d n = normal(s, kIo);
+  const Eigen::Vector3d n = normal(s, kModelIo);
   return n.cross(Eigen::Vector3d(0.3, -0.2, 1)).normalized();
 }
 
@@ -42,7 +42,7 @@ TEST_CASE("a segment's own covariance gives the variance of its residual", "[leg
   s.covariance = c;
   const Eigen::Vector3d d = direction_in_plane(s);
   const std::vector<rotkit::legoland::detail::Observation<double>> obs =
-      rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test");
+      rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kModelIo, 0.0, "test");
   REQUIRE(obs.size() == 1);
   REQUIRE(obs[0].has_covariance);
   const rotkit::legoland::detail::NoiseModel<double> model(no_floor());
@@ -61,7 +61,7 @@ TEST_CASE("a segment's own covariance gives the variance of its residual", "[leg
   for (int k = 0; k < draws; ++k) {
     const Eigen::Vector2d e = chol.matrixL() * Eigen::Vector2d(unit(rng), unit(rng));
     const Segment moved{s.start + e[0] * nu, s.end + e[1] * nu};
-    const double rk = normal(moved, kIo).dot(d);
+    const double rk = normal(moved, kModelIo).dot(d);
     sum2 += rk * rk;
   }
   CHECK_THAT(sum2 / draws / var, Catch::Matchers::WithinAbs(1, 0.05));
@@ -83,8 +83,8 @@ TEST_CASE("σ² I as a segment's covariance is the isotropic model for its inlie
   RefinementOptions o = no_floor();
   o.endpoint_sigma = sigma;
   const rotkit::legoland::detail::NoiseModel<double> model(o);
-  const auto a = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{plain}, kIo, 0.0, "test");
-  const auto b = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{with}, kIo, 0.0, "test");
+  const auto a = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{plain}, kModelIo, 0.0, "test");
+  const auto b = rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{with}, kModelIo, 0.0, "test");
   const Eigen::Vector3d d = direction_in_plane(plain);
   double r = 0, var_iso = 0, var_cov = 0;
   model.residual(a[0], d, r, var_iso);
@@ -98,10 +98,10 @@ TEST_CASE("a covariance that is not positive semi-definite, or a bad scale, is r
   Eigen::Matrix2d c;
   c << 0.01, 0.02, 0.02, 0.01;  // |c01| > √(c00 c11)
   s.covariance = c;
-  CHECK_THROWS_WITH(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test"), Catch::Contains("segment 0 has a covariance"));
+  CHECK_THROWS_WITH(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kModelIo, 0.0, "test"), Catch::Contains("segment 0 has a covariance"));
   c << 0.01, 0.0, 0.001, 0.01;  // not symmetric
   s.covariance = c;
-  CHECK_THROWS_AS(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kIo, 0.0, "test"), rotkit::invalid_input);
+  CHECK_THROWS_AS(rotkit::legoland::detail::prepare(std::vector<rotkit::legoland::Segment>{s}, kModelIo, 0.0, "test"), rotkit::invalid_input);
   RefinementOptions bad;
   bad.covariance_scale = 0;
   CHECK_THROWS_WITH(rotkit::legoland::detail::NoiseModel<double>(bad), Catch::Contains("covariance_scale"));

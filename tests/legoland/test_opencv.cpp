@@ -17,7 +17,7 @@
 #include <random>
 
 #include <rotkit/legoland/demo_scene.hpp>
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 
@@ -88,7 +88,7 @@ TEST_CASE("detection of an image without edges is empty, malformed images are re
 
 TEST_CASE("the overlay colours segments by label and keeps the picture's size", "[legoland][opencv]") {
   std::mt19937_64 rng(5);
-  const rotkit_test::Scene scene = rotkit_test::make_scene(rng);
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng);
   const ManhattanEstimate e = estimate_by_grouping(scene.segments, scene.io);
   REQUIRE(e.ok());
 
@@ -165,7 +165,7 @@ namespace {
 /// The angle (degrees) between an estimate and the scene's truth, modulo
 /// the octahedral ambiguity.
 double error_deg(const ManhattanEstimate& e, const rotkit::legoland::demo::DemoScene& scene) {
-  return rotkit_test::frame_error_deg(e.rotation, scene.rotation);
+  return rotkit_synthetic::frame_error_deg(e.rotation, scene.rotation);
 }
 
 }  // namespace

@@ -10,15 +10,16 @@
 
 #include "support/catch.hpp"
 #include "support/matchers.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 using rotkit::kDegree;
 
 namespace {
 
-RefinementOptions options_for(double sigma) {
+RefinementOptions refinement_options_for(double sigma) {
   RefinementOptions o;
   o.endpoint_sigma = sigma;
   o.model_sigma_deg = 0;  // the synthetic scenes are exactly pinhole and Manhattan
@@ -59,7 +60,7 @@ TEST_CASE("the noise model's variance matches the residuals of true segments", "
   SceneOptions so;
   so.background_segments = 0;
   so.segments_per_direction = 20;
-  const detail::NoiseModel<double> model(options_for(so.endpoint_sigma));
+  const detail::NoiseModel<double> model(refinement_options_for(so.endpoint_sigma));
   double sum = 0;
   int count = 0;
   for (int s = 0; s < 200; ++s) {
@@ -83,7 +84,7 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
   SceneOptions so;
   so.background_segments = 0;
   so.segments_per_direction = 20;
-  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const RefinementOptions options = refinement_options_for(so.endpoint_sigma);
   const detail::NoiseModel<double> model(options);
   double sum = 0;
   int supported = 0, total = 0;
@@ -93,7 +94,7 @@ TEST_CASE("refinement converges from a few degrees off, and its covariance is co
     const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
     std::normal_distribution<double> off(0, 0.5 * kDegree);  // a hypothesis' precision
     const Eigen::Matrix3d start =
-        rotkit::Rotationd::from_rotation_vector(rotkit_test::draw<3>(off, rng)).as_matrix() *
+        rotkit::Rotationd::from_rotation_vector(rotkit_synthetic::draw<3>(off, rng)).as_matrix() *
         scene.rotation.as_matrix();
     const auto refined = detail::refine(obs, start, model, options);
     REQUIRE(refined.ok);
@@ -117,7 +118,7 @@ TEST_CASE("directions that deviate from orthogonality: the fused estimate and it
   so.background_segments = 0;
   so.segments_per_direction = 20;
   so.direction_jitter_deg = 0.6;
-  RefinementOptions joint = options_for(so.endpoint_sigma), fused = joint;
+  RefinementOptions joint = refinement_options_for(so.endpoint_sigma), fused = joint;
   fused.direction_sigma_deg = 0.6;
   fused.test_orthogonality = false;  // the fusion itself, in every trial
   const detail::NoiseModel<double> model(joint);
@@ -142,7 +143,7 @@ TEST_CASE("finish reduces to the central cell and renumbers labels with the colu
   std::mt19937_64 rng(23);
   SceneOptions so;
   so.background_segments = 10;
-  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const RefinementOptions options = refinement_options_for(so.endpoint_sigma);
   const detail::NoiseModel<double> model(options);
   int right_all = 0, labelled_all = 0;
   for (int t = 0; t < 100; ++t) {
@@ -183,7 +184,7 @@ TEST_CASE("one supported direction is not an estimate", "[legoland][refinement]"
   for (std::size_t i = 0; i < scene.segments.size(); ++i) {
     if (scene.labels[i] == 1) one.push_back(scene.segments[i]);
   }
-  const RefinementOptions options = options_for(so.endpoint_sigma);
+  const RefinementOptions options = refinement_options_for(so.endpoint_sigma);
   const auto obs = detail::prepare(one, scene.io, 1.0, "test");
   const auto refined = detail::refine(obs, scene.rotation.as_matrix(), detail::NoiseModel<double>(options), options);
   CHECK_FALSE(refined.ok);
@@ -205,7 +206,7 @@ TEST_CASE("the orthogonality test: honest on exactly orthogonal scenes, overconf
   SceneOptions so;
   so.background_segments = 0;
   so.segments_per_direction = 20;
-  RefinementOptions tested = options_for(so.endpoint_sigma), always = tested;
+  RefinementOptions tested = refinement_options_for(so.endpoint_sigma), always = tested;
   tested.direction_sigma_deg = always.direction_sigma_deg = 0.6;
   tested.test_orthogonality = true;
   always.test_orthogonality = false;

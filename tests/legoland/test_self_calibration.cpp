@@ -11,21 +11,18 @@
 #include <random>
 
 #include "support/catch.hpp"
-#include "support/scene.hpp"
+#include "support/statistics.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
-using namespace rotkit_test;
+using rotkit_test::median;
+using namespace rotkit_synthetic;
 
 namespace {
 
 using rotkit::kDegree;
 
 const ManhattanEstimator grouping{Method::grouping};
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 

@@ -14,10 +14,11 @@
 #include "support/catch.hpp"
 #include "support/matchers.hpp"
 #include "support/sanitizers.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 using namespace rotkit_test;
+using namespace rotkit_synthetic;
 
 namespace {
 
@@ -27,7 +28,7 @@ using rotkit::kDegree;
 /// no direction deviates (the defaults allow for real buildings), and the
 /// model floor only covers the linearisation of the noise model (0.05°; 0
 /// loses 0.1 % of the protocol's scenes).
-SphereOptions options_for(double sigma) {
+SphereOptions sphere_options_for(double sigma) {
   SphereOptions o;
   o.refinement.endpoint_sigma = sigma;
   o.refinement.model_sigma_deg = 0.05;
@@ -63,7 +64,7 @@ TEST_CASE("every surface line is a set of rotations mapping an axis into the seg
   std::mt19937_64 rng(51);
   std::normal_distribution<double> g;
   for (int t = 0; t < 20; ++t) {
-    const Eigen::Vector3d n = rotkit_test::draw<3>(g, rng).normalized();
+    const Eigen::Vector3d n = rotkit_synthetic::draw<3>(g, rng).normalized();
     for (int k = 0; k < 3; ++k) {
       // sample the same pencil as draw_segment_surface and test points on it
       GnomonicAccumulator acc(32, 0);
@@ -111,7 +112,7 @@ TEST_CASE("noise-free: the peak is within a cell of the truth, the refined estim
   SceneOptions so;
   so.endpoint_sigma = 0;
   so.background_segments = 0;
-  SphereOptions o = options_for(0.05);
+  SphereOptions o = sphere_options_for(0.05);
   o.refinement.model_sigma_deg = 0;
   for (int s = 0; s < 30; ++s) {
     const Scene scene = make_scene(rng, so);
@@ -144,7 +145,7 @@ TEST_CASE("sphere clustering on the paper's protocol: 5 lines per direction, 30 
   for (int s = 0; s < scenes; ++s) {
     std::mt19937_64 rng(seed + std::uint64_t(s));
     const Scene scene = make_scene(rng, so);
-    errors.push_back(error_deg(estimate_by_sphere_clustering(scene.segments, scene.io, options_for(so.endpoint_sigma)), scene));
+    errors.push_back(error_deg(estimate_by_sphere_clustering(scene.segments, scene.io, sphere_options_for(so.endpoint_sigma)), scene));
   }
   std::vector<double> sorted = errors;
   std::sort(sorted.begin(), sorted.end());
@@ -174,7 +175,7 @@ TEST_CASE("two directions only, and agreement with grouping", "[legoland][sphere
   int good = 0, agree = 0;
   for (int s = 0; s < 60; ++s) {
     const Scene scene = make_scene(rng, so);
-    const ManhattanEstimate e = estimate_by_sphere_clustering(scene.segments, scene.io, options_for(so.endpoint_sigma));
+    const ManhattanEstimate e = estimate_by_sphere_clustering(scene.segments, scene.io, sphere_options_for(so.endpoint_sigma));
     const ManhattanEstimate eg = estimate_by_grouping(scene.segments, scene.io, g);
     good += error_deg(e, scene) < 2 ? 1 : 0;
     if (e.ok() && eg.ok()) {

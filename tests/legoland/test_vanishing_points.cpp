@@ -7,7 +7,7 @@
 
 #include "support/catch.hpp"
 #include "support/matchers.hpp"
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 using rotkit_test::IsMatrixNear;
@@ -25,8 +25,8 @@ struct Truth {
 Truth random_truth(std::mt19937_64& rng, bool finite) {
   std::uniform_real_distribution<double> u(0, 1);
   for (;;) {
-    Truth t{rotkit_test::random_rotation(rng),
-            {Eigen::Vector2d(300, 220) + 40 * rotkit_test::draw<2>(u, rng), 400 + 800 * u(rng)}, {}};
+    Truth t{rotkit_synthetic::random_rotation(rng),
+            {Eigen::Vector2d(300, 220) + 40 * rotkit_synthetic::draw<2>(u, rng), 400 + 800 * u(rng)}, {}};
     t.points = vanishing_points_of(t.rotation, t.io);
     bool ok = true;
     for (const auto& v : t.points) ok = ok && (!finite || v.z() > 0.05);

@@ -25,7 +25,7 @@
 #include <vector>
 
 
-#include "support/scene.hpp"
+#include "synthetic/scene.hpp"
 
 namespace {
 
@@ -66,7 +66,7 @@ void report(const char* method, Tally& t, bool structureless) {
 }
 
 /// Runs one estimate of a scene into its tally; prints a failure when asked.
-void run_one(Tally& t, bool grouping_method, const rotkit_test::Scene& scene, const GroupingOptions& grouping,
+void run_one(Tally& t, bool grouping_method, const rotkit_synthetic::Scene& scene, const GroupingOptions& grouping,
              const SphereOptions& sphere, bool structureless, bool verbose, std::uint64_t seed) {
   const auto t0 = std::chrono::steady_clock::now();
   const ManhattanEstimate e = grouping_method ? estimate_by_grouping(scene.segments, scene.io, grouping)
@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   app.add_option("--placement-radius", sphere.placement_radius, "the sphere method's placement by the raw votes, cells");
   CLI11_PARSE(app, argc, argv);
 
-  rotkit_test::SceneOptions so;
+  rotkit_synthetic::SceneOptions so;
   if (protocol == "competing") {
     so.segments_per_direction = 12;
     so.competing_segments = 16;
@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
   Tally g, s;
   for (int i = 0; i < scenes; ++i) {
     std::mt19937_64 rng(seed + std::uint64_t(i));
-    const rotkit_test::Scene scene =
-        structureless ? rotkit_test::make_structureless(rng, count) : rotkit_test::make_scene(rng, so);
+    const rotkit_synthetic::Scene scene =
+        structureless ? rotkit_synthetic::make_structureless(rng, count) : rotkit_synthetic::make_scene(rng, so);
     if (method == "both" || method == "grouping") {
       run_one(g, true, scene, grouping, sphere, structureless, verbose, seed + std::uint64_t(i));
     }

@@ -9,7 +9,7 @@
 
 #include <random>
 
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 #include "support/reference.hpp"
 
 namespace rotkit_test {
@@ -18,24 +18,18 @@ namespace estimation {
 using rotkit::AlignMethod;
 using rotkit::Rotation;
 
-template <typename S>
-Rotation<S> random_rotation(std::mt19937_64& rng) {
-  const Vec4L q = random_quaternion_ld(rng);
-  return Rotation<S>::from_quaternion(S(q(0)), S(q(1)), S(q(2)), S(q(3)));
-}
-
 /// exp of an isotropic Gaussian rotation vector with `sigma_axis` per axis.
 template <typename S>
 Rotation<S> random_small(std::mt19937_64& rng, double sigma_axis) {
   std::normal_distribution<double> g(0, sigma_axis);
-  return Rotation<S>::from_rotation_vector(rotkit_test::draw<3, S>(g, rng));
+  return Rotation<S>::from_rotation_vector(rotkit_synthetic::draw<3, S>(g, rng));
 }
 
 template <typename S>
 rotkit::Matrix3X<S> random_directions(std::mt19937_64& rng, int n) {
   std::normal_distribution<double> g;
   rotkit::Matrix3X<S> x(3, n);
-  for (int i = 0; i < n; ++i) x.col(i) = rotkit_test::draw<3, S>(g, rng).normalized();
+  for (int i = 0; i < n; ++i) x.col(i) = rotkit_synthetic::draw<3, S>(g, rng).normalized();
   return x;
 }
 
@@ -46,7 +40,7 @@ rotkit::Matrix3X<S> rotate_noisy(std::mt19937_64& rng, const Rotation<S>& r, con
   std::normal_distribution<double> g(0, sigma);
   rotkit::Matrix3X<S> y(3, x.cols());
   for (Eigen::Index i = 0; i < x.cols(); ++i) {
-    y.col(i) = (r * Eigen::Matrix<S, 3, 1>(x.col(i)) + rotkit_test::draw<3, S>(g, rng)).normalized();
+    y.col(i) = (r * Eigen::Matrix<S, 3, 1>(x.col(i)) + rotkit_synthetic::draw<3, S>(g, rng)).normalized();
   }
   return y;
 }

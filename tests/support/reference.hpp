@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "rotkit/constants.hpp"
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 
 namespace rotkit_test {
 
@@ -117,7 +117,7 @@ inline std::vector<AngleCase> edge_angle_cases(std::mt19937_64& rng, int per_ang
   for (LD a : angles) {
     for (const Vec3L& ax : axes) cases.push_back({ax, a});
     for (int n = 0; n < per_angle; ++n) {
-      cases.push_back({rotkit_test::draw<3, LD>(g, rng).normalized(), a});
+      cases.push_back({rotkit_synthetic::draw<3, LD>(g, rng).normalized(), a});
     }
   }
   return cases;
@@ -126,10 +126,17 @@ inline std::vector<AngleCase> edge_angle_cases(std::mt19937_64& rng, int per_ang
 /// Uniformly distributed random unit quaternion (w, x, y, z), w ≥ 0.
 inline Vec4L random_quaternion_ld(std::mt19937_64& rng) {
   std::normal_distribution<double> g;
-  Vec4L q = rotkit_test::draw<4, LD>(g, rng);
+  Vec4L q = rotkit_synthetic::draw<4, LD>(g, rng);
   q.normalize();
   if (q(0) < 0) q = -q;
   return q;
+}
+
+/// A uniformly distributed random rotation in S, drawn in long double.
+template <typename S>
+rotkit::Rotation<S> random_rotation(std::mt19937_64& rng) {
+  const Vec4L q = random_quaternion_ld(rng);
+  return rotkit::Rotation<S>::from_quaternion(S(q(0)), S(q(1)), S(q(2)), S(q(3)));
 }
 
 }  // namespace rotkit_test

@@ -1,5 +1,5 @@
 #pragma once
-// Synthetic Atlanta-world scenes for the tests: a camera with a random tilt
+// Synthetic Atlanta-world scenes for the tests and rotkit-protocols: a camera with a random tilt
 // (level: the zenith at infinity, or pitched), its principal point at the
 // image centre (as on street photos of unknown cameras); segments along the
 // vertical and along 2–4 horizontal directions at random angles about it;
@@ -17,10 +17,10 @@
 #include <random>
 #include <vector>
 
-#include "support/draws.hpp"
-#include "support/scene.hpp"
+#include "synthetic/draws.hpp"
+#include "synthetic/scene.hpp"
 
-namespace rotkit_test {
+namespace rotkit_synthetic {
 
 struct AtlantaSceneOptions {
   int width = 1152;
@@ -124,4 +124,4 @@ inline AtlantaScene make_atlanta_scene(std::mt19937_64& rng, const AtlantaSceneO
   return s;
 }
 
-}  // namespace rotkit_test
+}  // namespace rotkit_synthetic

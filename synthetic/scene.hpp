@@ -1,7 +1,8 @@
 #pragma once
-// Synthetic legoland scenes for the tests: a random rotation, principal
-// distance and point; 3D segments along the three scene directions, projected
-// and clipped to the image; endpoint noise; background segments. Seeded.
+// Synthetic legoland scenes for the tests, the benchmarks and rotkit-protocols:
+// a random rotation, principal distance and point; 3D segments along the three
+// scene directions, projected and clipped to the image; endpoint noise;
+// background segments. Seeded.
 
 #include <rotkit/constants.hpp>
 #include <rotkit/groups.hpp>
@@ -16,9 +17,9 @@
 #include <random>
 #include <vector>
 
-#include "support/draws.hpp"
+#include "synthetic/draws.hpp"
 
-namespace rotkit_test {
+namespace rotkit_synthetic {
 
 struct SceneOptions {
   int width = 640;
@@ -102,8 +103,8 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     if (!scene_detail::clip(p, q, o.width, o.height)) return false;
     const double length = (q - p).norm();
     if (length < o.min_length || length > o.max_length) return false;
-    p += rotkit_test::draw<2>(noise, rng);
-    q += rotkit_test::draw<2>(noise, rng);
+    p += rotkit_synthetic::draw<2>(noise, rng);
+    q += rotkit_synthetic::draw<2>(noise, rng);
     s.segments.push_back({p, q});
     s.labels.push_back(label);
     return true;
@@ -210,4 +211,4 @@ inline double error_deg(const rotkit::legoland::ManhattanEstimate& e, const Scen
   return e.ok() ? frame_error_deg(e.rotation, s.rotation) : 180.0;
 }
 
-}  // namespace rotkit_test
+}  // namespace rotkit_synthetic

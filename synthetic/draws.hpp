@@ -13,7 +13,7 @@
 
 #include <random>
 
-namespace rotkit_test {
+namespace rotkit_synthetic {
 
 /// N independent draws from `dist` in index order, as a column vector of S.
 template <int N, typename S = double, typename Dist, typename Rng>
@@ -30,4 +30,4 @@ inline rotkit::Rotationd random_rotation(std::mt19937_64& rng) {
   return rotkit::Rotationd::from_quaternion(q(0), q(1), q(2), q(3));
 }
 
-}  // namespace rotkit_test
+}  // namespace rotkit_synthetic
