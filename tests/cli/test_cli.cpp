@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -35,6 +36,8 @@
 #include "support/sanitizers.hpp"
 #include "synthetic/scene.hpp"
 
+extern char** environ;  // posix_spawn passes it on
+
 using nlohmann::json;
 
 namespace {
@@ -46,7 +49,7 @@ constexpr long kPeakRssBoundMb = rotkit_test::kUnderSanitizer ? 768 : 200;
 struct Outcome {
   int code = -1;  // exit status; -1 when the program died of a signal
   std::string out, err;
-  long peak_rss_kb = 0;  // of the largest child so far (getrusage)
+  long peak_rss_kb = 0;  // of this run's processes (wait4: the shell and the program it ran)
   double seconds = 0;
 };
 
@@ -78,15 +81,21 @@ Outcome run_cli(const std::string& args) {
   const std::string base = scratch("run" + std::to_string(++counter));
   const std::string command = quoted(ROTKIT_LEGOLAND_EXE) + " " + args + " >" + quoted(base + ".out") + " 2>" +
                               quoted(base + ".err") + " </dev/null";
+  // The shell is spawned and reaped by wait4, whose usage is that of this
+  // child and of what it reaped, alone: getrusage(RUSAGE_CHILDREN) would
+  // give the largest child of the whole test process so far.
+  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
   const auto t0 = std::chrono::steady_clock::now();
-  const int status = std::system(command.c_str());
+  pid_t pid = 0;
+  int status = 0;
+  rusage usage{};
+  const bool ran = ::posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) == 0 &&
+                   ::wait4(pid, &status, 0, &usage) == pid;
   Outcome o;
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (status != -1 && WIFEXITED(status)) o.code = WEXITSTATUS(status);
+  if (ran && WIFEXITED(status)) o.code = WEXITSTATUS(status);
   o.out = slurp(base + ".out");
   o.err = slurp(base + ".err");
-  rusage usage{};
-  ::getrusage(RUSAGE_CHILDREN, &usage);
   o.peak_rss_kb = usage.ru_maxrss;
   return o;
 }
@@ -731,6 +740,6 @@ TEST_CASE("a million segments: the longest are kept, both methods finish in boun
     // the kept segments (~70 MB peak measured). Under AddressSanitizer the
     // quarantine of freed blocks (256 MB by default) comes on top.
     CHECK(o.peak_rss_kb < kPeakRssBoundMb * 1024);
-    WARN(method << ": " << o.seconds << " s, peak RSS of a child so far " << o.peak_rss_kb / 1024 << " MB");
+    WARN(method << ": " << o.seconds << " s, peak RSS " << o.peak_rss_kb / 1024 << " MB");
   }
 }
