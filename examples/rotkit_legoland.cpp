@@ -281,7 +281,7 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
   for (const std::string& note : job.notes) out.printf("  note: %s\n", note.c_str());
   out.printf("  method              %s\n", to_string(settings.method));
   out.printf("  status              %s: %s\n", to_string(e.status), e.message.c_str());
-  if (e.ok()) {
+  if (e.has_rotation()) {
     const Eigen::Matrix3d m = e.rotation.as_matrix();
     out.printf("  rotation            [% .6f % .6f % .6f]   columns: the scene directions\n", m(0, 0), m(0, 1), m(0, 2));
     out.printf("                      [% .6f % .6f % .6f]   in the camera frame (x right,\n", m(1, 0), m(1, 1), m(1, 2));
@@ -296,6 +296,16 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
       out.printf("  other direction %zu   %s, %zu segments, %.1f° / %.1f° / %.1f° from directions 1 / 2 / 3\n", k + 1,
                   point_text(d.vanishing_point).c_str(), d.segments.size(), d.angle_to_frame_deg[0],
                   d.angle_to_frame_deg[1], d.angle_to_frame_deg[2]);
+    }
+    for (std::size_t k = 0; k < e.alternatives.size(); ++k) {
+      const Alternative& a = e.alternatives[k];
+      const Eigen::Matrix3d m = a.rotation.as_matrix();
+      const Eigen::Vector3d s = a.covariance.diagonal().cwiseMax(0).cwiseSqrt() / kDegree;
+      out.printf("  alternative %zu       [% .6f % .6f % .6f]   NFA 10^%.1f, 10^%.2f as probable as the best,\n", k + 1,
+                 m(0, 0), m(0, 1), m(0, 2), a.log10_nfa, a.log10_ratio);
+      out.printf("                      [% .6f % .6f % .6f]   %d / %d / %d segments, 1σ %.3f° %.3f° %.3f°\n", m(1, 0),
+                 m(1, 1), m(1, 2), a.support[0], a.support[1], a.support[2], s.x(), s.y(), s.z());
+      out.printf("                      [% .6f % .6f % .6f]\n", m(2, 0), m(2, 1), m(2, 2));
     }
   }
   if (std::isfinite(e.log10_nfa)) {
@@ -317,7 +327,7 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
     out.printf("  EXIF prior          %.1f px (%s), σ %.0f %%\n", job.focal->principal_distance, job.focal->tag.c_str(),
                100 * rotkit::legoland::exif::kRelativeSigma);
   }
-  if (e.ok() && job.width > 0) {
+  if (e.has_rotation() && job.width > 0) {
     const Horizon h = horizon(e, r.camera.io, job.width, r.camera.principal_distance_sigma);
     out.printf("  horizon             y = %.1f and %.1f px at the left and right edges (1σ %.1f and %.1f px)\n",
                line_height(h.line, 0), line_height(h.line, job.width - 1), h.sigma[0], h.sigma[1]);
@@ -342,7 +352,7 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
   OverlayOptions options;
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
   options.caption = overlay_caption(r.camera, job.width);
-  if (r.camera.atlanta.ok()) options.drawn_horizon = r.camera.atlanta.horizon;  // the JSON's and the caption's
+  if (r.camera.atlanta.has_rotation()) options.drawn_horizon = r.camera.atlanta.horizon;  // the JSON's and the caption's
   draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io, options);
   bool written = false;
   try {
@@ -482,7 +492,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
       write_overlay(path, job, r);
       if (several) o.progress += (o.progress.empty() ? "" : "\n") + std::string(kProgram) + ": overlay of " + job.name + " written to " + path;
     }
-    if (!r.camera.estimate.ok()) {
+    if (!r.camera.estimate.has_rotation()) {
       o.reason = std::string(kProgram) + ": " + job.name + ": no estimate: " + r.camera.estimate.message;
       o.code = 1;
     }

@@ -135,7 +135,7 @@ std::vector<Image> read_images(const std::string& root) {
 /// Per-axis errors (deg) of an estimate against the truth, after matching the
 /// estimate's columns to the truth's through the octahedral group.
 std::array<double, 3> axis_errors(const ManhattanEstimate& e, const Eigen::Matrix3d& truth) {
-  if (!e.ok()) return {{90.0, 90.0, 90.0}};
+  if (!e.has_rotation()) return {{90.0, 90.0, 90.0}};
   const auto& o = rotkit::FiniteGroup<double>::octahedral();
   const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(truth).as_matrix());
   const auto red = o.reduce(t.inverse() * e.rotation);  // t⁻¹ e g closest to I
@@ -178,6 +178,9 @@ struct Row {
   std::string worst_image;
   double worst_error = -1;
   int no_estimate = 0;
+  int ok_beyond_3 = 0;          // status ok and more than 3° off: a confident wrong answer
+  int ambiguous = 0;            // status ambiguous (scored by its best frame)
+  int ambiguous_holding = 0;    // ... whose rotation or an alternative is within 2° of the truth
   double ms = 0;
   std::vector<double> c_errors;  // percent, of the images where c was estimated
   int c_not_estimated = 0, c_iterations = 0;
@@ -239,7 +242,8 @@ void print_row(const Row& r) {
               r.input.c_str(), r.method.c_str(), 100 * within(2), 100 * within(5), 100 * within(10), median, mean,
               area_under_recall(r.axes, 3), area_under_recall(r.axes, 5), area_under_recall(r.axes, 10), nees_median,
               r.worst_image.c_str(), r.worst_error, r.ms);
-  if (r.no_estimate > 0) std::printf("|   | no estimate on %d images (counted as 90°) |\n", r.no_estimate);
+  std::printf("|   | ok beyond 3°: %d; ambiguous: %d (the truth within 2° among its frames: %d); refused: %d (counted "
+              "as 90°) |\n", r.ok_beyond_3, r.ambiguous, r.ambiguous_holding, r.no_estimate);
   if (!r.self_calibrated && !r.horizon_errors.empty()) std::printf("|   | horizon AUC %.3f |\n", horizon_auc(r.horizon_errors));
   if (r.self_calibrated) {
     std::vector<double> a;
@@ -283,7 +287,7 @@ struct Settings {
 /// `truth_io`) at the image's left and right edges, over the image height;
 /// +∞ without an estimate.
 double horizon_error(const AtlantaEstimate& e, const Image& im, const InteriorOrientation& truth_io) {
-  if (!e.ok()) return std::numeric_limits<double>::infinity();
+  if (!e.has_rotation()) return std::numeric_limits<double>::infinity();
   const rotkit::Rotationd truth = rotkit::orthonormalize<double>(im.truth);
   const int w = im.image.cols, h = im.image.rows;
   const Horizon true_horizon = horizon(truth, Eigen::Matrix3d::Zero(), truth_io, w);
@@ -345,11 +349,19 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
 /// Scores one estimate against the image's truth into the row.
 void score(Row& row, const ManhattanEstimate& e, const Image& im, std::size_t segments, bool per_image) {
   const rotkit::Rotationd t = rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(im.truth).as_matrix());
-  row.errors.push_back(e.ok() ? rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, t) / kDegree : 90.0);
-  if (e.ok()) {
+  const auto& octahedral = rotkit::FiniteGroup<double>::octahedral();
+  row.errors.push_back(e.has_rotation() ? octahedral.distance(e.rotation, t) / kDegree : 90.0);
+  if (e.has_rotation()) {
     row.nees.push_back(normalized_error(e, t));
   } else {
     ++row.no_estimate;
+  }
+  if (e.ok() && row.errors.back() > 3) ++row.ok_beyond_3;
+  double nearest_alternative = 180;
+  for (const Alternative& a : e.alternatives) nearest_alternative = std::min(nearest_alternative, octahedral.distance(a.rotation, t) / kDegree);
+  if (e.status == Status::ambiguous) {
+    ++row.ambiguous;
+    if (std::min(row.errors.back(), nearest_alternative) < 2) ++row.ambiguous_holding;
   }
   if (row.errors.back() > row.worst_error) {
     row.worst_error = row.errors.back();
@@ -359,11 +371,15 @@ void score(Row& row, const ManhattanEstimate& e, const Image& im, std::size_t se
   for (double a : axes) row.axes.push_back(a);
   if (per_image) {
     std::fprintf(stderr,
-                 "%s %s %s: %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, sigma0 %.2f, log10 NFA %.1f, %zu segments, %d of them "
-                 "labelled, %zu other directions\n",
-                 im.name.c_str(), row.input.c_str(), row.method.c_str(), row.errors.back(), axes[0], axes[1], axes[2],
-                 e.ok() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.sigma0, e.log10_nfa, segments,
-                 e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
+                 "%s %s %s: %s %.3f deg (axes %.2f %.2f %.2f), NEES %.2f, sigma0 %.2f, log10 NFA %.1f, %zu segments, %d of them "
+                 "labelled, %zu other directions",
+                 im.name.c_str(), row.input.c_str(), row.method.c_str(), to_string(e.status), row.errors.back(), axes[0],
+                 axes[1], axes[2], e.has_rotation() ? row.nees.back() : std::numeric_limits<double>::quiet_NaN(), e.sigma0,
+                 e.log10_nfa, segments, e.support[0] + e.support[1] + e.support[2], e.other_directions.size());
+    for (const Alternative& a : e.alternatives) {
+      std::fprintf(stderr, "; or %.3f deg (log10 ratio %.2f)", octahedral.distance(a.rotation, t) / kDegree, a.log10_ratio);
+    }
+    std::fprintf(stderr, "\n");
     if (!row.horizon_errors.empty()) {
       std::fprintf(stderr, "%s %s %s: horizon %.4f of the height\n", im.name.c_str(), row.input.c_str(),
                    row.method.c_str(), row.horizon_errors.back());
@@ -424,7 +440,7 @@ int main(int argc, char** argv) {
   Rasterizer sphere_rasterizer = Rasterizer::bresenham;
   CLI::App app{"rotkit-yud-eval: the legoland methods on the York Urban Database"};
   double min_length = 30;
-  double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1;
+  double sigma = -1, model_sigma = -1, threshold = -1, direction_sigma = -1, ambiguity_z = -1;
   app.add_option("dataset", settings.root, "path of the dataset (camera.txt, index.csv, images/, gt/)")->required();
   app.add_option("--lsd-min-length", min_length, "minimum LSD segment length in pixels (default 30)");
   app.add_option("--endpoint-sigma", sigma, "endpoint sigma of the noise model (default: the library's)");
@@ -432,6 +448,8 @@ int main(int argc, char** argv) {
   app.add_flag("--per-image", settings.per_image, "print each image's errors on stderr");
   app.add_option("--direction-sigma-deg", direction_sigma, "deviation of each scene direction from orthogonality, degrees");
   app.add_option("--inlier-threshold", threshold, "inlier threshold of the classification, in sigmas");
+  app.add_option("--ambiguity-z", ambiguity_z,
+                 "weigh competing frames, ambiguous below this Vuong z (default: the library's, 0 = off)");
   std::string detector = "lsd";
   bool no_refine = false;
   app.add_option("--detector", detector, "lsd (default) or edlines")->check(CLI::IsMember({"lsd", "edlines"}));
@@ -459,6 +477,7 @@ int main(int argc, char** argv) {
     if (model_sigma >= 0) r->model_sigma_deg = model_sigma;
     if (direction_sigma >= 0) r->direction_sigma_deg = direction_sigma;
     if (threshold > 0) r->inlier_threshold = threshold;
+    if (ambiguity_z >= 0) r->ambiguity_z = ambiguity_z;
   }
   settings.detector.min_length = min_length;
   settings.detector.detector = detector_from_string(detector);

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -48,14 +49,22 @@ struct SceneOptions {
   int competing_segments = 0;
   double competing_angle_min_deg = 10;
   double competing_angle_max_deg = 45;
+  /// The competing structure is a whole second frame (a second building
+  /// turned about the shared axis): competing_segments more along the third
+  /// direction of that frame, the competing direction × the shared axis.
+  /// Label 5. (No random numbers are drawn for it when false.)
+  bool competing_frame = false;
 };
 
 struct Scene {
   rotkit::Rotationd rotation;  // columns: the scene directions in the camera frame
   rotkit::legoland::InteriorOrientation io;
   std::vector<rotkit::legoland::Segment> segments;
-  std::vector<int> labels;  // 0 background, k = 1..3 column k of `rotation`, 4 competing
+  std::vector<int> labels;  // 0 background, k = 1..3 column k of `rotation`, 4 and 5 competing
   Eigen::Vector3d competing_direction = Eigen::Vector3d::Zero();  // camera frame; 0 without one
+  /// With SceneOptions::competing_frame: the second frame, columns the
+  /// shared axis, the competing direction and their cross product.
+  std::optional<rotkit::Rotationd> competing_rotation;
 };
 
 namespace scene_detail {
@@ -152,12 +161,18 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     const double angle = (u(rng) < 0.5 ? -1 : 1) * magnitude * rotkit::kDegree;
     s.competing_direction = rotkit::Rotationd::from_axis_angle(r.col(about), angle) * Eigen::Vector3d(r.col(turned));
     add_along(s.competing_direction, 4, o.competing_segments);
+    if (o.competing_frame) {
+      Eigen::Matrix3d second;
+      second << r.col(about), s.competing_direction, r.col(about).cross(s.competing_direction);
+      s.competing_rotation = rotkit::Rotationd::from_matrix(second);
+      add_along(second.col(2), 5, o.competing_segments);
+    }
   }
   // shuffle so that order carries no information
   std::vector<std::size_t> perm(s.segments.size());
   for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
   std::shuffle(perm.begin(), perm.end(), rng);
-  Scene shuffled{s.rotation, s.io, {}, {}, s.competing_direction};
+  Scene shuffled{s.rotation, s.io, {}, {}, s.competing_direction, s.competing_rotation};
   for (std::size_t i : perm) {
     shuffled.segments.push_back(s.segments[i]);
     shuffled.labels.push_back(s.labels[i]);

@@ -73,8 +73,9 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_atlanta.cpp
     legoland/test_segments_file.cpp
     legoland/test_float.cpp
+    legoland/test_search.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK}
-  BATCH 7)
+  BATCH 8)
 
 # --- the synthetic protocols of the README, on the seeded scenes of synthetic/ --
 # (a program of the tests, not an example: it runs their protocols)

@@ -36,9 +36,12 @@ class Estimate:
     input (``as_dict()``, key for key, made by the same C++ function), and
     its main values as attributes.
 
-    ``status`` is one of ok, too_few_segments, no_pronounced_peak,
-    one_direction_only, no_structure; without an estimate ``rotation`` is
-    None and the arrays are NaN. ``labels[i]`` is 0 for background and k =
+    ``status`` is one of ok, ambiguous, too_few_segments,
+    no_pronounced_peak, one_direction_only, no_structure; without an
+    estimate ``rotation`` is None and the arrays are NaN. ``ambiguous``: the
+    image holds another frame the evidence test cannot reject; ``rotation``
+    is the best frame and ``alternatives`` lists the others, best first
+    (``has_rotation`` is true for ok and ambiguous). ``labels[i]`` is 0 for background and k =
     1..3 for the rotation's column k. ``principal_distance_source`` is
     given, exif (the prior alone), vanishing_points, exif+vanishing_points
     or assumed. ``model`` is the scene model the evidence prefers, manhattan
@@ -71,6 +74,11 @@ class Estimate:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def has_rotation(self) -> bool:
+        """ok or ambiguous: ``rotation`` is the (best) frame's."""
+        return self._record["rotation"] is not None
 
     @property
     def status(self) -> str:
@@ -131,6 +139,23 @@ class Estimate:
     @property
     def other_directions(self) -> list:
         return copy.deepcopy(self._record["other_directions"])
+
+    @property
+    def alternatives(self) -> list:
+        """The competing frames of an ambiguous estimate, best first (empty
+        otherwise): dicts with ``rotation`` (a Rotation), ``covariance``
+        (3, 3), ``log10_nfa``, ``log10_ratio`` (log10 of the Bayes factor
+        against the best frame, ≤ 0) and ``support``."""
+        return [
+            {
+                "rotation": Rotation.from_matrix(np.array(a["rotation"]), assume_valid=True),
+                "covariance": _array(a["rotation_covariance"], (3, 3)),
+                "log10_nfa": _number(a["log10_nfa"]),
+                "log10_ratio": _number(a["log10_ratio"]),
+                "support": tuple(a["support"]),
+            }
+            for a in self._record["alternatives"]
+        ]
 
     @property
     def principal_point(self) -> np.ndarray:

@@ -13,8 +13,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <set>
 #include <string>
+
+#include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
 
@@ -29,7 +32,7 @@ std::string record_scratch(const std::string& name) {
 const std::set<std::string>& record_keys() {
   static const std::set<std::string> keys = {
       "input", "status", "message", "method", "rotation", "rotation_covariance", "vanishing_points",
-      "directions_found", "support", "sigma0", "log10_nfa", "direction_log10_nfa", "other_directions", "image_size",
+      "directions_found", "support", "sigma0", "log10_nfa", "direction_log10_nfa", "other_directions", "alternatives", "image_size",
       "principal_point", "principal_point_source", "principal_distance", "principal_distance_source",
       "principal_distance_estimated", "principal_distance_note", "principal_distance_sigma", "exif", "model",
       "vertical", "horizontal", "atlanta_labels", "horizon",
@@ -59,6 +62,52 @@ TEST_CASE("an image file's record has every key, the estimate and its segments",
   CHECK(r["principal_distance_source"] == "vanishing_points");
   const double c = r["principal_distance"];
   CHECK(std::abs(c / scene.io.principal_distance - 1) < 0.05);
+}
+
+TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its caption both frames",
+          "[legoland][record]") {
+  // two buildings of equal support sharing an axis (tests/legoland/test_search.cpp)
+  std::mt19937_64 rng(4103);
+  rotkit_synthetic::SceneOptions so;
+  so.segments_per_direction = 12;
+  so.background_segments = 20;
+  so.competing_segments = 12;
+  so.competing_frame = true;
+  so.competing_angle_min_deg = 15;
+  so.competing_angle_max_deg = 45;
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, so);
+  ManhattanEstimator estimator{Method::grouping};
+  estimator.grouping.refinement.ambiguity_z = 2.326;
+  ImageInput input;
+  input.name = "two buildings";
+  input.width = 640;
+  input.height = 480;
+  input.segments = scene.segments;
+  input.segments_read = scene.segments.size();
+  const CameraEstimate camera = estimate_camera_with(
+      scene.segments, ImageSize{640, 480},
+      CameraPrior{Eigen::Vector2d(scene.io.principal_point), scene.io.principal_distance, std::nullopt}, estimator);
+  REQUIRE(camera.estimate.status == Status::ambiguous);
+  const nlohmann::json r = estimate_record(input, camera, Method::grouping, 0);
+  CHECK(r["status"] == "ambiguous");
+  CHECK(r["rotation"].size() == 3);
+  REQUIRE(r["alternatives"].size() == camera.estimate.alternatives.size());
+  for (const nlohmann::json& a : r["alternatives"]) {
+    CHECK(a["rotation"].size() == 3);
+    CHECK(a["rotation_covariance"].size() == 3);
+    CHECK(a["log10_ratio"].get<double>() <= 0);
+    CHECK(a["log10_nfa"].get<double>() <= 0);
+    CHECK(a["support"].size() == 3);
+  }
+  CHECK(!r["horizon"].is_null());  // the best frame's
+  const std::vector<std::string> lines = overlay_caption(camera, 640);
+  CHECK_THAT(lines[0], Catch::StartsWith("ambiguous: best rotation (Euler xyz): "));
+  CHECK_THAT(lines[1], Catch::StartsWith("  or "));
+  // ok estimates have an empty list
+  const CameraEstimate plain = estimate_camera(scene.segments, ImageSize{640, 480},
+                                               CameraPrior{std::nullopt, scene.io.principal_distance, std::nullopt});
+  CHECK(plain.estimate.alternatives.empty());
+  CHECK(estimate_record(input, plain, Method::grouping, 0)["alternatives"].empty());
 }
 
 TEST_CASE("the cap keeps the longest segments and says so only when it drops some", "[legoland][record]") {

@@ -34,7 +34,7 @@ using rotkit::kDegree;
 
 struct Tally {
   std::vector<double> errors, nees, log10_nfa;
-  int no_estimate = 0, n = 0;
+  int no_estimate = 0, ambiguous = 0, ok_beyond_2 = 0, n = 0;
   double ms = 0;
 };
 
@@ -51,15 +51,17 @@ void report(const char* method, Tally& t, bool structureless) {
   std::sort(t.log10_nfa.begin(), t.log10_nfa.end());
   auto pct = [&](double x) { return 100.0 * x / t.n; };
   if (structureless) {
-    std::printf("%-9s %d sets: no estimate %.2f %%; log10 NFA: median %.1f, min %.1f\n", method, t.n,
-                pct(t.no_estimate), t.log10_nfa.empty() ? 0.0 : t.log10_nfa[t.log10_nfa.size() / 2],
+    std::printf("%-9s %d sets: no estimate %.2f %% (ambiguous %.2f %%); log10 NFA: median %.1f, min %.1f\n", method,
+                t.n, pct(t.no_estimate), pct(t.ambiguous), t.log10_nfa.empty() ? 0.0 : t.log10_nfa[t.log10_nfa.size() / 2],
                 t.log10_nfa.empty() ? 0.0 : t.log10_nfa.front());
   } else {
     const double within = double(std::count_if(t.errors.begin(), t.errors.end(), [](double e) { return e < 2; }));
     double mean_nees = 0;
     for (double x : t.nees) mean_nees += x / double(std::max<std::size_t>(1, t.nees.size()));
-    std::printf("%-9s %d scenes: within 2° %.2f %%, median %.3f°, no estimate %.2f %%, NEES median %.2f mean %.2f\n",
-                method, t.n, pct(within), t.errors[t.errors.size() / 2], pct(t.no_estimate),
+    std::printf("%-9s %d scenes: within 2° %.2f %%, median %.3f°, no estimate %.2f %%, ambiguous %.2f %%, ok beyond "
+                "2° %.2f %%, NEES median %.2f mean %.2f\n",
+                method, t.n, pct(within), t.errors[t.errors.size() / 2], pct(t.no_estimate), pct(t.ambiguous),
+                pct(t.ok_beyond_2),
                 t.nees.empty() ? 0.0 : t.nees[t.nees.size() / 2], mean_nees);
   }
   std::printf("          %.3f ms per estimate\n", t.ms / t.n);
@@ -74,14 +76,17 @@ void run_one(Tally& t, bool grouping_method, const rotkit_synthetic::Scene& scen
   t.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ++t.n;
   if (std::isfinite(e.log10_nfa)) t.log10_nfa.push_back(e.log10_nfa);
-  if (!e.ok()) {
+  if (!e.has_rotation()) {
     ++t.no_estimate;
     t.errors.push_back(180);
   } else {
+    // an ambiguous estimate is scored by its best frame
     t.errors.push_back(rotkit::FiniteGroup<double>::octahedral().distance(e.rotation, scene.rotation) / kDegree);
     t.nees.push_back(nees(e, scene.rotation));
   }
-  if (verbose && (structureless ? e.ok() : t.errors.back() >= 2)) {
+  if (e.status == Status::ambiguous) ++t.ambiguous;
+  if (e.ok() && t.errors.back() >= 2) ++t.ok_beyond_2;
+  if (verbose && (structureless ? e.has_rotation() : t.errors.back() >= 2)) {
     std::printf("seed %llu %s: %s, error %.2f°, log10 NFA %.2f, support %d %d %d\n",
                 static_cast<unsigned long long>(seed), grouping_method ? "grouping" : "sphere", to_string(e.status),
                 t.errors.back(), e.log10_nfa, e.support[0], e.support[1], e.support[2]);

@@ -151,3 +151,27 @@ def test_the_scene_model_and_its_directions(scene):
     assert e.horizontal.shape[1] == 3 and len(e.horizontal) >= 1
     assert np.all(np.abs(e.horizontal @ e.vertical) < 1e-9)
     assert e.as_dict()["atlanta_labels"] is not None and len(e.as_dict()["atlanta_labels"]) == len(e.labels)
+
+
+
+def test_an_ambiguous_record_gives_its_alternatives():
+    # the record as estimate_record writes it for an ambiguous estimate
+    # (tests/legoland/test_image_record.cpp makes one from a scene)
+    turn = rotkit.Rotation.from_euler("y", 30, degrees=True)
+    record = {
+        "status": "ambiguous",
+        "rotation": np.eye(3).tolist(),
+        "alternatives": [
+            {"rotation": turn.as_matrix().tolist(), "rotation_covariance": (1e-6 * np.eye(3)).tolist(),
+             "log10_nfa": -20.5, "log10_ratio": -1.5, "support": [12, 10, 9]},
+        ],
+    }
+    e = legoland.Estimate(record)
+    assert e.status == "ambiguous" and not e.ok and e.has_rotation
+    (a,) = e.alternatives
+    assert isinstance(a["rotation"], rotkit.Rotation)
+    assert rotkit.octahedral().distance(a["rotation"], turn) < 1e-9
+    assert a["covariance"].shape == (3, 3) and a["covariance"][0, 0] == 1e-6
+    assert a["log10_nfa"] == -20.5 and a["log10_ratio"] == -1.5 and a["support"] == (12, 10, 9)
+    none = legoland.Estimate({"status": "no_structure", "rotation": None, "alternatives": []})
+    assert not none.has_rotation and none.alternatives == []

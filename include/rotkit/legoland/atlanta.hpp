@@ -73,6 +73,8 @@ struct BasicAtlantaEstimate {
   std::vector<int> labels;
 
   bool ok() const { return status == Status::ok; }
+  /// ok, or grown from an ambiguous Manhattan estimate's best frame.
+  bool has_rotation() const { return status == Status::ok || status == Status::ambiguous; }
 };
 using AtlantaEstimate = BasicAtlantaEstimate<double>;
 
@@ -314,7 +316,7 @@ BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const s
   out.status = e.status;
   out.message = e.message;
   out.labels.assign(segments.size(), 0);
-  if (!e.ok()) return out;
+  if (!e.has_rotation()) return out;
   const detail::NoiseModel<S> model(refinement);
   const std::vector<detail::Observation<S>> obs = detail::prepare(segments, io, S(0), "legoland::estimate_atlanta");
   std::vector<int> labels(obs.size());

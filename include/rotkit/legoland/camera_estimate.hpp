@@ -139,7 +139,7 @@ template <typename S = double>
 void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
                                         const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
                                         const RefinementOptions& options, double min_length) {
-  if (!e.ok() || !(sigma > 0)) return;
+  if (!e.has_rotation() || !(sigma > 0)) return;
   const NoiseModel<S> model(options);
   const S h = std::min<S>(sigma, S(0.5) * io.principal_distance);
   auto refined_at = [&](S c) {

@@ -24,6 +24,11 @@ enum class Status {
   no_pronounced_peak,  ///< no histogram or accumulator peak stood out
   one_direction_only,  ///< only one direction found: the rotation about it is free
   no_structure,        ///< the segments are explained as well by random directions (false_alarms.hpp)
+  /// Another distinct frame (not related to the best by the octahedral
+  /// group) is not rejected by the evidence test (search.hpp,
+  /// weigh_competing_frames): the estimate carries the best frame as its
+  /// rotation, and the others in `alternatives`.
+  ambiguous,
 };
 
 inline const char* to_string(Status s) {
@@ -38,6 +43,8 @@ inline const char* to_string(Status s) {
       return "one_direction_only";
     case Status::no_structure:
       return "no_structure";
+    case Status::ambiguous:
+      return "ambiguous";
   }
   return "unknown";
 }
@@ -56,6 +63,26 @@ struct BasicOtherDirection {
   std::array<S, 3> angle_to_frame_deg;
 };
 using OtherDirection = BasicOtherDirection<double>;
+
+/// A competing frame of an ambiguous estimate: a Manhattan frame distinct
+/// from the estimate's rotation (beyond the octahedral group and the
+/// neighbourhood of one optimum), refined on the same segments, whose
+/// evidence the test could not reject against the best frame's.
+template <typename S = double>
+struct BasicAlternative {
+  Rotation<S> rotation;    ///< the central-cell representative, as the estimate's
+  Matrix3<S> covariance;   ///< of the left error δ, as the estimate's
+  S log10_nfa;             ///< its evidence against random directions (false_alarms.hpp)
+  /// log10 of the Bayes factor of this frame against the best one,
+  /// log10 NFA_best − log10 NFA_this: ≤ 0.
+  S log10_ratio;
+  /// Vuong's statistic of the best frame against this one (search.hpp,
+  /// frames_decided): below RefinementOptions::ambiguity_z, else this frame
+  /// would have been rejected.
+  S z;
+  std::array<int, 3> support;  ///< segments per column of `rotation`
+};
+using Alternative = BasicAlternative<double>;
 
 /// A Manhattan estimate: the rotation whose columns are the three
 /// scene directions in the camera frame, reported as the representative of
@@ -89,8 +116,13 @@ struct BasicManhattanEstimate {
                                              std::numeric_limits<S>::quiet_NaN()}};
   /// Well-supported vanishing directions outside the frame, best first.
   std::vector<BasicOtherDirection<S>> other_directions;
+  /// Status::ambiguous: the competing frames, best first (empty otherwise).
+  std::vector<BasicAlternative<S>> alternatives;
 
   bool ok() const { return status == Status::ok; }
+  /// ok or ambiguous: rotation, covariance, labels and vanishing points are
+  /// those of the best frame.
+  bool has_rotation() const { return status == Status::ok || status == Status::ambiguous; }
 };
 using ManhattanEstimate = BasicManhattanEstimate<double>;
 
@@ -150,6 +182,22 @@ struct RefinementOptions {
   /// Other directions (outside the frame) reported at most, each needing a
   /// log10 NFA ≤ max_log10_nfa among the background segments.
   int max_other_directions = 3;
+  /// The test between competing frames (search.hpp, weigh_competing_frames):
+  /// when > 0, the distinct frames the search found are refined and ranked
+  /// by their evidence, and the best must beat every other by Vuong's test
+  /// at this z (the sum of the segments' log-likelihood ratios of the two
+  /// frames over its standard error; 2.326 is the one-sided 1 % level); a
+  /// frame it does not beat makes the estimate ambiguous. +inf lists every
+  /// distinct frame found. 0 (the default, for now): no frames weighed, the
+  /// estimate as before. Not yet on by default: with few segments the test
+  /// has little power (at 2.326, 20 of the first 100 scenes of the paper's
+  /// protocol, 5 segments per direction, come out ambiguous against frames
+  /// that barely beat chance; 0 of 200 with 10 per direction but 1), and on
+  /// the York Urban training half ranking by evidence alone moved as many
+  /// images beyond 3° as it brought back.
+  double ambiguity_z = 0;
+  /// Competing frames weighed (refined on all segments) at most.
+  int max_alternatives = 3;
 
   /// Throws invalid_input for an option outside its range (an estimator
   /// would otherwise answer a status, e.g. no_structure, for its own options).
@@ -178,6 +226,9 @@ struct RefinementOptions {
                    "a number (+inf turns the false-alarm control off)");
     require_option(max_other_directions >= 0, where, "RefinementOptions::max_other_directions", max_other_directions,
                    "≥ 0");
+    require_option(ambiguity_z >= 0, where, "RefinementOptions::ambiguity_z", ambiguity_z,
+                   "≥ 0 (0: no test, +inf: every frame found competes)");
+    require_option(max_alternatives >= 0, where, "RefinementOptions::max_alternatives", max_alternatives, "≥ 0");
   }
 };
 

@@ -172,6 +172,33 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   return log10_nfa_of<S, 3>(terms, 3, S(std::log(kPi * kPi / 3)));
 }
 
+/// Each observation's log Λ_i(R, γ̂) (the header's likelihood ratio against
+/// H0), at the γ̂ of the grid that maximises Σ_i log Λ_i: the pointwise
+/// log-likelihoods of the frame R, which compare two frames segment by
+/// segment (search.hpp, frames_decided).
+template <typename S = double>
+std::vector<S> frame_log_likelihoods(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r,
+                                     const NoiseModel<S>& model) {
+  std::vector<S> along(obs.size(), 0);  // Σ_k ρ_ik
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    for (int k = 0; k < 3; ++k) along[i] += direction_likelihood_ratio(obs[i], Vector3<S>(r.col(k)), model);
+  }
+  auto log_lambda = [&](std::size_t i, double gamma) { return std::log(S(1 - gamma) + S(gamma / 3) * along[i]); };
+  double best_gamma = kInlierFractions[0];
+  S best = -std::numeric_limits<S>::infinity();
+  for (const double gamma : kInlierFractions) {
+    S sum = 0;
+    for (std::size_t i = 0; i < obs.size(); ++i) sum += log_lambda(i, gamma);
+    if (sum > best) {
+      best = sum;
+      best_gamma = gamma;
+    }
+  }
+  std::vector<S> out(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) out[i] = log_lambda(i, best_gamma);
+  return out;
+}
+
 /// log10 NFA of one vanishing direction d: the integral over the sphere of
 /// directions, V = 2π (a direction and its opposite are one).
 template <typename S = double>

@@ -32,6 +32,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "rotkit/groups.hpp"
@@ -319,19 +320,25 @@ class GroupingSearch {
   }
 
   /// The best `count` distinct hypotheses (1° apart modulo the octahedral
-  /// group), each refined on the scoring segments.
-  std::vector<Mode<S>> refined_modes(int count) const {
+  /// group), each refined on the scoring segments; and the best `frames`
+  /// hypotheses beyond those that are other frames (kDistinctFrameDeg from
+  /// every one taken), the candidates of weigh_competing_frames.
+  std::vector<Mode<S>> refined_modes(int count, int frames) const {
     std::vector<Hypothesis<S>> sorted = hypotheses_;
     std::sort(sorted.begin(), sorted.end(), [](const Hypothesis<S>& a, const Hypothesis<S>& b) { return a.cost < b.cost; });
     const auto& octahedral = FiniteGroup<S>::octahedral();
     std::vector<Mode<S>> modes;
     std::vector<Rotation<S>> refined_from;
+    int other_frames = 0;
     for (const Hypothesis<S>& h : sorted) {
-      if (int(refined_from.size()) >= count) break;
+      if (int(refined_from.size()) >= count + frames) break;
       const Rotation<S> rot = Rotation<S>::from_matrix(h.r);
-      bool seen = false;
-      for (const Rotation<S>& s : refined_from) seen = seen || octahedral.distance(s, rot) < kDegree;
-      if (seen) continue;
+      S nearest = std::numeric_limits<S>::infinity();
+      for (const Rotation<S>& s : refined_from) nearest = std::min(nearest, octahedral.distance(s, rot));
+      if (nearest < kDegree) continue;
+      const bool other_frame = nearest > S(kDistinctFrameDeg * kDegree);
+      if (int(refined_from.size()) >= count && !(other_frame && other_frames < frames)) continue;
+      if (int(refined_from.size()) >= count) ++other_frames;
       refined_from.push_back(rot);
       modes.push_back(refined_mode(scoring_, h.r, model_, options_.refinement));
     }
@@ -390,7 +397,9 @@ BasicManhattanEstimate<S> estimate_by_grouping(const std::vector<BasicSegment<S>
                                                   segments.size())};
     }
     // the best distinct hypotheses, refined on the scoring segments
-    return Hypotheses{search.refined_modes(options.refined_hypotheses), std::nullopt};
+    // (and, when competing frames are weighed, the best other frames)
+    const int other_frames = options.refinement.ambiguity_z > 0 ? options.refinement.max_alternatives : 0;
+    return Hypotheses{search.refined_modes(options.refined_hypotheses, other_frames), std::nullopt};
   };
   // Hypotheses come from and are ranked on the longest segments only; the
   // final refinement uses all.

@@ -99,13 +99,13 @@ BasicHorizon<S> horizon(const Rotation<S>& rotation, const detail::NonDeduced<Ma
   return h;
 }
 
-/// The horizon of an ok estimate, with its band from the estimate's
+/// The horizon of an estimate with a rotation (ok or ambiguous: its best frame), with its band from the estimate's
 /// covariance and `principal_distance_sigma`. An estimate without a
 /// rotation has no horizon (NaN).
 template <typename S = double>
 BasicHorizon<S> horizon(const BasicManhattanEstimate<S>& e, const BasicInteriorOrientation<S>& io,
                         detail::NonDeduced<S> width, detail::NonDeduced<S> principal_distance_sigma = 0) {
-  if (!e.ok()) return {};
+  if (!e.has_rotation()) return {};
   return horizon(e.rotation, e.covariance, io, width, principal_distance_sigma);
 }
 

@@ -123,7 +123,7 @@ inline void add_manhattan_keys(nlohmann::json& out, const ManhattanEstimate& e) 
   using nlohmann::json;
   out["status"] = to_string(e.status);
   out["message"] = e.message;
-  if (e.ok()) {
+  if (e.has_rotation()) {
     out["rotation"] = matrix_json(e.rotation.as_matrix());
     out["rotation_covariance"] = matrix_json(e.covariance);
     json vps = json::array();
@@ -151,6 +151,15 @@ inline void add_manhattan_keys(nlohmann::json& out, const ManhattanEstimate& e) 
                       {"angle_to_frame_deg", d.angle_to_frame_deg}});
   }
   out["other_directions"] = others;
+  json alternatives = json::array();
+  for (const Alternative& a : e.alternatives) {
+    alternatives.push_back({{"rotation", matrix_json(a.rotation.as_matrix())},
+                            {"rotation_covariance", matrix_json(a.covariance)},
+                            {"log10_nfa", number_or_null(a.log10_nfa)},
+                            {"log10_ratio", number_or_null(a.log10_ratio)},
+                            {"support", a.support}});
+  }
+  out["alternatives"] = alternatives;
 }
 
 /// The camera's keys: image size, principal point and distance with their
@@ -190,7 +199,7 @@ inline void add_atlanta_keys(nlohmann::json& out, const ImageInput& input, const
                 {"support", d.support},
                 {"log10_nfa", number_or_null(d.log10_nfa)}};
   };
-  if (atlanta.ok()) {
+  if (atlanta.has_rotation()) {
     out["vertical"] = scene_direction(atlanta.vertical);
     json horizontal = json::array();
     for (const SceneDirection& d : atlanta.horizontal) horizontal.push_back(scene_direction(d));
@@ -201,7 +210,7 @@ inline void add_atlanta_keys(nlohmann::json& out, const ImageInput& input, const
     out["horizontal"] = nullptr;
     out["atlanta_labels"] = nullptr;
   }
-  if (atlanta.ok() && input.width > 0) {
+  if (atlanta.has_rotation() && input.width > 0) {
     const Horizon& h = atlanta.horizon;
     out["horizon"] = vector_json(h.line);
     out["horizon_sigma"] = {number_or_null(h.sigma[0]), number_or_null(h.sigma[1])};
@@ -264,10 +273,18 @@ inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, in
   std::vector<std::string> lines;
   char buffer[256];
   const ManhattanEstimate& e = camera.estimate;
-  if (e.ok()) {
+  if (e.has_rotation()) {
     const Eigen::Vector3d a = e.rotation.as_euler("xyz") / kDegree;
-    std::snprintf(buffer, sizeof buffer, "rotation (Euler xyz): %.2f, %.2f, %.2f deg", a.x(), a.y(), a.z());
+    std::snprintf(buffer, sizeof buffer, "%srotation (Euler xyz): %.2f, %.2f, %.2f deg",
+                  e.ok() ? "" : "ambiguous: best ", a.x(), a.y(), a.z());
     lines.emplace_back(buffer);
+    for (std::size_t k = 0; k < e.alternatives.size(); ++k) {
+      const Alternative& alt = e.alternatives[k];
+      const Eigen::Vector3d b = alt.rotation.as_euler("xyz") / kDegree;
+      std::snprintf(buffer, sizeof buffer, "  or %.2f, %.2f, %.2f deg (10^%.1f as probable)", b.x(), b.y(), b.z(),
+                    alt.log10_ratio);
+      lines.emplace_back(buffer);
+    }
   } else {
     lines.push_back(std::string("no estimate: ") + to_string(e.status));
   }
@@ -279,9 +296,9 @@ inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, in
     c_line += buffer;
   }
   lines.push_back(c_line);
-  if (e.ok() && width > 0) {
+  if (e.has_rotation() && width > 0) {
     // the JSON's horizon: the Atlanta estimate's
-    const Horizon h = camera.atlanta.ok() ? camera.atlanta.horizon
+    const Horizon h = camera.atlanta.has_rotation() ? camera.atlanta.horizon
                           : horizon(e, camera.io, width, camera.principal_distance_sigma);
     std::snprintf(buffer, sizeof buffer, "horizon: y = %.1f px (left), %.1f px (right), 1 sigma %.1f / %.1f px",
                   line_height(h.line, 0), line_height(h.line, width - 1), h.sigma[0], h.sigma[1]);

@@ -575,11 +575,11 @@ inline void draw_overlay(cv::Mat& image, const std::vector<Segment>& segments, c
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
   if (image.depth() != CV_8U) image.convertTo(image, CV_8U);
   const std::array<int, 5> counts = detail::draw_segments(image, segments, estimate, options.thickness);
-  if (estimate.ok() && options.horizon) {
+  if (estimate.has_rotation() && options.horizon) {
     detail::draw_horizon(image, options.drawn_horizon ? *options.drawn_horizon
                                                       : horizon(estimate, io, image.cols, options.principal_distance_sigma));
   }
-  if (estimate.ok() && options.vanishing_points) detail::draw_vanishing_points(image, estimate);
+  if (estimate.has_rotation() && options.vanishing_points) detail::draw_vanishing_points(image, estimate);
   if (options.legend) {
     const char* names[5] = {"background", "direction 1", "direction 2", "direction 3", "other directions"};
     std::vector<std::string> lines;

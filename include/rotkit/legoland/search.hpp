@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "rotkit/detail/cholesky.hpp"
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
@@ -66,23 +68,39 @@ constexpr double kDistinctModeDeg = 0.2;
 /// segments are classified at it, and its covariance is the best optimum's
 /// plus the weighted spread of the optima about the mean — the uncertainty a
 /// single optimum would hide.
-template <typename S = double>
-Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& obs,
-                             const NoiseModel<S>& model, detail::NonDeduced<S> window = S(kModeEvidenceWindow)) {
+template <typename S>
+const Mode<S>* best_mode(const std::vector<Mode<S>>& modes) {
   const Mode<S>* best = nullptr;
   for (const Mode<S>& m : modes) {
     if (m.refined.ok && (!best || m.evidence < best->evidence)) best = &m;
   }
+  return best;
+}
+
+/// Whether the refined mode m is one of the optima the data cannot tell
+/// from the best one, b (its rotation `b_rotation`), in combine_modes' sense:
+/// its evidence within `window` of b's and its rotation, in b's octahedral
+/// class (returned in `near`), within kModeNeighbourhoodDeg of b's.
+template <typename S>
+bool in_spread_of_best(const Mode<S>& m, const Mode<S>& b, const Rotation<S>& b_rotation, S window, Rotation<S>& near) {
+  if (!m.refined.ok || m.evidence - b.evidence > window) return false;
+  near = b_rotation *
+         FiniteGroup<S>::octahedral().reduce(b_rotation.inverse() * Rotation<S>::from_matrix(m.refined.r)).rotation;
+  return b_rotation.angle_to(near) <= S(kModeNeighbourhoodDeg * kDegree);
+}
+
+template <typename S = double>
+Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& obs,
+                             const NoiseModel<S>& model, detail::NonDeduced<S> window = S(kModeEvidenceWindow)) {
+  const Mode<S>* best = best_mode(modes);
   if (!best) return modes.empty() ? Refined<S>{} : modes.front().refined;
-  const auto& octahedral = FiniteGroup<S>::octahedral();
   const Rotation<S> b = Rotation<S>::from_matrix(best->refined.r);
   std::vector<Rotation<S>> rotations;
   std::vector<S> weights;
   for (const Mode<S>& m : modes) {
+    Rotation<S> r;
+    if (!in_spread_of_best(m, *best, b, S(window), r)) continue;
     const S excess = m.evidence - best->evidence;
-    if (!m.refined.ok || excess > window) continue;
-    const Rotation<S> r = b * octahedral.reduce(b.inverse() * Rotation<S>::from_matrix(m.refined.r)).rotation;
-    if (b.angle_to(r) > S(kModeNeighbourhoodDeg * kDegree)) continue;
     bool seen = false;
     for (const Rotation<S>& q : rotations) seen = seen || q.angle_to(r) < S(kDistinctModeDeg * kDegree);
     if (seen) continue;
@@ -170,7 +188,7 @@ BasicManhattanEstimate<S> finish(const Refined<S>& refined, const std::vector<Ob
 template <typename S = double>
 void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& obs, const NoiseModel<S>& model,
                                  const RefinementOptions& options, const BasicInteriorOrientation<S>& io) {
-  if (!e.ok()) return;
+  if (!e.has_rotation()) return;
   const Matrix3<S> r = e.rotation.as_matrix();
   e.log10_nfa = frame_log10_nfa(obs, r, model);
   for (int k = 0; k < 3; ++k) e.direction_log10_nfa[std::size_t(k)] = direction_log10_nfa(obs, r.col(k), model);
@@ -185,6 +203,7 @@ void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observ
     e.rotation = Rotation<S>::identity();
     e.covariance.setConstant(std::numeric_limits<S>::quiet_NaN());
     e.vanishing_points = {};
+    e.alternatives.clear();
     std::fill(e.labels.begin(), e.labels.end(), 0);
     return;
   }
@@ -196,20 +215,179 @@ void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observ
       find_other_directions(background, r, model, io, options.max_other_directions, S(options.max_log10_nfa));
 }
 
+/// Two frames are distinct when one direction of one lies farther than this
+/// (degrees) from the corresponding direction of the other (in the closest
+/// of the 24 relabellings): beyond what a real building's deviation from
+/// orthogonality explains (σ_direction 0.6°, RefinementOptions, at 5σ), so
+/// the two explain different lines, not the same lines a little apart ...
+constexpr double kDistinctFrameDeg = 3.0;
+/// ... when their difference is also beyond both covariances: δᵀ (Σ_a +
+/// Σ_b)⁻¹ δ above the 99.9 % quantile of χ² with 3 degrees of freedom.
+constexpr double kChi2Quantile999Dof3 = 16.266;
+/// Whether two frames (rotations with the covariances of their left errors,
+/// which the octahedral group leaves alone) are distinct: a direction of b,
+/// in the closest of its 24 relabellings, more than kDistinctFrameDeg from
+/// a's, and the difference of the rotations beyond both covariances (when
+/// they are known).
+template <typename S>
+bool distinct_frames(const Rotation<S>& a, const Matrix3<S>& covariance_a, const Rotation<S>& b,
+                     const Matrix3<S>& covariance_b) {
+  const Rotation<S> near = a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation;
+  const Matrix3<S> ra = a.as_matrix(), rb = near.as_matrix();
+  const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
+  if (!(ra.col(0).dot(rb.col(0)) < cos_max || ra.col(1).dot(rb.col(1)) < cos_max ||
+        ra.col(2).dot(rb.col(2)) < cos_max)) {
+    return false;
+  }
+  const Vector3<S> d = (near * a.inverse()).as_rotation_vector();
+  const Matrix3<S> sum = covariance_a + covariance_b;
+  Vector3<S> x;
+  if (!sum.allFinite() || !rotkit::detail::cholesky_solve<S, 3>(sum, d, x)) return true;
+  return d.dot(x) > S(kChi2Quantile999Dof3);
+}
+
+/// Vuong's test (Vuong 1989, "Likelihood ratio tests for model selection
+/// and non-nested hypotheses") of frame a against frame b on the same
+/// segments: with l_i the difference of segment i's log-likelihoods under
+/// the two (frame_log_likelihoods), z = Σ l_i / (√n ω̂), ω̂² the variance of
+/// the l_i. When the two frames explain the image equally well, z is
+/// standard normal; a large z says a is better. The Bayes factor Σ l_i alone
+/// would call a decided whenever its segments add up to more, though the
+/// segments are not independent (pieces of one edge, a row of windows) and
+/// a few long ones can carry it: the spread of the l_i says how far the sum
+/// can be trusted. +inf when every l_i is the same positive number.
+template <typename S>
+S vuong_z(const std::vector<S>& a, const std::vector<S>& b) {
+  const std::size_t n = a.size();
+  S sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const S l = a[i] - b[i];
+    sum += l;
+    sum2 += l * l;
+  }
+  const S variance = sum2 / S(n) - (sum / S(n)) * (sum / S(n));
+  if (!(variance > 0)) return sum > 0 ? std::numeric_limits<S>::infinity() : S(0);
+  return sum / std::sqrt(S(n) * variance);
+}
+
+/// Whether frame b is a structure of its own beside frame a: a direction of
+/// b (in the relabelling closest to a) more than kDistinctFrameDeg from a's
+/// beats chance (direction_log10_nfa ≤ max_log10_nfa) on the segments a
+/// leaves to the background. A second building, a fence or a pavement
+/// pattern does; a frame made of a's directions and lines that chance lined
+/// up does not.
+template <typename S>
+bool holds_own_direction(const Rotation<S>& a, const Rotation<S>& b, const std::vector<Observation<S>>& background,
+                         const NoiseModel<S>& model, S max_log10_nfa) {
+  const Matrix3<S> ra = a.as_matrix();
+  const Matrix3<S> rb = (a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation).as_matrix();
+  const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
+  for (int k = 0; k < 3; ++k) {
+    if (ra.col(k).dot(rb.col(k)) < cos_max &&
+        direction_log10_nfa(background, Vector3<S>(rb.col(k)), model) <= max_log10_nfa) {
+      return true;
+    }
+  }
+  return false;
+}
+
+/// Competing frames weighed (DESIGN: Status::ambiguous). The search's
+/// refined candidates that are distinct frames from the estimate `e` (and
+/// from each other; not those combine_modes averaged into it), best
+/// evidence first, up to max_alternatives, are finished like it
+/// (`finished`: refined on all segments, reduced, labelled) and ranked by
+/// their evidence against random directions on the scoring segments,
+/// log10 NFA = −log10 B (false_alarms.hpp): B is each frame's marginal
+/// likelihood over the same segments against the same background, so
+/// B_a / B_b is the Bayes factor of frame a against frame b, each segment
+/// weighed by its own precision (σ_θ: length and covariance) and each frame
+/// charged the Occam factor of its fit. The best becomes the estimate. A
+/// frame that the best does not beat by Vuong's test at
+/// RefinementOptions::ambiguity_z (vuong_z, on the segments' likelihoods
+/// under each) is not rejected, and then the estimate is ambiguous, with
+/// those frames as its alternatives. A frame that chance explains as well
+/// (log10 NFA above max_log10_nfa), or whose own directions do not
+/// (holds_own_direction), is none the image holds and never competes.
+template <typename S, class Finish>
+void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode<S>>& modes,
+                            const std::vector<Observation<S>>& scoring, const NoiseModel<S>& model,
+                            const RefinementOptions& options, Finish&& finished) {
+  if (!e.ok() || options.max_alternatives == 0 || !(options.ambiguity_z > 0)) return;
+  const Mode<S>* best_of_search = best_mode(modes);
+  if (!best_of_search) return;
+  const Rotation<S> best_rotation = Rotation<S>::from_matrix(best_of_search->refined.r);
+  std::vector<const Mode<S>*> order;
+  for (const Mode<S>& m : modes) {
+    if (m.refined.ok) order.push_back(&m);
+  }
+  std::stable_sort(order.begin(), order.end(), [](const Mode<S>* a, const Mode<S>* b) { return a->evidence < b->evidence; });
+  e.log10_nfa = frame_log10_nfa(scoring, e.rotation.as_matrix(), model);
+  std::vector<BasicManhattanEstimate<S>> frames{e};
+  auto distinct_from_all = [&](const Rotation<S>& r, const Matrix3<S>& covariance) {
+    for (const BasicManhattanEstimate<S>& f : frames) {
+      if (!distinct_frames(f.rotation, f.covariance, r, covariance)) return false;
+    }
+    return true;
+  };
+  for (const Mode<S>* m : order) {
+    if (int(frames.size()) > options.max_alternatives) break;
+    Rotation<S> near;
+    if (in_spread_of_best(*m, *best_of_search, best_rotation, S(kModeEvidenceWindow), near)) continue;
+    if (!distinct_from_all(Rotation<S>::from_matrix(m->refined.r), m->refined.covariance)) continue;
+    BasicManhattanEstimate<S> f = finished(m->refined);
+    if (!f.ok() || !distinct_from_all(f.rotation, f.covariance)) continue;
+    f.log10_nfa = frame_log10_nfa(scoring, f.rotation.as_matrix(), model);
+    if (f.log10_nfa <= S(options.max_log10_nfa)) frames.push_back(std::move(f));
+  }
+  if (frames.size() < 2) return;
+  std::stable_sort(frames.begin(), frames.end(), [](const BasicManhattanEstimate<S>& a, const BasicManhattanEstimate<S>& b) {
+    return a.log10_nfa < b.log10_nfa;
+  });
+  BasicManhattanEstimate<S>& best = frames.front();
+  const std::vector<S> best_likelihoods = frame_log_likelihoods(scoring, best.rotation.as_matrix(), model);
+  std::vector<Observation<S>> background;
+  for (const Observation<S>& o : scoring) {
+    if (best.labels[std::size_t(o.index)] == 0) background.push_back(o);
+  }
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    const BasicManhattanEstimate<S>& f = frames[k];
+    if (!holds_own_direction(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
+    const S z = vuong_z(best_likelihoods, frame_log_likelihoods(scoring, f.rotation.as_matrix(), model));
+    if (z < S(options.ambiguity_z)) {
+      best.alternatives.push_back({f.rotation, f.covariance, f.log10_nfa, best.log10_nfa - f.log10_nfa, z, f.support});
+    }
+  }
+  if (!best.alternatives.empty()) {
+    std::ostringstream out;
+    out.precision(3);
+    out << best.message << "; " << best.alternatives.size() << " other frame"
+        << (best.alternatives.size() > 1 ? "s" : "") << " not rejected (Vuong's z " << best.alternatives.front().z
+        << " < " << options.ambiguity_z << ")";
+    best.message = out.str();
+    best.status = Status::ambiguous;
+  }
+  e = std::move(best);
+}
+
 /// The estimate of a search whose candidates were refined and ranked on
 /// `scoring`, the longest segments (a subset of `obs`, or all of them): the
 /// combined modes and, when there are more segments, the winner refined
-/// again on all of them, checked against chance on the longest. Ranking on the longest
-/// keeps a flood of short clutter from outvoting the structure.
+/// again on all of them; the competing frames weighed against it
+/// (weigh_competing_frames); the best checked against chance on the
+/// longest. Ranking on the longest keeps a flood of short clutter from
+/// outvoting the structure.
 template <typename S = double>
 BasicManhattanEstimate<S> finish_search(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& scoring,
                                        const std::vector<Observation<S>>& obs, const NoiseModel<S>& model,
                                        const RefinementOptions& options, std::size_t segment_count,
                                        const BasicInteriorOrientation<S>& io) {
-  const Refined<S> best = combine_modes(modes, scoring, model);
   // labels go by each observation's index, so either list serves
-  BasicManhattanEstimate<S> e = scoring.size() < obs.size() ? finish(refine(obs, best.r, model, options), obs, segment_count, io)
-                                                    : finish(best, scoring, segment_count, io);
+  auto finished = [&](const Refined<S>& refined) {
+    return scoring.size() < obs.size() ? finish(refine(obs, refined.r, model, options), obs, segment_count, io)
+                                       : finish(refined, scoring, segment_count, io);
+  };
+  BasicManhattanEstimate<S> e = finished(combine_modes(modes, scoring, model));
+  weigh_competing_frames(e, modes, scoring, model, options, finished);
   check_against_chance(e, scoring, model, options, io);
   return e;
 }

@@ -603,7 +603,7 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
   for (int it = 0; it < options.max_iterations; ++it) {
     estimate = estimator(segments, io);
     ++info.iterations;
-    if (!estimate.ok()) {
+    if (!estimate.has_rotation()) {
       info.message = "no estimate at c = " + std::to_string(io.principal_distance) + ": " + estimate.message;
       break;
     }
@@ -652,7 +652,7 @@ BasicManhattanEstimate<S> calibrate_from(const std::vector<BasicSegment<S>>& seg
 
 template <typename S = double>
 int total_support(const BasicManhattanEstimate<S>& e) {
-  return e.ok() ? e.support[0] + e.support[1] + e.support[2] : -1;
+  return e.has_rotation() ? e.support[0] + e.support[1] + e.support[2] : -1;
 }
 
 }  // namespace detail
