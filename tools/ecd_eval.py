@@ -14,7 +14,9 @@ through the estimate's camera), where c came from, and the status. Over the
 set: the horizon AUC (the area under the cumulative error curve up to 0.25,
 over 0.25, the trapezoid rule over the sorted errors and (0.25, 1), no
 point at the origin; an image without an estimate counts as above 0.25),
-the median errors and the c sources.
+the median errors and the c sources; and the tail: each image whose horizon
+is off by more than TAIL of the height, with its status and the error in
+its own reported σ (|z|, the worse edge), which an honest σ keeps ≤ 3.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ import numpy as np
 
 # The protocol's upper limit of the horizon error, in image heights.
 LIMIT = 0.25
+# Horizon errors beyond this (image heights) are listed as the tail.
+TAIL = 0.1
 
 
 def horizon_auc(errors: Sequence[Optional[float]], limit: float = LIMIT) -> float:
@@ -63,6 +67,18 @@ def horizon_error(estimated: Sequence[float], truth: Sequence[float], width: int
     ta, tb, tc = truth
     truth0 = (ta, tb, tc + ta + tb)
     return max(abs(line_y(estimated, x) - line_y(truth0, x)) for x in (0.0, width - 1.0)) / height
+
+
+def horizon_z(estimated: Sequence[float], sigma: Sequence[Optional[float]], truth: Sequence[float],
+              width: int) -> Optional[float]:
+    """The horizon's error in its own reported 1-sigma heights at the left
+    and right edges (rotkit's `horizon_sigma`, pixels): the larger of the
+    two |z|; None without a σ."""
+    if sigma is None or any(s is None or not s > 0 for s in sigma):
+        return None
+    ta, tb, tc = truth
+    truth0 = (ta, tb, tc + ta + tb)
+    return max(abs(line_y(estimated, x) - line_y(truth0, x)) / s for x, s in zip((0.0, width - 1.0), sigma))
 
 
 def zenith_error_deg(record: dict, zenith_1based: Sequence[float]) -> Optional[float]:
@@ -96,13 +112,15 @@ def evaluate(root: str, exif: bool = True, c_from_truth: bool = False) -> list[d
             c = float(row["f_implied"]) if c_from_truth else None
             record = legoland.estimate_image(os.path.join(root, "images", name + ".jpg"), principal_distance=c,
                                              exif=exif).as_dict()
-            error = None
+            error = z = None
             if record["horizon"] is not None:
                 error = horizon_error(record["horizon"], truth, width, height)
+                z = horizon_z(record["horizon"], record["horizon_sigma"], truth, width)
             rows.append({
                 "name": name,
                 "status": record["status"],
                 "horizon_error": error,
+                "horizon_z": z,
                 "zenith_error_deg": zenith_error_deg(record, zenith),
                 "principal_distance": record["principal_distance"],
                 "principal_distance_source": record["principal_distance_source"],
@@ -124,7 +142,10 @@ def summary(rows: list[dict]) -> dict:
         "zenith_error_median_deg": statistics.median(zenith) if zenith else None,
         "c_error_median": statistics.median(c_errors),
         "c_sources": dict(Counter(r["principal_distance_source"] for r in rows)),
-        "no_estimate": sum(r["status"] != "ok" for r in rows),
+        "no_estimate": sum(r["status"] not in ("ok", "ambiguous") for r in rows),
+        "ambiguous": sum(r["status"] == "ambiguous" for r in rows),
+        "tail": [{"name": r["name"], "status": r["status"], "horizon_error": r["horizon_error"], "horizon_z": r["horizon_z"]}
+                 for r in rows if r["horizon_error"] is not None and r["horizon_error"] > TAIL],
     }
 
 
@@ -143,12 +164,18 @@ def main(argv: Optional[list[str]] = None) -> int:
         for r in rows:
             e = "none" if r["horizon_error"] is None else f"{r['horizon_error']:.4f}"
             z = "none" if r["zenith_error_deg"] is None else f"{r['zenith_error_deg']:.2f}°"
-            print(f"{r['name']}: {r['status']}, horizon error {e} H, zenith {z}, c {r['principal_distance']:.0f} px "
+            hz = "none" if r["horizon_z"] is None else f"{r['horizon_z']:.1f}"
+            print(f"{r['name']}: {r['status']}, horizon error {e} H (|z| {hz}), zenith {z}, c {r['principal_distance']:.0f} px "
                   f"({r['principal_distance_source']}; implied {r['f_implied']:.0f}), {r['segments']} segments")
     print(f"ECD, {s['images']} images: horizon AUC {s['horizon_auc']:.4f}, median horizon error "
           f"{s['horizon_error_median']:.4f} H, median zenith error {s['zenith_error_median_deg']:.2f}°, "
           f"median |c/f_implied - 1| {100 * s['c_error_median']:.1f} %, no estimate {s['no_estimate']}, "
-          f"c from {s['c_sources']}")
+          f"ambiguous {s['ambiguous']}, c from {s['c_sources']}")
+    uncovered = sum(1 for t in s["tail"] if t["status"] == "ok" and not (t["horizon_z"] is not None and t["horizon_z"] <= 3))
+    print(f"beyond {TAIL} H: {len(s['tail'])} images, {uncovered} of them ok with |z| > 3 (their sigma does not cover it)")
+    for t in s["tail"]:
+        z = "none" if t["horizon_z"] is None else f"{t['horizon_z']:.1f}"
+        print(f"  {t['name']}: {t['status']}, {t['horizon_error']:.3f} H, |z| {z}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"images": rows, "summary": s}, f, indent=1)

@@ -606,6 +606,53 @@ TEST_CASE("random segments: exit 1, status no_structure with the evidence, a sce
   CHECK(j.at("other_directions").is_array());
 }
 
+TEST_CASE("two buildings of equal support: exit 0, status ambiguous, the other frame among the alternatives",
+          "[cli][segments]") {
+  std::mt19937_64 rng(4103);
+  rotkit_synthetic::SceneOptions so;
+  so.segments_per_direction = 12;
+  so.background_segments = 20;
+  so.competing_segments = 12;
+  so.competing_frame = true;
+  so.competing_angle_min_deg = 15;
+  so.competing_angle_max_deg = 45;
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, so);
+  REQUIRE(scene.competing_rotation);
+  const std::string file = write_scene(scene, "two-buildings.csv");
+  const std::string args = "--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true);
+  const Outcome o = run_cli(args + " --json");
+  INFO(o.err);
+  REQUIRE(o.code == 0);
+  const json j = json::parse(o.out);
+  REQUIRE(j.at("status") == "ambiguous");
+  CHECK(j.at("message").get<std::string>().find("not rejected") != std::string::npos);
+  REQUIRE(!j.at("alternatives").empty());
+  auto rotation_of = [](const json& m) {
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 3; ++k) r(i, k) = m.at(i).at(k).get<double>();
+    }
+    return rotkit::orthonormalize<double>(r);
+  };
+  std::vector<rotkit::Rotationd> frames{rotation_of(j.at("rotation"))};
+  for (const json& a : j.at("alternatives")) {
+    CHECK(a.at("log10_ratio").get<double>() <= 0);
+    CHECK(a.at("rotation_covariance").size() == 3);
+    CHECK(a.at("support").size() == 3);
+    CHECK(a.at("log10_nfa").get<double>() <= 0);
+    frames.push_back(rotation_of(a.at("rotation")));
+  }
+  for (const rotkit::Rotationd& truth : {scene.rotation, *scene.competing_rotation}) {
+    double nearest = 180;
+    for (const rotkit::Rotationd& f : frames) nearest = std::min(nearest, rotkit_synthetic::frame_error_deg(f, truth));
+    CHECK(nearest < 1);
+  }
+  const Outcome text = run_cli(args);
+  CHECK(text.code == 0);
+  CHECK(text.out.find("status              ambiguous") != std::string::npos);
+  CHECK(text.out.find("alternative 1") != std::string::npos);
+}
+
 TEST_CASE("the command line chooses the detector, the refit and the working size, its JSON has the covariances",
           "[cli][image]") {
   const std::string image = demo_image();

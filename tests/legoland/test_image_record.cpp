@@ -77,7 +77,6 @@ TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its
   so.competing_angle_max_deg = 45;
   const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, so);
   ManhattanEstimator estimator{Method::grouping};
-  estimator.grouping.refinement.ambiguity_z = 2.326;
   ImageInput input;
   input.name = "two buildings";
   input.width = 640;
@@ -103,9 +102,12 @@ TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its
   const std::vector<std::string> lines = overlay_caption(camera, 640);
   CHECK_THAT(lines[0], Catch::StartsWith("ambiguous: best rotation (Euler xyz): "));
   CHECK_THAT(lines[1], Catch::StartsWith("  or "));
-  // ok estimates have an empty list
-  const CameraEstimate plain = estimate_camera(scene.segments, ImageSize{640, 480},
-                                               CameraPrior{std::nullopt, scene.io.principal_distance, std::nullopt});
+  // without the weighing the same segments are ok, with an empty list
+  estimator.grouping.refinement.ambiguity_z = 0;
+  const CameraEstimate plain = estimate_camera_with(
+      scene.segments, ImageSize{640, 480},
+      CameraPrior{Eigen::Vector2d(scene.io.principal_point), scene.io.principal_distance, std::nullopt}, estimator);
+  REQUIRE(plain.estimate.ok());
   CHECK(plain.estimate.alternatives.empty());
   CHECK(estimate_record(input, plain, Method::grouping, 0)["alternatives"].empty());
 }

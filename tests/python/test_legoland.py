@@ -175,3 +175,49 @@ def test_an_ambiguous_record_gives_its_alternatives():
     assert a["log10_nfa"] == -20.5 and a["log10_ratio"] == -1.5 and a["support"] == (12, 10, 9)
     none = legoland.Estimate({"status": "no_structure", "rotation": None, "alternatives": []})
     assert not none.has_rotation and none.alternatives == []
+
+
+def _two_buildings(rng, per_direction=12, turn_deg=30.0, c=600.0, size=(480, 640)):
+    """Segments of two buildings sharing their vertical, the second turned
+    by turn_deg about it, per_direction segments along each of their five
+    directions (the first building's three first), 0.5 px endpoint noise;
+    and the two frames."""
+    height, width = size
+    first = rotkit.Rotation.from_euler("xyz", [8, -25, 3], degrees=True)
+    second = first * rotkit.Rotation.from_euler("y", turn_deg, degrees=True)
+    principal = np.array([(width - 1) / 2, (height - 1) / 2])
+    segments = []
+    directions = [first.as_matrix()[:, k] for k in range(3)] + [second.as_matrix()[:, 0], second.as_matrix()[:, 2]]
+    for d in directions:
+        made = 0
+        while made < per_direction:
+            pixel = rng.uniform([0, 0], [width - 1, height - 1])
+            ray = np.array([pixel[0] - principal[0], pixel[1] - principal[1], c])
+            x = (3 + 27 * rng.uniform()) * ray / np.linalg.norm(ray)
+            half = rng.uniform(0.5, 3.0)
+            a, b = x - half * d, x + half * d
+            if a[2] < 0.5 or b[2] < 0.5:
+                continue
+            p, q = principal + c * a[:2] / a[2], principal + c * b[:2] / b[2]
+            inside = all(0 <= v[0] <= width - 1 and 0 <= v[1] <= height - 1 for v in (p, q))
+            if not inside or not 40 <= np.linalg.norm(q - p) <= 400:
+                continue
+            segments.append(np.concatenate([p, q]) + rng.normal(0, 0.5, 4))
+            made += 1
+    return np.array(segments), first, second
+
+
+def test_two_buildings_are_ambiguous_with_both_frames():
+    segments, first, second = _two_buildings(np.random.default_rng(31))
+    e = legoland.estimate(segments, (480, 640), principal_distance=600.0)
+    assert e.status == "ambiguous" and not e.ok and e.has_rotation
+    alternatives = e.alternatives
+    assert len(alternatives) >= 1
+    frames = [e.rotation] + [a["rotation"] for a in alternatives]
+    for truth in (first, second):
+        assert min(rotkit.octahedral().distance(f, truth) for f in frames) < 1 * DEGREE
+    assert e.as_dict()["alternatives"][0]["log10_ratio"] == alternatives[0]["log10_ratio"]
+    # one building alone is ok, without alternatives
+    alone = legoland.estimate(segments[: 3 * 12], (480, 640), principal_distance=600.0)
+    assert alone.ok and alone.alternatives == []
+    assert rotkit.octahedral().distance(alone.rotation, first) < 1 * DEGREE

@@ -298,6 +298,23 @@ void describe_directions(BasicAtlantaEstimate<S>& out, const BasicManhattanEstim
   }
 }
 
+/// An ambiguous Manhattan estimate whose competing frames all share its
+/// vertical (column `up`, within kDistinctFrameDeg) differs only in the
+/// horizontal pair: buildings at angles along one street. When the Atlanta
+/// model holds (a horizontal direction beyond the frame survived its
+/// tests), it needs no choice among them, and the Atlanta estimate is ok.
+template <typename S>
+void resolve_ambiguity(BasicAtlantaEstimate<S>& out, const BasicManhattanEstimate<S>& e, int up) {
+  if (e.status != Status::ambiguous || out.model != Model::atlanta) return;
+  const Vector3<S> vertical = e.rotation.as_matrix().col(up);
+  const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
+  for (const BasicAlternative<S>& a : e.alternatives) {
+    if (!((a.rotation.as_matrix().transpose() * vertical).cwiseAbs().maxCoeff() >= cos_max)) return;
+  }
+  out.status = Status::ok;
+  out.message = e.message + "; the frames share the vertical: the Atlanta estimate holds their horizontal directions";
+}
+
 }  // namespace detail
 
 /// The Atlanta estimate grown from the Manhattan estimate `e` of `segments`
@@ -331,6 +348,7 @@ BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const s
   const detail::HorizonRate<S> rate =
       detail::horizon_rate_in_c(fit, points, have, r, up, sd, io, S(width), S(principal_distance_sigma));
   detail::describe_directions(out, e, fit, up, io);
+  detail::resolve_ambiguity(out, e, up);
   out.covariance = fit.covariance;
   if (rate.ok) {
     out.horizon = horizon(out.rotation, fit.fixed_c_covariance, io, width);

@@ -183,19 +183,14 @@ struct RefinementOptions {
   /// log10 NFA ≤ max_log10_nfa among the background segments.
   int max_other_directions = 3;
   /// The test between competing frames (search.hpp, weigh_competing_frames):
-  /// when > 0, the distinct frames the search found are refined and ranked
-  /// by their evidence, and the best must beat every other by Vuong's test
-  /// at this z (the sum of the segments' log-likelihood ratios of the two
-  /// frames over its standard error; 2.326 is the one-sided 1 % level); a
-  /// frame it does not beat makes the estimate ambiguous. +inf lists every
-  /// distinct frame found. 0 (the default, for now): no frames weighed, the
-  /// estimate as before. Not yet on by default: with few segments the test
-  /// has little power (at 2.326, 20 of the first 100 scenes of the paper's
-  /// protocol, 5 segments per direction, come out ambiguous against frames
-  /// that barely beat chance; 0 of 200 with 10 per direction but 1), and on
-  /// the York Urban training half ranking by evidence alone moved as many
-  /// images beyond 3° as it brought back.
-  double ambiguity_z = 0;
+  /// the distinct frames the search found are refined and ranked by their
+  /// evidence, and the best must beat every other by Vuong's test at this z
+  /// (the sum of the segments' log-likelihood ratios of the two frames over
+  /// its standard error); a frame it does not beat makes the estimate
+  /// ambiguous. 2.326: the one-sided 1 % level. +inf lists every distinct
+  /// frame found; 0 turns the weighing off (the estimate of the best search
+  /// mode, never ambiguous).
+  double ambiguity_z = 2.326;
   /// Competing frames weighed (refined on all segments) at most.
   int max_alternatives = 3;
 

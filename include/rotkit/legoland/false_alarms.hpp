@@ -139,9 +139,16 @@ S log10_nfa_of(const std::vector<SegmentEvidence<S, D>>& terms, int directions, 
       }
     }
     const S det = information.determinant();
-    const S log_b = det > 0 && std::isfinite(det)
-                             ? log_likelihood + S(0.5 * D) * std::log(2 * pi<S>()) - S(0.5) * std::log(det) - log_volume
-                             : -std::numeric_limits<S>::infinity();
+    // The Occam factor (2π)^{D/2} det(H)^{-1/2} / V is at most 1: the mean
+    // of the likelihood over the parameter space cannot exceed its peak.
+    // Laplace's method overshoots that for a peak the segments barely
+    // determine (a direction of one or two segments), where it would
+    // otherwise turn a flat likelihood into strong evidence.
+    const S log_b =
+        det > 0 && std::isfinite(det)
+            ? log_likelihood +
+                  std::min(S(0), S(0.5 * D) * std::log(2 * pi<S>()) - S(0.5) * std::log(det) - log_volume)
+            : -std::numeric_limits<S>::infinity();
     logs[g] = log_b;
     top = std::max(top, log_b);
   }

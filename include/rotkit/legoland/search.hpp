@@ -270,25 +270,28 @@ S vuong_z(const std::vector<S>& a, const std::vector<S>& b) {
   return sum / std::sqrt(S(n) * variance);
 }
 
-/// Whether frame b is a structure of its own beside frame a: a direction of
-/// b (in the relabelling closest to a) more than kDistinctFrameDeg from a's
-/// beats chance (direction_log10_nfa ≤ max_log10_nfa) on the segments a
-/// leaves to the background. A second building, a fence or a pavement
-/// pattern does; a frame made of a's directions and lines that chance lined
-/// up does not.
+/// Whether frame b is a frame of its own beside frame a: two of b's
+/// directions (in the relabelling closest to a) that lie more than
+/// kDistinctFrameDeg from a's beat chance (direction_log10_nfa ≤
+/// max_log10_nfa) on the segments a leaves to the background. A second
+/// building turned about the shared vertical, or a pavement pattern, does;
+/// a single direction beside a's frame (a fence's rails, a path: an Atlanta
+/// world's other horizontal, reported in other_directions) does not, nor a
+/// frame made of a's directions and lines that chance lined up.
 template <typename S>
-bool holds_own_direction(const Rotation<S>& a, const Rotation<S>& b, const std::vector<Observation<S>>& background,
-                         const NoiseModel<S>& model, S max_log10_nfa) {
+bool holds_own_frame(const Rotation<S>& a, const Rotation<S>& b, const std::vector<Observation<S>>& background,
+                     const NoiseModel<S>& model, S max_log10_nfa) {
   const Matrix3<S> ra = a.as_matrix();
   const Matrix3<S> rb = (a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation).as_matrix();
   const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
+  int own = 0;
   for (int k = 0; k < 3; ++k) {
     if (ra.col(k).dot(rb.col(k)) < cos_max &&
         direction_log10_nfa(background, Vector3<S>(rb.col(k)), model) <= max_log10_nfa) {
-      return true;
+      ++own;
     }
   }
-  return false;
+  return own >= 2;
 }
 
 /// Competing frames weighed (DESIGN: Status::ambiguous). The search's
@@ -307,7 +310,7 @@ bool holds_own_direction(const Rotation<S>& a, const Rotation<S>& b, const std::
 /// under each) is not rejected, and then the estimate is ambiguous, with
 /// those frames as its alternatives. A frame that chance explains as well
 /// (log10 NFA above max_log10_nfa), or whose own directions do not
-/// (holds_own_direction), is none the image holds and never competes.
+/// (holds_own_frame), is none the image holds and never competes.
 template <typename S, class Finish>
 void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode<S>>& modes,
                             const std::vector<Observation<S>>& scoring, const NoiseModel<S>& model,
@@ -351,7 +354,7 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
   }
   for (std::size_t k = 1; k < frames.size(); ++k) {
     const BasicManhattanEstimate<S>& f = frames[k];
-    if (!holds_own_direction(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
+    if (!holds_own_frame(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
     const S z = vuong_z(best_likelihoods, frame_log_likelihoods(scoring, f.rotation.as_matrix(), model));
     if (z < S(options.ambiguity_z)) {
       best.alternatives.push_back({f.rotation, f.covariance, f.log10_nfa, best.log10_nfa - f.log10_nfa, z, f.support});
