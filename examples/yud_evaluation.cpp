@@ -19,9 +19,20 @@
 // the command line assumes without --principal-point), once without and once with
 // the images' EXIF focal length as a prior, and adds c's error (every image,
 // whatever the source of its c) and the sources.
+//
+// --turned-camera N needs no ground truth: each image's central 512×384
+// window, and the same window of the image warped by K ΔR K⁻¹ (what a camera
+// turned by ΔR sees: ΔR a random axis and an angle uniform in 1–3°, N turns
+// per image, seeded), are estimated with the dataset's c; the turned
+// estimate should be ΔR times the first. Per method: the median move
+// (the angle of R_turned (ΔR R)⁻¹, modulo the octahedral group), its 90th
+// percentile, the largest, and the confident flips: pairs both ok that move
+// by more than 1° with a NEES of the difference (δᵀ (Σ₁ + ΔR Σ₀ ΔRᵀ)⁻¹ δ)
+// above 16.3, χ²₃'s 99.9 % quantile.
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
@@ -433,6 +444,63 @@ std::vector<Row> evaluate(const std::string& input, const std::vector<Image>& im
   return rows;
 }
 
+/// The turned-camera check of the header comment, for both methods.
+void turned_camera(const std::vector<Image>& images, const InteriorOrientation& io, const Settings& settings,
+                   int turns) {
+  const auto& octahedral = rotkit::FiniteGroup<double>::octahedral();
+  const int width = 512, height = 384;
+  std::mt19937_64 rng(2026);
+  std::normal_distribution<double> normal(0, 1);
+  std::uniform_real_distribution<double> angle(1, 3);
+  Eigen::Matrix3d k;
+  k << io.principal_distance, 0, io.principal_point.x(), 0, io.principal_distance, io.principal_point.y(), 0, 0, 1;
+  for (const char* method : {"grouping", "sphere"}) {
+    const ManhattanEstimator run{method_from_string(method), settings.grouping, settings.sphere};
+    std::vector<double> moves;
+    int pairs = 0, both_ok = 0, flips = 0, ambiguous = 0;
+    for (const Image& im : images) {
+      // the central window, its principal point shifted by the crop
+      const cv::Rect window((im.image.cols - width) / 2, (im.image.rows - height) / 2, width, height);
+      const InteriorOrientation wio{io.principal_point - Eigen::Vector2d(window.x, window.y), io.principal_distance};
+      const ManhattanEstimate first = run(detect_segments(im.image(window).clone(), settings.detector), wio);
+      for (int t = 0; t < turns; ++t) {
+        const Eigen::Vector3d axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+        const rotkit::Rotationd turn = rotkit::Rotationd::from_axis_angle(axis, angle(rng) * kDegree);
+        // a pixel x of the first camera is seen at K ΔR K⁻¹ x by the turned one
+        const Eigen::Matrix3d h = k * turn.as_matrix() * k.inverse();
+        cv::Mat hm(3, 3, CV_64F);
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
+        cv::Mat warped;
+        cv::warpPerspective(im.image, warped, hm, im.image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        const ManhattanEstimate second = run(detect_segments(warped(window).clone(), settings.detector), wio);
+        ++pairs;
+        ambiguous += (first.status == Status::ambiguous) + (second.status == Status::ambiguous);
+        if (!first.has_rotation() || !second.has_rotation()) continue;
+        const rotkit::Rotationd expected = turn * first.rotation;
+        const rotkit::Rotationd near = expected * octahedral.reduce(expected.inverse() * second.rotation).rotation;
+        const Eigen::Vector3d d = (near * expected.inverse()).as_rotation_vector();
+        const double move = d.norm() / kDegree;
+        moves.push_back(move);
+        if (!first.ok() || !second.ok()) continue;
+        ++both_ok;
+        const Eigen::Matrix3d sum = second.covariance + turn.as_matrix() * first.covariance * turn.as_matrix().transpose();
+        const double nees = d.dot(sum.ldlt().solve(d));
+        if (move > 1 && nees > 16.3) {
+          ++flips;
+          if (settings.per_image) {
+            std::fprintf(stderr, "%s %s turn %d: moved %.2f deg, NEES %.1f\n", im.name.c_str(), method, t, move, nees);
+          }
+        }
+      }
+    }
+    std::sort(moves.begin(), moves.end());
+    auto at = [&](double q) { return moves.empty() ? std::numeric_limits<double>::quiet_NaN() : moves[std::size_t(q * double(moves.size() - 1))]; };
+    std::printf("| %s | %d | %d | %.2f° | %.2f° | %.2f° | %d | %d |\n", method, pairs, both_ok, at(0.5), at(0.9), at(1.0),
+                flips, ambiguous);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -469,6 +537,9 @@ int main(int argc, char** argv) {
                "estimate as rotkit-legoland does without --principal-distance, without and with the EXIF prior");
   app.add_flag("--centre-principal-point", settings.centre_principal_point,
                "with --self-calibrate: the image centre as the principal point, not the dataset's");
+  int turns = 0;
+  app.add_option("--turned-camera", turns,
+                 "instead of the tables: this many turned cameras per image (central 512×384 windows, LSD)");
   CLI11_PARSE(app, argc, argv);
 
   settings.sphere.rasterizer = sphere_rasterizer;
@@ -485,6 +556,14 @@ int main(int argc, char** argv) {
 
   const InteriorOrientation io = read_camera(settings.root);
   const std::vector<Image> images = read_images(settings.root);
+  if (turns > 0) {
+    std::printf("York Urban Database, %zu images, %d turned cameras each (1–3°, central 512×384 windows, %s ≥ %.0f px):\n\n"
+                "| method | pairs | both ok | median move | 90th percentile | largest | confident flips | ambiguous |\n"
+                "|---|---|---|---|---|---|---|---|\n",
+                images.size(), turns, settings.detector.detector == Detector::lsd ? "LSD" : "EDLines", min_length);
+    turned_camera(images, io, settings, turns);
+    return 0;
+  }
   std::vector<Row> rows;
   LsdTotals lsd;
   for (const std::string input : {"labelled", "lsd"}) {
