@@ -629,8 +629,8 @@ TEST_CASE("two buildings of equal support: exit 0, status ambiguous, the other f
   REQUIRE(!j.at("alternatives").empty());
   auto rotation_of = [](const json& m) {
     Eigen::Matrix3d r;
-    for (int i = 0; i < 3; ++i) {
-      for (int k = 0; k < 3; ++k) r(i, k) = m.at(i).at(k).get<double>();
+    for (std::size_t i = 0; i < 3; ++i) {
+      for (std::size_t k = 0; k < 3; ++k) r(Eigen::Index(i), Eigen::Index(k)) = m.at(i).at(k).get<double>();
     }
     return rotkit::orthonormalize<double>(r);
   };
