@@ -52,10 +52,14 @@ void accuracy(benchmark::State& state, const std::vector<rotkit_synthetic::Scene
   state.counters["median_err_deg"] = errors[errors.size() / 2];
 }
 
-void BM_grouping(benchmark::State& state) {
+/// The grouping estimate with the shipped defaults (competing frames
+/// weighed), or with `ambiguity_z` 0 (the best search mode alone): their
+/// ratio is what the weighing costs.
+void grouping(benchmark::State& state, double ambiguity_z) {
   const auto& set = scenes(int(state.range(0)));
   GroupingOptions o;
   o.refinement.endpoint_sigma = 0.7;
+  o.refinement.ambiguity_z = ambiguity_z;
   std::size_t i = 0;
   for (auto _ : state) {
     const auto& scene = set[i++ % set.size()];
@@ -64,6 +68,9 @@ void BM_grouping(benchmark::State& state) {
   accuracy(state, set, [&](const rotkit_synthetic::Scene& s) { return estimate_by_grouping(s.segments, s.io, o); });
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
+
+void BM_grouping(benchmark::State& state) { grouping(state, RefinementOptions().ambiguity_z); }
+void BM_grouping_unweighed(benchmark::State& state) { grouping(state, 0); }
 
 /// The normals of a scene's segments, longest first (the voters).
 std::vector<Eigen::Vector3d> normals(const rotkit_synthetic::Scene& scene) {
@@ -137,6 +144,7 @@ void BM_sphere_estimate(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_grouping)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_grouping_unweighed)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_accumulator_fill_bresenham)
     ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 200, 1000}})
     ->Unit(benchmark::kMillisecond);

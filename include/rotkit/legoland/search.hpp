@@ -224,6 +224,10 @@ constexpr double kDistinctFrameDeg = 3.0;
 /// ... when their difference is also beyond both covariances: δᵀ (Σ_a +
 /// Σ_b)⁻¹ δ above the 99.9 % quantile of χ² with 3 degrees of freedom.
 constexpr double kChi2Quantile999Dof3 = 16.266;
+/// The margin (in z) of the screen of weigh_competing_frames: refining a
+/// candidate on all segments moves its z by far less.
+constexpr double kCompetitorScreenZ = 1.0;
+
 /// Whether two frames (rotations with the covariances of their left errors,
 /// which the octahedral group leaves alone) are distinct: a direction of b,
 /// in the closest of its 24 relabellings, more than kDistinctFrameDeg from
@@ -325,6 +329,12 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
   }
   std::stable_sort(order.begin(), order.end(), [](const Mode<S>* a, const Mode<S>* b) { return a->evidence < b->evidence; });
   e.log10_nfa = frame_log10_nfa(scoring, e.rotation.as_matrix(), model);
+  // the screen below, on the scoring segments: e's background and likelihoods
+  std::vector<Observation<S>> e_background;
+  for (const Observation<S>& o : scoring) {
+    if (e.labels[std::size_t(o.index)] == 0) e_background.push_back(o);
+  }
+  const std::vector<S> e_likelihoods = frame_log_likelihoods(scoring, e.rotation.as_matrix(), model);
   std::vector<BasicManhattanEstimate<S>> frames{e};
   auto distinct_from_all = [&](const Rotation<S>& r, const Matrix3<S>& covariance) {
     for (const BasicManhattanEstimate<S>& f : frames) {
@@ -336,7 +346,20 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
     if (int(frames.size()) > options.max_alternatives) break;
     Rotation<S> near;
     if (in_spread_of_best(*m, *best_of_search, best_rotation, S(kModeEvidenceWindow), near)) continue;
-    if (!distinct_from_all(Rotation<S>::from_matrix(m->refined.r), m->refined.covariance)) continue;
+    const Rotation<S> candidate = Rotation<S>::from_matrix(m->refined.r);
+    if (!distinct_from_all(candidate, m->refined.covariance)) continue;
+    // A screen before the refinement on all segments, on the candidate as
+    // the scoring segments refined it: one with less evidence than e that
+    // holds no frame of its own beside e, or that e beats by Vuong's test
+    // with kCompetitorScreenZ to spare, can neither win nor compete.
+    const S candidate_nfa = frame_log10_nfa(scoring, m->refined.r, model);
+    if (!(candidate_nfa <= S(options.max_log10_nfa))) continue;
+    if (candidate_nfa >= e.log10_nfa &&
+        (!holds_own_frame(e.rotation, candidate, e_background, model, S(options.max_log10_nfa)) ||
+         vuong_z(e_likelihoods, frame_log_likelihoods(scoring, m->refined.r, model)) >=
+             S(options.ambiguity_z + kCompetitorScreenZ))) {
+      continue;
+    }
     BasicManhattanEstimate<S> f = finished(m->refined);
     if (!f.ok() || !distinct_from_all(f.rotation, f.covariance)) continue;
     f.log10_nfa = frame_log10_nfa(scoring, f.rotation.as_matrix(), model);
