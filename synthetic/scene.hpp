@@ -180,6 +180,20 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   return shuffled;
 }
 
+/// Two buildings: one of `building` segments per direction and a second,
+/// turned 15–45° about one of its axes, of `second` segments along each of
+/// its two own directions (Scene::competing_rotation), 20 background.
+inline SceneOptions two_buildings(int building, int second) {
+  SceneOptions so;
+  so.segments_per_direction = building;
+  so.background_segments = 20;
+  so.competing_segments = second;
+  so.competing_frame = true;
+  so.competing_angle_min_deg = 15;
+  so.competing_angle_max_deg = 45;
+  return so;
+}
+
 /// A set without structure (the null hypothesis of the false-alarm
 /// control): `count` segments uniform in position and orientation, lengths
 /// uniform in [length_min, length_max] pixels, each wholly inside a

@@ -609,14 +609,7 @@ TEST_CASE("random segments: exit 1, status no_structure with the evidence, a sce
 TEST_CASE("two buildings of equal support: exit 0, status ambiguous, the other frame among the alternatives",
           "[cli][segments]") {
   std::mt19937_64 rng(4103);
-  rotkit_synthetic::SceneOptions so;
-  so.segments_per_direction = 12;
-  so.background_segments = 20;
-  so.competing_segments = 12;
-  so.competing_frame = true;
-  so.competing_angle_min_deg = 15;
-  so.competing_angle_max_deg = 45;
-  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, so);
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, rotkit_synthetic::two_buildings(12, 12));
   REQUIRE(scene.competing_rotation);
   const std::string file = write_scene(scene, "two-buildings.csv");
   const std::string args = "--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true);

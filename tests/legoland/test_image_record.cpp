@@ -68,14 +68,7 @@ TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its
           "[legoland][record]") {
   // two buildings of equal support sharing an axis (tests/legoland/test_search.cpp)
   std::mt19937_64 rng(4103);
-  rotkit_synthetic::SceneOptions so;
-  so.segments_per_direction = 12;
-  so.background_segments = 20;
-  so.competing_segments = 12;
-  so.competing_frame = true;
-  so.competing_angle_min_deg = 15;
-  so.competing_angle_max_deg = 45;
-  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, so);
+  const rotkit_synthetic::Scene scene = rotkit_synthetic::make_scene(rng, rotkit_synthetic::two_buildings(12, 12));
   ManhattanEstimator estimator{Method::grouping};
   ImageInput input;
   input.name = "two buildings";

@@ -95,20 +95,6 @@ std::string describe(const Outcomes& o) {
          ", refused " + std::to_string(o.refused);
 }
 
-/// A building of `building` segments per direction and a second building
-/// turned 15–45° about one of its axes, of `second` segments along each of
-/// its two own directions.
-SceneOptions two_frames(int building, int second) {
-  SceneOptions so;
-  so.segments_per_direction = building;
-  so.background_segments = 20;
-  so.competing_segments = second;
-  so.competing_frame = true;
-  so.competing_angle_min_deg = 15;
-  so.competing_angle_max_deg = 45;
-  return so;
-}
-
 }  // namespace
 
 TEST_CASE("one frame: ambiguous in at most 1 % of the scenes", "[legoland][search]") {
@@ -127,7 +113,7 @@ TEST_CASE("one frame: ambiguous in at most 1 % of the scenes", "[legoland][searc
 
 TEST_CASE("a second building of a third of the support: ok, and the right frame", "[legoland][search]") {
   for (const std::string method : {"grouping", "sphere"}) {
-    const Outcomes o = outcomes(two_frames(18, 6), method, method == "grouping" ? 150 : 50, 4102);
+    const Outcomes o = outcomes(two_buildings(18, 6), method, method == "grouping" ? 150 : 50, 4102);
     INFO(method << ": " << describe(o));
     CHECK(o.ok_other == 0);
     CHECK(o.ok_building >= o.scenes * 90 / 100);
@@ -138,7 +124,7 @@ TEST_CASE("two buildings of the same support: ambiguous, with both frames", "[le
   for (const std::string method : {"grouping", "sphere"}) {
     // the shared axis has the building's 12 segments; each frame's own two
     // directions 12 each
-    const Outcomes o = outcomes(two_frames(12, 12), method, method == "grouping" ? 150 : 50, 4103);
+    const Outcomes o = outcomes(two_buildings(12, 12), method, method == "grouping" ? 150 : 50, 4103);
     INFO(method << ": " << describe(o));
     CHECK(o.ambiguous_both >= o.scenes * 80 / 100);
     CHECK(o.ok_building + o.ok_other <= o.scenes * 15 / 100);
@@ -147,7 +133,7 @@ TEST_CASE("two buildings of the same support: ambiguous, with both frames", "[le
 
 TEST_CASE("ambiguity_z 0 turns the test off, +inf lists every frame found", "[legoland][search]") {
   std::mt19937_64 rng(4105);
-  const Scene s = make_scene(rng, two_frames(12, 12));
+  const Scene s = make_scene(rng, two_buildings(12, 12));
   GroupingOptions o = exact_options(GroupingOptions());
   o.refinement.ambiguity_z = 0;
   const ManhattanEstimate off = estimate_by_grouping(s.segments, s.io, o);
