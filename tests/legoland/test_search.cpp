@@ -98,9 +98,9 @@ std::string describe(const Outcomes& o) {
 }  // namespace
 
 TEST_CASE("one frame: ambiguous in at most 1 % of the scenes", "[legoland][search]") {
-  // Measured: 1 of 200 (grouping), 0 of 60 (sphere): a frame 4° off that
-  // lines up a few background segments by chance, which Vuong's test at
-  // z 2.28 does not reject.
+  // Measured: 0 of 200 (grouping), 0 of 60 (sphere); before the Occam
+  // factor's cap (false_alarms.hpp) and the two own directions a competing
+  // frame needs (search.hpp, holds_own_frame), 3 of 200 and 1 of 60.
   SceneOptions so;  // the paper's protocol: a building and random background
   so.segments_per_direction = 10;
   for (const std::string method : {"grouping", "sphere"}) {
