@@ -59,13 +59,18 @@ def line_y(line: Sequence[float], x: float) -> float:
     return -(a * x + c) / b
 
 
+def zero_based(line: Sequence[float]) -> tuple:
+    """The dataset's 1-based line [a, b, c] in 0-based pixels (x_1based =
+    x_0based + 1)."""
+    a, b, c = line
+    return (a, b, c + a + b)
+
+
 def horizon_error(estimated: Sequence[float], truth: Sequence[float], width: int, height: int) -> float:
     """The protocol's error of a horizon [a, b, c] in 0-based pixels (rotkit's)
     against the dataset's 1-based one: the larger vertical distance at the
     left and right edges, over the height."""
-    # x_1based = x_0based + 1: the dataset's line in 0-based pixels.
-    ta, tb, tc = truth
-    truth0 = (ta, tb, tc + ta + tb)
+    truth0 = zero_based(truth)
     return max(abs(line_y(estimated, x) - line_y(truth0, x)) for x in (0.0, width - 1.0)) / height
 
 
@@ -76,8 +81,7 @@ def horizon_z(estimated: Sequence[float], sigma: Sequence[Optional[float]], trut
     two |z|; None without a σ."""
     if sigma is None or any(s is None or not s > 0 for s in sigma):
         return None
-    ta, tb, tc = truth
-    truth0 = (ta, tb, tc + ta + tb)
+    truth0 = zero_based(truth)
     return max(abs(line_y(estimated, x) - line_y(truth0, x)) / s for x, s in zip((0.0, width - 1.0), sigma))
 
 

@@ -77,7 +77,7 @@ struct BasicAlternative {
   /// log10 NFA_best − log10 NFA_this: ≤ 0.
   S log10_ratio;
   /// Vuong's statistic of the best frame against this one (search.hpp,
-  /// frames_decided): below RefinementOptions::ambiguity_z, else this frame
+  /// vuong_z): below RefinementOptions::ambiguity_z, else this frame
   /// would have been rejected.
   S z;
   std::array<int, 3> support;  ///< segments per column of `rotation`

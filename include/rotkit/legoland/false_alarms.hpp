@@ -182,7 +182,7 @@ S frame_log10_nfa(const std::vector<Observation<S>>& obs, const detail::NonDeduc
 /// Each observation's log Λ_i(R, γ̂) (the header's likelihood ratio against
 /// H0), at the γ̂ of the grid that maximises Σ_i log Λ_i: the pointwise
 /// log-likelihoods of the frame R, which compare two frames segment by
-/// segment (search.hpp, frames_decided).
+/// segment (search.hpp, vuong_z).
 template <typename S = double>
 std::vector<S> frame_log_likelihoods(const std::vector<Observation<S>>& obs, const detail::NonDeduced<Matrix3<S>>& r,
                                      const NoiseModel<S>& model) {

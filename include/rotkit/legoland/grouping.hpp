@@ -329,16 +329,14 @@ class GroupingSearch {
     const auto& octahedral = FiniteGroup<S>::octahedral();
     std::vector<Mode<S>> modes;
     std::vector<Rotation<S>> refined_from;
-    int other_frames = 0;
     for (const Hypothesis<S>& h : sorted) {
       if (int(refined_from.size()) >= count + frames) break;
       const Rotation<S> rot = Rotation<S>::from_matrix(h.r);
       S nearest = std::numeric_limits<S>::infinity();
       for (const Rotation<S>& s : refined_from) nearest = std::min(nearest, octahedral.distance(s, rot));
       if (nearest < kDegree) continue;
-      const bool other_frame = nearest > S(kDistinctFrameDeg * kDegree);
-      if (int(refined_from.size()) >= count && !(other_frame && other_frames < frames)) continue;
-      if (int(refined_from.size()) >= count) ++other_frames;
+      // past the first `count`, only other frames
+      if (int(refined_from.size()) >= count && !(nearest > S(kDistinctFrameDeg * kDegree))) continue;
       refined_from.push_back(rot);
       modes.push_back(refined_mode(scoring_, h.r, model_, options_.refinement));
     }

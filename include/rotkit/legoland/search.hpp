@@ -60,14 +60,7 @@ constexpr double kModeNeighbourhoodDeg = 6.0;
 /// Optima closer than this (degrees) are one optimum found twice.
 constexpr double kDistinctModeDeg = 0.2;
 
-/// The estimate from the refined candidates of a search. The best evidence
-/// wins, unless other distinct optima within `window` of its evidence lie
-/// nearby (within 6°, in its octahedral class): then the data do not decide
-/// between them, and the estimate is their posterior-weighted mean (weights
-/// exp(−Δ/2), Δ the evidence above the best's; a weighted chordal mean), the
-/// segments are classified at it, and its covariance is the best optimum's
-/// plus the weighted spread of the optima about the mean — the uncertainty a
-/// single optimum would hide.
+/// The refined mode of the best evidence, or null when none refined.
 template <typename S>
 const Mode<S>* best_mode(const std::vector<Mode<S>>& modes) {
   const Mode<S>* best = nullptr;
@@ -77,6 +70,12 @@ const Mode<S>* best_mode(const std::vector<Mode<S>>& modes) {
   return best;
 }
 
+/// b's representative, among its 24 relabellings b G, closest to a.
+template <typename S>
+Rotation<S> nearest_relabelling(const Rotation<S>& a, const Rotation<S>& b) {
+  return a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation;
+}
+
 /// Whether the refined mode m is one of the optima the data cannot tell
 /// from the best one, b (its rotation `b_rotation`), in combine_modes' sense:
 /// its evidence within `window` of b's and its rotation, in b's octahedral
@@ -84,11 +83,18 @@ const Mode<S>* best_mode(const std::vector<Mode<S>>& modes) {
 template <typename S>
 bool in_spread_of_best(const Mode<S>& m, const Mode<S>& b, const Rotation<S>& b_rotation, S window, Rotation<S>& near) {
   if (!m.refined.ok || m.evidence - b.evidence > window) return false;
-  near = b_rotation *
-         FiniteGroup<S>::octahedral().reduce(b_rotation.inverse() * Rotation<S>::from_matrix(m.refined.r)).rotation;
+  near = nearest_relabelling(b_rotation, Rotation<S>::from_matrix(m.refined.r));
   return b_rotation.angle_to(near) <= S(kModeNeighbourhoodDeg * kDegree);
 }
 
+/// The estimate from the refined candidates of a search. The best evidence
+/// wins, unless other distinct optima within `window` of its evidence lie
+/// nearby (within 6°, in its octahedral class): then the data do not decide
+/// between them, and the estimate is their posterior-weighted mean (weights
+/// exp(−Δ/2), Δ the evidence above the best's; a weighted chordal mean), the
+/// segments are classified at it, and its covariance is the best optimum's
+/// plus the weighted spread of the optima about the mean — the uncertainty a
+/// single optimum would hide.
 template <typename S = double>
 Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Observation<S>>& obs,
                              const NoiseModel<S>& model, detail::NonDeduced<S> window = S(kModeEvidenceWindow)) {
@@ -177,6 +183,16 @@ BasicManhattanEstimate<S> finish(const Refined<S>& refined, const std::vector<Ob
   return e;
 }
 
+/// The observations an estimate labels background.
+template <typename S>
+std::vector<Observation<S>> background_of(const BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& obs) {
+  std::vector<Observation<S>> background;
+  for (const Observation<S>& o : obs) {
+    if (e.labels[std::size_t(o.index)] == 0) background.push_back(o);
+  }
+  return background;
+}
+
 /// The false-alarm control (false_alarms.hpp) of a finished estimate on the
 /// observations `obs` (the longest segments of a search: a choice by length
 /// alone, which H0's random orientations do not see, so the NFA stays valid,
@@ -190,7 +206,8 @@ void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observ
                                  const RefinementOptions& options, const BasicInteriorOrientation<S>& io) {
   if (!e.has_rotation()) return;
   const Matrix3<S> r = e.rotation.as_matrix();
-  e.log10_nfa = frame_log10_nfa(obs, r, model);
+  // (weigh_competing_frames already computed it on the same observations)
+  if (std::isnan(e.log10_nfa)) e.log10_nfa = frame_log10_nfa(obs, r, model);
   for (int k = 0; k < 3; ++k) e.direction_log10_nfa[std::size_t(k)] = direction_log10_nfa(obs, r.col(k), model);
   if (!(e.log10_nfa <= options.max_log10_nfa)) {
     std::ostringstream out;
@@ -207,12 +224,8 @@ void check_against_chance(BasicManhattanEstimate<S>& e, const std::vector<Observ
     std::fill(e.labels.begin(), e.labels.end(), 0);
     return;
   }
-  std::vector<Observation<S>> background;
-  for (const Observation<S>& o : obs) {
-    if (e.labels[std::size_t(o.index)] == 0) background.push_back(o);
-  }
-  e.other_directions =
-      find_other_directions(background, r, model, io, options.max_other_directions, S(options.max_log10_nfa));
+  e.other_directions = find_other_directions(background_of(e, obs), r, model, io, options.max_other_directions,
+                                             S(options.max_log10_nfa));
 }
 
 /// Two frames are distinct when one direction of one lies farther than this
@@ -228,6 +241,13 @@ constexpr double kChi2Quantile999Dof3 = 16.266;
 /// candidate on all segments moves its z by far less.
 constexpr double kCompetitorScreenZ = 1.0;
 
+/// Whether column k of rb lies more than kDistinctFrameDeg from column k
+/// of ra (rb relabelled to ra: nearest_relabelling).
+template <typename S>
+bool direction_differs(const Matrix3<S>& ra, const Matrix3<S>& rb, int k) {
+  return ra.col(k).dot(rb.col(k)) < S(std::cos(kDistinctFrameDeg * kDegree));
+}
+
 /// Whether two frames (rotations with the covariances of their left errors,
 /// which the octahedral group leaves alone) are distinct: a direction of b,
 /// in the closest of its 24 relabellings, more than kDistinctFrameDeg from
@@ -236,13 +256,9 @@ constexpr double kCompetitorScreenZ = 1.0;
 template <typename S>
 bool distinct_frames(const Rotation<S>& a, const Matrix3<S>& covariance_a, const Rotation<S>& b,
                      const Matrix3<S>& covariance_b) {
-  const Rotation<S> near = a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation;
+  const Rotation<S> near = nearest_relabelling(a, b);
   const Matrix3<S> ra = a.as_matrix(), rb = near.as_matrix();
-  const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
-  if (!(ra.col(0).dot(rb.col(0)) < cos_max || ra.col(1).dot(rb.col(1)) < cos_max ||
-        ra.col(2).dot(rb.col(2)) < cos_max)) {
-    return false;
-  }
+  if (!(direction_differs(ra, rb, 0) || direction_differs(ra, rb, 1) || direction_differs(ra, rb, 2))) return false;
   const Vector3<S> d = (near * a.inverse()).as_rotation_vector();
   const Matrix3<S> sum = covariance_a + covariance_b;
   Vector3<S> x;
@@ -285,13 +301,10 @@ S vuong_z(const std::vector<S>& a, const std::vector<S>& b) {
 template <typename S>
 bool holds_own_frame(const Rotation<S>& a, const Rotation<S>& b, const std::vector<Observation<S>>& background,
                      const NoiseModel<S>& model, S max_log10_nfa) {
-  const Matrix3<S> ra = a.as_matrix();
-  const Matrix3<S> rb = (a * FiniteGroup<S>::octahedral().reduce(a.inverse() * b).rotation).as_matrix();
-  const S cos_max = S(std::cos(kDistinctFrameDeg * kDegree));
+  const Matrix3<S> ra = a.as_matrix(), rb = nearest_relabelling(a, b).as_matrix();
   int own = 0;
   for (int k = 0; k < 3; ++k) {
-    if (ra.col(k).dot(rb.col(k)) < cos_max &&
-        direction_log10_nfa(background, Vector3<S>(rb.col(k)), model) <= max_log10_nfa) {
+    if (direction_differs(ra, rb, k) && direction_log10_nfa(background, Vector3<S>(rb.col(k)), model) <= max_log10_nfa) {
       ++own;
     }
   }
@@ -330,10 +343,7 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
   std::stable_sort(order.begin(), order.end(), [](const Mode<S>* a, const Mode<S>* b) { return a->evidence < b->evidence; });
   e.log10_nfa = frame_log10_nfa(scoring, e.rotation.as_matrix(), model);
   // the screen below, on the scoring segments: e's background and likelihoods
-  std::vector<Observation<S>> e_background;
-  for (const Observation<S>& o : scoring) {
-    if (e.labels[std::size_t(o.index)] == 0) e_background.push_back(o);
-  }
+  const std::vector<Observation<S>> e_background = background_of(e, scoring);
   const std::vector<S> e_likelihoods = frame_log_likelihoods(scoring, e.rotation.as_matrix(), model);
   std::vector<BasicManhattanEstimate<S>> frames{e};
   auto distinct_from_all = [&](const Rotation<S>& r, const Matrix3<S>& covariance) {
@@ -366,17 +376,18 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
     if (f.log10_nfa <= S(options.max_log10_nfa)) frames.push_back(std::move(f));
   }
   if (frames.size() < 2) return;
-  std::stable_sort(frames.begin(), frames.end(), [](const BasicManhattanEstimate<S>& a, const BasicManhattanEstimate<S>& b) {
-    return a.log10_nfa < b.log10_nfa;
-  });
-  BasicManhattanEstimate<S>& best = frames.front();
-  const std::vector<S> best_likelihoods = frame_log_likelihoods(scoring, best.rotation.as_matrix(), model);
-  std::vector<Observation<S>> background;
-  for (const Observation<S>& o : scoring) {
-    if (best.labels[std::size_t(o.index)] == 0) background.push_back(o);
-  }
-  for (std::size_t k = 1; k < frames.size(); ++k) {
-    const BasicManhattanEstimate<S>& f = frames[k];
+  // frames[0] is e: when it stays the best, its background and likelihoods serve
+  std::vector<std::size_t> rank(frames.size());
+  for (std::size_t k = 0; k < rank.size(); ++k) rank[k] = k;
+  std::stable_sort(rank.begin(), rank.end(),
+                   [&](std::size_t a, std::size_t b) { return frames[a].log10_nfa < frames[b].log10_nfa; });
+  BasicManhattanEstimate<S>& best = frames[rank[0]];
+  const bool e_best = rank[0] == 0;
+  const std::vector<S> best_likelihoods =
+      e_best ? e_likelihoods : frame_log_likelihoods(scoring, best.rotation.as_matrix(), model);
+  const std::vector<Observation<S>> background = e_best ? e_background : background_of(best, scoring);
+  for (std::size_t k = 1; k < rank.size(); ++k) {
+    const BasicManhattanEstimate<S>& f = frames[rank[k]];
     if (!holds_own_frame(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
     const S z = vuong_z(best_likelihoods, frame_log_likelihoods(scoring, f.rotation.as_matrix(), model));
     if (z < S(options.ambiguity_z)) {
