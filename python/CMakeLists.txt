@@ -20,7 +20,9 @@ target_link_libraries(_core PRIVATE rotkit::image_record ${ROTKIT_LEGOLAND_LINK}
 target_include_directories(_core PRIVATE src)
 rotkit_project_target(_core)
 
-nanobind_add_stub(_core_stub MODULE rotkit._core OUTPUT _core.pyi
+# The stub includes the private kernels (_quat_compose, ...) that the
+# package's Python modules call, so that a type checker checks those calls.
+nanobind_add_stub(_core_stub MODULE rotkit._core OUTPUT _core.pyi INCLUDE_PRIVATE
   PYTHON_PATH "${CMAKE_CURRENT_BINARY_DIR}/stub_path" DEPENDS _core MARKER_FILE py.typed)
 # The stub generator imports rotkit._core: give it a package of that name.
 add_custom_command(TARGET _core POST_BUILD

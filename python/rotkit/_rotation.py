@@ -24,6 +24,8 @@ from typing import Iterator, Optional
 import numpy as np
 
 from . import _core
+from ._align import align_vectors_scipy
+from ._groups import group_elements
 
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 _new_object = object.__new__
@@ -217,6 +219,9 @@ class Rotation:
     # rotation made by from_quat is still only the tuple _one (x, y, z, w):
     # building a numpy array is most of such a call, and as_matrix needs none.
     __slots__ = ("_array", "_one", "_single")
+    _array: Optional[np.ndarray]
+    _one: Optional[tuple]
+    _single: bool
 
     @property
     def _quat(self) -> np.ndarray:
@@ -294,7 +299,7 @@ class Rotation:
         """Rotation matrices (..., 3, 3)."""
         if self._single:
             # Inline (the call is mostly overhead for one rotation).
-            x, y, z, w = self._one if self._array is None else self._array.tolist()
+            x, y, z, w = self._one if self._one is not None else self._quat.tolist()
             xx, yy, zz, ww = x * x, y * y, z * z, w * w
             xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
             m = np.array((
@@ -664,9 +669,8 @@ class Rotation:
     def create_group(cls, group: str, axis: str = "Z") -> "Rotation":
         """The rotations of a point group: 'I', 'O', 'T', 'Dn' or 'Cn' (n an
         integer), the D and C groups about `axis` ('X', 'Y' or 'Z')."""
-        from ._groups import create_group
-
-        return create_group(group, axis)
+        kind, elements = group_elements(group, axis)
+        return Rotation.from_rotvec(elements) if kind == "rotvec" else elements
 
     # ----- indexing and shapes
     def __getitem__(self, indexer) -> "Rotation":
@@ -762,9 +766,8 @@ class Rotation:
         return_sensitivity the sensitivity matrix. One infinite weight (or a
         single pair) aligns that pair exactly. For rotkit's covariance and its
         three methods: rotkit.align_vectors."""
-        from ._align import align_vectors_scipy
-
-        return align_vectors_scipy(a, b, weights, return_sensitivity)
+        quat, *rest = align_vectors_scipy(a, b, weights, return_sensitivity)
+        return (Rotation._from_raw_quat(quat), *rest)
 
     # ----- Python protocols
     def __getstate__(self):

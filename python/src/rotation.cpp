@@ -265,7 +265,7 @@ std::vector<rotkit::Rotationd> rotations_of(nb::handle obj, const char* name, bo
   if (!nb::isinstance(obj, rotation_class())) {
     throw nb::type_error((std::string(name) + ": expected a rotkit.Rotation").c_str());
   }
-  const Float64 q = to_float64(obj.attr("_quat"), name, "(..., 4)");
+  const Float64 q = to_float64(obj.attr("as_quat")(), name, "(..., 4)");  // x, y, z, w
   if (single) *single = nb::cast<bool>(obj.attr("single"));
   std::vector<rotkit::Rotationd> out(q.size() / 4);
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = rotkit::Rotationd::from_quaternion(read_quat(q.data() + 4 * i));
@@ -276,7 +276,7 @@ nb::object make_rotation(const std::vector<rotkit::Rotationd>& rotations, bool s
   double* data = nullptr;
   NumpyArray q = new_array(rotations.size(), single, {4}, data);
   for (std::size_t i = 0; i < rotations.size(); ++i) write_quat(rotations[i].as_quaternion(), data + 4 * i);
-  return rotation_class().attr("_from_raw_quat")(q);
+  return rotation_class().attr("from_quat")(q);
 }
 
 void bind_rotation(nb::module_& m) {

@@ -13,13 +13,13 @@ import ecd_eval  # noqa: E402
 
 
 def test_the_auc_by_the_protocol():
-    assert ecd_eval.horizon_auc([0.0, 0.0]) == pytest.approx(1.0)
+    assert ecd_eval.horizon_auc([0.0, 0.0]) == pytest.approx(1.0, abs=1e-12)
     # one perfect image, one without an estimate: (0, 1/2), (0.25, 1), (0.25, 1)
-    assert ecd_eval.horizon_auc([0.0, None]) == pytest.approx((0.5 + 1.0) / 2)
+    assert ecd_eval.horizon_auc([0.0, None]) == pytest.approx((0.5 + 1.0) / 2, abs=1e-12)
     # errors 0.05 and 0.10: (0.05, 0.5), (0.10, 1), (0.25, 1), no point at the origin
     expected = ((0.10 - 0.05) * (0.5 + 1.0) / 2 + (0.25 - 0.10) * 1.0) / 0.25
-    assert ecd_eval.horizon_auc([0.10, 0.05]) == pytest.approx(expected)
-    assert ecd_eval.horizon_auc([1.0, math.inf]) == pytest.approx(0.0)
+    assert ecd_eval.horizon_auc([0.10, 0.05]) == pytest.approx(expected, abs=1e-12)
+    assert ecd_eval.horizon_auc([1.0, math.inf]) == pytest.approx(0.0, abs=1e-12)
     with pytest.raises(ValueError):
         ecd_eval.horizon_auc([])
 
@@ -31,14 +31,14 @@ def test_the_horizon_error_takes_the_one_based_truth_and_the_worse_edge():
     assert ecd_eval.horizon_error(flat, truth, 640, 480) == pytest.approx(0.0, abs=1e-12)
     # tilted: 0-based y = 100 + 0.01 x, off by 0.01 * 639 px at the right edge
     tilted = (0.01, -1.0, 100.0)
-    assert ecd_eval.horizon_error(tilted, truth, 640, 480) == pytest.approx(6.39 / 480)
+    assert ecd_eval.horizon_error(tilted, truth, 640, 480) == pytest.approx(6.39 / 480, abs=1e-12)
 
 
 def test_the_horizon_z_is_the_error_in_its_own_sigma_at_the_worse_edge():
     truth = (0.0, -1.0, 101.0)  # y = 100 in 0-based pixels
     tilted = (0.01, -1.0, 100.0)  # off by 0 px at the left edge, 6.39 px at the right
-    assert ecd_eval.horizon_z(tilted, [1.0, 2.0], truth, 640) == pytest.approx(6.39 / 2.0)
-    assert ecd_eval.horizon_z(tilted, [0.5, 100.0], truth, 640) == pytest.approx(6.39 / 100.0)
+    assert ecd_eval.horizon_z(tilted, [1.0, 2.0], truth, 640) == pytest.approx(6.39 / 2.0, abs=1e-12)
+    assert ecd_eval.horizon_z(tilted, [0.5, 100.0], truth, 640) == pytest.approx(6.39 / 100.0, abs=1e-12)
     assert ecd_eval.horizon_z(tilted, None, truth, 640) is None
     assert ecd_eval.horizon_z(tilted, [None, 1.0], truth, 640) is None
 

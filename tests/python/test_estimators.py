@@ -82,10 +82,9 @@ def test_finite_groups_match_scipys_and_reduce_to_the_central_cell():
         assert len(g) == order
         ours = g.elements().as_matrix()
         theirs = SciPy.create_group(name).as_matrix()
-        # the same set, whatever the order (scipy's I may be turned: compare T and O only)
-        if name != "I":
-            match = np.abs(ours[:, None] - theirs[None]).max(axis=(2, 3)).min(axis=1)
-            assert match.max() <= 1e-14
+        # the same set as scipy's, in scipy's orientation, whatever the order
+        distance = np.abs(ours[:, None] - theirs[None]).max(axis=(2, 3))
+        assert distance.min(axis=1).max() <= 1e-14 and distance.min(axis=0).max() <= 1e-14
         r = rotkit.Rotation.random(2000, rng=8)
         reduced, index = g.reduce(r)
         assert reduced.magnitude().max() <= cell + 1e-9

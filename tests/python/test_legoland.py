@@ -50,8 +50,15 @@ def test_segments_refitted_with_their_covariances(scene, detector):
     assert known.mean() > 0.8
     assert np.allclose(covariances[known], covariances[known].transpose(0, 2, 1))
     assert (np.linalg.eigvalsh(covariances[known]) >= 0).all()
+    # the refit moves the detector's segments onto their edges: by a fraction
+    # of a pixel across, every refitted one near a detected one's line
     plain = legoland.detect_segments(scene["image"], detector=detector, refine=False)
-    assert not np.array_equal(plain, segments)
+    mid = (segments[:, :2] + segments[:, 2:]) / 2
+    d = plain[:, 2:] - plain[:, :2]
+    normal = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
+    across = np.abs(np.einsum("pk,sk->sp", normal, mid) - np.sum(normal * plain[:, :2], axis=1)[None])
+    nearest = across.min(axis=1)
+    assert np.median(nearest) < 1.0 and np.median(nearest) > 0.005
     e = legoland.estimate(segments, (480, 640), principal_distance=scene["principal_distance"],
                           segment_covariances=covariances)
     assert e.ok and rotkit.octahedral().distance(e.rotation, scene["rotation"]) < 0.5 * DEGREE
@@ -148,7 +155,7 @@ def test_the_scene_model_and_its_directions(scene):
     assert e.vertical.shape == (3,) and abs(np.linalg.norm(e.vertical) - 1) < 1e-12
     r = np.asarray(e.rotation.as_matrix())
     assert np.max(np.abs(r.T @ e.vertical)) > 1 - 1e-9
-    assert e.horizontal.shape[1] == 3 and len(e.horizontal) >= 1
+    assert e.horizontal.shape == (2, 3)  # a box: its two horizontal directions
     assert np.all(np.abs(e.horizontal @ e.vertical) < 1e-9)
     assert e.as_dict()["atlanta_labels"] is not None and len(e.as_dict()["atlanta_labels"]) == len(e.labels)
 

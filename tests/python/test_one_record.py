@@ -105,7 +105,8 @@ def test_estimate_on_the_same_segments_agrees_and_sizes_are_numpys(photographs):
                           e.horizon)
     # (width, height), the old order, is now a different image: 640 high and 480 wide.
     swapped = legoland.estimate(segments, image.shape[1::-1], segment_covariances=covariances)
-    assert not np.array_equal(swapped.principal_point, e.principal_point)
+    assert tuple(e.principal_point) == ((image.shape[1] - 1) / 2, (image.shape[0] - 1) / 2)
+    assert tuple(swapped.principal_point) == ((image.shape[0] - 1) / 2, (image.shape[1] - 1) / 2)
 
 
 def test_estimate_image_takes_path_like_objects_and_reports_missing_files(photographs, tmp_path):
