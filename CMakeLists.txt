@@ -16,6 +16,7 @@ option(ROTKIT_INSTALL "Generate rotkit's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(ROTKIT_WITH_OPENCV "Provide rotkit::opencv (LSD detection, overlays) when OpenCV is found" ON)
 option(ROTKIT_BUILD_PYTHON "Build the Python module rotkit._core (pip install . sets it)" OFF)
 option(ROTKIT_SANITIZE "Build the project's own targets with AddressSanitizer and UBSan" OFF)
+option(ROTKIT_BUILD_YUD_EVAL "Build the evaluations: rotkit-yud-eval (York Urban Database, examples/) and rotkit-protocols (synthetic, tests/protocols)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 

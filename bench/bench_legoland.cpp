@@ -127,11 +127,12 @@ void BM_accumulator_peaks(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(acc.peaks(6, 3, 3.0f));
 }
 
-void BM_sphere_estimate(benchmark::State& state) {
+void sphere_estimate(benchmark::State& state, double ambiguity_z) {
   const auto& set = scenes(int(state.range(1)));
   SphereOptions o;
   o.grid = int(state.range(0));
   o.refinement.endpoint_sigma = 0.7;
+  o.refinement.ambiguity_z = ambiguity_z;
   std::size_t i = 0;
   for (auto _ : state) {
     const auto& scene = set[i++ % set.size()];
@@ -140,6 +141,10 @@ void BM_sphere_estimate(benchmark::State& state) {
   accuracy(state, set,
            [&](const rotkit_synthetic::Scene& s) { return estimate_by_sphere_clustering(s.segments, s.io, o); });
 }
+
+void BM_sphere_estimate(benchmark::State& state) { sphere_estimate(state, RefinementOptions().ambiguity_z); }
+/// The same without weighing competing frames: the weighing's cost.
+void BM_sphere_estimate_unweighed(benchmark::State& state) { sphere_estimate(state, 0); }
 
 }  // namespace
 
@@ -156,5 +161,7 @@ BENCHMARK(BM_accumulator_peaks)->DenseRange(32, 128, 16)->Unit(benchmark::kMilli
 BENCHMARK(BM_sphere_estimate)
     ->ArgsProduct({{32, 48, 64, 96, 128}, {50, 100, 200, 1000}})
     ->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_sphere_estimate_unweighed)->ArgsProduct({{64}, {100, 1000}})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

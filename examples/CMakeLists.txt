@@ -19,7 +19,6 @@ if(ROTKIT_HAVE_OPENCV AND CLI11_FOUND AND ROTKIT_HAVE_IMAGE_RECORD)
     install(TARGETS rotkit-legoland RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 
-  option(ROTKIT_BUILD_YUD_EVAL "Build the evaluations: rotkit-yud-eval (York Urban Database) and rotkit-protocols (synthetic, tests/protocols)" ON)
   if(ROTKIT_BUILD_YUD_EVAL)
     add_executable(rotkit-yud-eval yud_evaluation.cpp)
     target_link_libraries(rotkit-yud-eval PRIVATE rotkit::opencv rotkit::exif ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11)

@@ -228,6 +228,25 @@ inline Scene make_structureless(std::mt19937_64& rng, int count,
   return s;
 }
 
+/// `segments` and, after them, a short copy of each labelled segment of at
+/// least `min_length`: 30 px about its middle, shifted 1.5 px across and
+/// tilted by 1°, near enough to join its direction's fit were it let in. An
+/// estimator whose min_length is above 30 px must give the same estimate
+/// with the copies as without them.
+inline std::vector<rotkit::legoland::Segment> with_short_copies(const std::vector<rotkit::legoland::Segment>& segments,
+                                                                const std::vector<int>& labels, double min_length) {
+  std::vector<rotkit::legoland::Segment> out = segments;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (labels[i] == 0 || segments[i].length() < min_length) continue;
+    const rotkit::legoland::Segment& g = segments[i];
+    const Eigen::Vector2d t = (g.end - g.start).normalized(), nu(-t.y(), t.x());
+    const Eigen::Vector2d mid = 0.5 * (g.start + g.end) + 1.5 * nu;
+    const Eigen::Vector2d tilted = (t + std::tan(rotkit::kDegree) * nu).normalized();
+    out.push_back(rotkit::legoland::Segment{mid - 15 * tilted, mid + 15 * tilted});
+  }
+  return out;
+}
+
 /// The angle (degrees) between two Manhattan frames, modulo the octahedral
 /// ambiguity (a frame's columns are its directions, each up to sign and order).
 inline double frame_error_deg(const rotkit::Rotationd& a, const rotkit::Rotationd& b) {

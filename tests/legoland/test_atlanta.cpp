@@ -86,7 +86,7 @@ TEST_CASE("Atlanta scenes with c known: the horizon from every horizontal direct
   std::mt19937_64 rng(2102);
   const AtlantaSceneOptions options;
   std::vector<double> errors, z;
-  int atlanta = 0, scenes = 0, all_found = 0;
+  int atlanta = 0, scenes = 0, all_found = 0, labelled = 0, labelled_right = 0;
   for (int trial = 0; trial < 120; ++trial) {
     AtlantaSceneOptions o = options;
     o.level = trial % 3 == 0;  // a third level, the zenith at infinity
@@ -106,9 +106,31 @@ TEST_CASE("Atlanta scenes with c known: the horizon from every horizontal direct
     CHECK(std::abs(e.vertical.direction.dot(s.vertical)) > std::cos(0.5 * rotkit::kDegree));
     errors.push_back(rotkit_synthetic::horizon_distance(e.horizon.line, s.horizon(), o.width) / o.height);
     horizon_z(e.horizon, s, o.width, z);
-    // labels: the vertical 1, the horizontal directions 2 + j
-    for (std::size_t i = 0; i < s.segments.size(); ++i) CHECK(e.labels[i] <= 1 + int(e.horizontal.size()));
+    // labels: the vertical 1, the horizontal directions 2 + j, each the
+    // direction of the segment's own line in the scene
+    for (std::size_t i = 0; i < s.segments.size(); ++i) {
+      REQUIRE(e.labels[i] >= 0);
+      REQUIRE(e.labels[i] <= 1 + int(e.horizontal.size()));
+      if (e.labels[i] == 0 || s.labels[i] == 0) continue;
+      ++labelled;
+      // right: the labelled direction is the estimate's nearest to the truth's
+      const Eigen::Vector3d truth = s.labels[i] == 1 ? s.vertical : s.horizontal[std::size_t(s.labels[i] - 2)];
+      int nearest = 1;
+      double best = std::abs(e.vertical.direction.dot(truth));
+      for (std::size_t j = 0; j < e.horizontal.size(); ++j) {
+        if (std::abs(e.horizontal[j].direction.dot(truth)) > best) {
+          best = std::abs(e.horizontal[j].direction.dot(truth));
+          nearest = 2 + int(j);
+        }
+      }
+      labelled_right += e.labels[i] == nearest ? 1 : 0;
+    }
   }
+  INFO("labelled " << labelled << ", the right direction " << labelled_right);
+  // measured 95.5 %: a segment near the horizon line fits every horizontal
+  // direction, and a direction the estimate misses lends its segments to a
+  // neighbour
+  CHECK(labelled_right >= 0.94 * labelled);
   INFO("scenes " << scenes << ", atlanta " << atlanta << ", all horizontal found " << all_found);
   CHECK(median(errors) <= 0.005);
   CHECK(atlanta >= scenes / 2);
@@ -221,4 +243,56 @@ TEST_CASE("estimate_atlanta rejects bad options and interior orientations", "[at
   bad.image_width = -1;
   CHECK_THROWS_AS(estimate_atlanta(s.segments, s.io, bad), rotkit::invalid_input);
   CHECK_THROWS_AS(estimate_atlanta(s.segments, InteriorOrientation{s.io.principal_point, -5}), rotkit::invalid_input);
+}
+
+TEST_CASE("segments shorter than the estimator's min_length take no part in the Atlanta estimate", "[atlanta]") {
+  // Each scene again with short copies of its directions' segments
+  // (with_short_copies, 30 px; min_length 40): the estimator does not see
+  // them, so the Atlanta estimate must be the same, bit for bit, with the
+  // copies labelled background.
+  std::mt19937_64 rng(2111);
+  AtlantaSceneOptions o;
+  o.horizontal_min = o.horizontal_max = 3;
+  ManhattanEstimator estimator = synthetic_estimator();
+  estimator.grouping.min_length = 40;
+  AtlantaOptions options;
+  options.estimator = estimator;
+  int compared = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng, o);
+    const std::vector<Segment> more = rotkit_synthetic::with_short_copies(s.segments, s.labels, 40);
+    const AtlantaEstimate alone = estimate_atlanta(s.segments, s.io, options);
+    const AtlantaEstimate with = estimate_atlanta(more, s.io, options);
+    REQUIRE(alone.status == with.status);
+    if (!alone.ok()) continue;
+    ++compared;
+    CHECK(alone.rotation.as_matrix() == with.rotation.as_matrix());
+    CHECK(alone.covariance == with.covariance);
+    CHECK(alone.horizon.line == with.horizon.line);
+    REQUIRE(alone.horizontal.size() == with.horizontal.size());
+    for (std::size_t j = 0; j < alone.horizontal.size(); ++j) {
+      CHECK(alone.horizontal[j].direction == with.horizontal[j].direction);
+    }
+    for (std::size_t i = s.segments.size(); i < more.size(); ++i) CHECK(with.labels[i] == 0);
+  }
+  CHECK(compared >= 15);
+}
+
+TEST_CASE("atlanta_from and estimate_atlanta validate what they are given", "[atlanta]") {
+  std::mt19937_64 rng(2106);
+  const AtlantaScene s = rotkit_synthetic::make_atlanta_scene(rng);
+  const ManhattanEstimate e = estimate_by_grouping(s.segments, s.io);
+  REQUIRE(e.has_rotation());
+  RefinementOptions bad;
+  bad.direction_sigma_deg = -1;
+  CHECK_THROWS_WITH(atlanta_from(e, s.segments, s.io, bad, 1152.0), Catch::Contains("atlanta_from"));
+  CHECK_THROWS_AS(atlanta_from(e, s.segments, s.io, RefinementOptions(), -1.0), rotkit::invalid_input);
+  CHECK_THROWS_AS(atlanta_from(e, s.segments, s.io, RefinementOptions(), 1152.0, -2.0), rotkit::invalid_input);
+  CHECK_THROWS_AS(atlanta_from(e, s.segments, InteriorOrientation{s.io.principal_point, 0}, RefinementOptions(), 1152.0),
+                  rotkit::invalid_input);
+  const std::vector<Segment> fewer(s.segments.begin(), s.segments.end() - 1);
+  CHECK_THROWS_WITH(atlanta_from(e, fewer, s.io, RefinementOptions(), 1152.0), Catch::Contains("labels"));
+  AtlantaOptions bad_estimator;
+  bad_estimator.estimator.grouping.min_length = -3;
+  CHECK_THROWS_WITH(estimate_atlanta(s.segments, s.io, bad_estimator), Catch::Contains("min_length"));
 }

@@ -2,7 +2,7 @@
 // (and of Python's demo_scene, the benchmarks and the tests) is a function of
 // its size and seed alone, and its truth is a rotation of the scene's axes.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/legoland/demo_scene.hpp>
 

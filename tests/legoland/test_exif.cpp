@@ -2,7 +2,7 @@
 // principal distance, on JPEG files written here with libexif: with and
 // without the tags, turned by the orientation tag, corrupt, absurd.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 

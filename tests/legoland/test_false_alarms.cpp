@@ -4,7 +4,7 @@
 // unreported (other_directions.hpp).
 
 #include <rotkit/constants.hpp>
-#include <rotkit/legoland/false_alarms.hpp>
+#include <rotkit/legoland/detail/false_alarms.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/sphere_clustering.hpp>

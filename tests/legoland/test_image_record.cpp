@@ -2,7 +2,7 @@
 // returns (one function for both), the shared image decoding, the segment
 // cap with its note, and the overlay's caption.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/errors.hpp>
 #include <rotkit/legoland/demo_scene.hpp>

@@ -3,7 +3,7 @@
 // and angle, sharp and blurred, with and without noise; the refit's error
 // must be within its covariance (Monte Carlo NEES).
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/errors.hpp>
 #include <rotkit/legoland/line_refit.hpp>
@@ -127,6 +127,12 @@ TEST_CASE("the refit's error grows with noise and its covariance with it", "[leg
   const MonteCarlo quiet = refit_trials(1.0, 1.0, 7), noisy = refit_trials(1.0, 12.0, 7);
   CAPTURE(quiet.rms_offset, noisy.rms_offset);
   CHECK(noisy.rms_offset > 3 * quiet.rms_offset);
+  // the covariance grows with the error: honest at both noise levels (χ²₂'s
+  // median is 1.39), neither pessimistic nor optimistic beyond the refit's
+  // model of a step edge
+  CHECK(quiet.median_nees > 0.45);
+  CHECK(quiet.median_nees < 2.8);
+  CHECK(noisy.median_nees > 0.45);
   CHECK(noisy.median_nees < 2.8);
 }
 
@@ -174,4 +180,11 @@ TEST_CASE("refit options out of range are rejected", "[legoland][refit]") {
   CHECK_THROWS_AS(refine_segments(image, one, bad), rotkit::invalid_input);
   CHECK_THROWS_WITH(refine_segments(image, one, RefitOptions(), 0.0), Catch::Contains("gradient_sigma"));
   CHECK_THROWS_AS(refine_segments(cv::Mat(), one), rotkit::invalid_input);
+  // refit_segment itself, on a gradient field of its own
+  const std::vector<float> zeros(16, 0.0f);
+  const GradientView<float> view{zeros.data(), zeros.data(), 4, 4, 4, 1.0};
+  bad = RefitOptions();
+  bad.min_points = 2;
+  CHECK_THROWS_WITH(refit_segment(view, one[0], bad), Catch::Contains("refit_segment") && Catch::Contains("min_points"));
+  CHECK_NOTHROW(refit_segment(view, one[0], RefitOptions()));
 }

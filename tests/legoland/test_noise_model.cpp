@@ -2,10 +2,10 @@
 // segment's residual r = n·d from the isotropic endpoint σ and from the
 // segment's own covariance (Segment::covariance), checked by Monte Carlo.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/errors.hpp>
-#include <rotkit/legoland/noise_model.hpp>
+#include <rotkit/legoland/detail/noise_model.hpp>
 
 #include <Eigen/Cholesky>
 
@@ -105,4 +105,36 @@ TEST_CASE("a covariance that is not positive semi-definite, or a bad scale, is r
   RefinementOptions bad;
   bad.covariance_scale = 0;
   CHECK_THROWS_WITH(rotkit::legoland::detail::NoiseModel<double>(bad), Catch::Contains("covariance_scale"));
+}
+
+TEST_CASE("variance_bound bounds a residual's variance over all directions, and closely", "[legoland][noise_model]") {
+  // The grouping's speed-up rejects a residual beyond its threshold at
+  // variance_bound before computing its variance: the bound must hold for
+  // every unit direction (with and without a segment's own covariance) and
+  // not be so loose that it rejects nothing.
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  const rotkit::legoland::detail::NoiseModel<double> model{RefinementOptions()};
+  double tightest = 0;
+  for (int k = 0; k < 200; ++k) {
+    Segment s{Eigen::Vector2d(640 * u(rng), 480 * u(rng)), Eigen::Vector2d(640 * u(rng), 480 * u(rng))};
+    if (k % 2 == 1) {
+      const Eigen::Matrix2d a = Eigen::Matrix2d::NullaryExpr([&] { return 0.3 * g(rng); });
+      s.covariance = a * a.transpose();
+    }
+    const auto obs = rotkit::legoland::detail::prepare(std::vector<Segment>{s}, kModelIo, 0.0, "test");
+    if (obs.empty()) continue;
+    const double bound = model.variance_bound(obs[0]);
+    double largest = 0;
+    for (int j = 0; j < 200; ++j) {
+      const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+      double r = 0, var = 0;
+      model.residual(obs[0], d, r, var);
+      CHECK(var <= bound);
+      largest = std::max(largest, var);
+    }
+    tightest = std::max(tightest, largest / bound);
+  }
+  CHECK(tightest > 0.5);  // for some segment the sampled directions come within 2× of the bound
 }

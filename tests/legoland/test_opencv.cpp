@@ -2,7 +2,7 @@
 // and on the demo scene at several sizes, the Vec4f conversions, and the
 // overlay.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/errors.hpp>
 #include <rotkit/groups.hpp>

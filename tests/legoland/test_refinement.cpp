@@ -2,9 +2,9 @@
 // the noise model, convergence, the covariance by Monte Carlo, and the
 // reduction with relabelling.
 
-#include <rotkit/legoland/search.hpp>
+#include <rotkit/legoland/detail/search.hpp>
 #include <rotkit/legoland.hpp>
-#include <rotkit/legoland/refinement.hpp>
+#include <rotkit/legoland/detail/refinement.hpp>
 
 #include <random>
 

@@ -2,7 +2,7 @@
 // a broken line becomes one line, two parallel edges stay two, and the
 // pieces of an arc are told apart as a curve.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/errors.hpp>
 #include <rotkit/legoland/opencv.hpp>
@@ -32,6 +32,15 @@ cv::Mat finish(cv::Mat image, std::uint64_t seed) {
   return out;
 }
 
+/// A bright region below the rows 60/61 from x = 10 to 150, the edge
+/// broken at x = 79–80 where the lower side is dark too (a shadow across it).
+cv::Mat broken_edge() {
+  cv::Mat image(120, 160, CV_8UC1, cv::Scalar(60));
+  cv::rectangle(image, cv::Point(10, 61), cv::Point(150, 110), cv::Scalar(180), cv::FILLED);
+  cv::rectangle(image, cv::Point(79, 61), cv::Point(80, 110), cv::Scalar(60), cv::FILLED);
+  return finish(image, 1);
+}
+
 /// The pieces refitted on `image`, as join_segments takes them.
 std::vector<EdgePiece> refitted(const cv::Mat& image, const std::vector<Segment>& detected,
                                 rotkit::legoland::detail::GradientField& field) {
@@ -48,12 +57,8 @@ std::vector<EdgePiece> refitted(const cv::Mat& image, const std::vector<Segment>
 }  // namespace
 
 TEST_CASE("the pieces of a broken edge are joined into one line over its whole extent", "[legoland][joining]") {
-  // A bright region below the rows 60/61 from x = 10 to 150, the edge
-  // broken at x = 79–80 where the lower side is dark too (a shadow across it).
-  cv::Mat image(120, 160, CV_8UC1, cv::Scalar(60));
-  cv::rectangle(image, cv::Point(10, 61), cv::Point(150, 110), cv::Scalar(180), cv::FILLED);
-  cv::rectangle(image, cv::Point(79, 61), cv::Point(80, 110), cv::Scalar(60), cv::FILLED);
-  image = finish(image, 1);
+  // broken_edge: the pieces on either side of the shadow
+  const cv::Mat image = broken_edge();
   rotkit::legoland::detail::GradientField field;
   const std::vector<EdgePiece> pieces =
       refitted(image, {Segment{Eigen::Vector2d(14, 60.0), Eigen::Vector2d(75, 60.2)},
@@ -76,6 +81,30 @@ TEST_CASE("the pieces of a broken edge are joined into one line over its whole e
   };
   CHECK(angle_variance(line) < angle_variance(pieces[0].segment));
   CHECK(angle_variance(line) < angle_variance(pieces[1].segment));
+}
+
+TEST_CASE("pieces shorter than min_piece_length take no part in joining and are passed through", "[legoland][joining]") {
+  // broken_edge, its right piece detected 12 px long
+  const cv::Mat image = broken_edge();
+  rotkit::legoland::detail::GradientField field;
+  const std::vector<EdgePiece> pieces =
+      refitted(image, {Segment{Eigen::Vector2d(14, 60.0), Eigen::Vector2d(75, 60.2)},
+                       Segment{Eigen::Vector2d(84, 61.0), Eigen::Vector2d(96, 60.9)}},
+               field);
+  const double short_length = pieces[1].segment.length();
+  REQUIRE(short_length < 30);
+  JoinOptions taking, leaving;
+  taking.min_piece_length = short_length - 1;
+  leaving.min_piece_length = short_length + 1;
+  const JoinedSegments joined = join_segments(field.view(), pieces, RefitOptions(), taking);
+  CHECK(joined.lines_joined == 1);
+  REQUIRE(joined.segments.size() == 1);
+  const JoinedSegments left = join_segments(field.view(), pieces, RefitOptions(), leaving);
+  CHECK(left.lines_joined == 0);
+  CHECK(left.pieces_joined == 0);
+  REQUIRE(left.segments.size() == 2);
+  CHECK(left.segments[1].start == pieces[1].segment.start);
+  CHECK(left.segments[1].end == pieces[1].segment.end);
 }
 
 TEST_CASE("parallel edges, edges of opposite polarity and distant pieces are not joined", "[legoland][joining]") {

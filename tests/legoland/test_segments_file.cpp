@@ -1,6 +1,6 @@
 // legoland/segments_file.hpp: the segments-file parser of rotkit-legoland --segments.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <sstream>
 

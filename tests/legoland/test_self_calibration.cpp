@@ -194,3 +194,32 @@ TEST_CASE("the self-calibration takes its noise model from the estimator", "[leg
   // model (the same options in SelfCalibrationOptions before gave one σ_c)
   CHECK(b.sigma > 1.5 * a.sigma);
 }
+
+TEST_CASE("segments shorter than the estimator's min_length take no part in the self-calibration",
+          "[legoland][self_calibration]") {
+  // Each scene again with short copies of its directions' segments
+  // (with_short_copies, 30 px; min_length 40): the estimator does not see
+  // them, so neither may the fit of c.
+  std::mt19937_64 rng(4250);
+  SceneOptions so;
+  so.segments_per_direction = 15;
+  so.principal_point_jitter = 0;
+  ManhattanEstimator estimator{Method::grouping};
+  estimator.grouping.min_length = 40;
+  int compared = 0;
+  for (int n = 0; n < 20; ++n) {
+    const Scene s = make_scene(rng, so);
+    const std::vector<Segment> more = with_short_copies(s.segments, s.labels, 40);
+    InteriorOrientation a{s.io.principal_point, 1.2 * s.io.principal_distance}, b = a;
+    PrincipalDistanceEstimate ia, ib;
+    const ManhattanEstimate ea = estimate_with_principal_distance(s.segments, a, estimator, ia);
+    const ManhattanEstimate eb = estimate_with_principal_distance(more, b, estimator, ib);
+    REQUIRE(ia.estimated == ib.estimated);
+    if (!ia.estimated) continue;
+    ++compared;
+    CHECK(a.principal_distance == b.principal_distance);
+    CHECK(ia.sigma == ib.sigma);
+    CHECK(ea.rotation.as_matrix() == eb.rotation.as_matrix());
+  }
+  CHECK(compared >= 15);
+}

@@ -10,7 +10,7 @@
 // on its own) that is horizontal is added with an angle φ_j of its own
 // about the vertical. The frame and the angles are then fitted to the free
 // vanishing directions of all groups, each with its covariance
-// (self_calibration.hpp's fit_frame, c held), and a direction that is not
+// (detail/frame_fit.hpp's fit_frame, c held), and a direction that is not
 // horizontal within its covariance (a roof, a ramp) is rejected by a χ²
 // test. The vertical, and so the horizon, is then fixed by every
 // horizontal direction, not by one building alone.
@@ -31,8 +31,8 @@
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
 #include "rotkit/legoland/horizon.hpp"
-#include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/self_calibration.hpp"
+#include "rotkit/legoland/detail/frame_fit.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -88,6 +88,7 @@ struct AtlantaOptions {
   double image_width = 0;
 
   void validate(const char* where) const {
+    estimator.validate(where);
     rotkit::detail::require_option(image_width >= 0 && std::isfinite(image_width), where,
                                    "AtlantaOptions::image_width", image_width, "finite and ≥ 0");
   }
@@ -103,37 +104,6 @@ BasicSceneDirection<S> scene_direction(const Vector3<S>& d, int support, S log10
   out.vanishing_point = vanishing_point_from_direction(out.direction, io);
   out.support = support;
   out.log10_nfa = log10_nfa;
-  return out;
-}
-
-/// The horizontal directions beyond the frame that e offers (each with at
-/// least a group's support and within kHorizontalGateDeg of horizontal),
-/// as free points, and which of e.other_directions each is.
-template <typename S>
-struct OfferedDirections {
-  std::vector<FreePoint<S>> points;
-  std::vector<std::size_t> source;
-};
-
-template <typename S>
-OfferedDirections<S> offered_horizontals(const BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& obs,
-                                         const std::vector<int>& labels, const Vector3<S>& vertical,
-                                         const NoiseModel<S>& model) {
-  OfferedDirections<S> out;
-  const S gate = S(std::sin(kHorizontalGateDeg * kDegree));
-  for (std::size_t j = 0; j < e.other_directions.size(); ++j) {
-    const BasicOtherDirection<S>& other = e.other_directions[j];
-    if (int(other.segments.size()) < kMinGroupSupport || std::abs(other.direction.dot(vertical)) > gate) continue;
-    std::vector<int> with = labels;
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      if (std::binary_search(other.segments.begin(), other.segments.end(), obs[i].index)) with[i] = 4;
-    }
-    FreePoint<S> point;
-    if (free_point(obs, with, 3, other.direction, model, point)) {
-      out.points.push_back(point);
-      out.source.push_back(j);
-    }
-  }
   return out;
 }
 
@@ -211,7 +181,7 @@ HorizonRate<S> horizon_rate_in_c(AtlantaFrameFit<S>& fit, const std::array<FreeP
                                  const BasicInteriorOrientation<S>& io, S width, S principal_distance_sigma) {
   HorizonRate<S> out;
   if (!(principal_distance_sigma > 0) || !fit.fixed_c_covariance.allFinite()) return out;
-  const S c = io.principal_distance, h = std::min<S>(principal_distance_sigma, S(0.5) * c);
+  const S c = io.principal_distance, h = principal_distance_step(c, principal_distance_sigma);
   auto refit = [&](S shifted) {
     const S t0 = std::log(shifted / c);
     return fit.orthogonal ? fit_frame(points, have, fit.kept_points, r, up, sd, false, t0)
@@ -229,9 +199,8 @@ HorizonRate<S> horizon_rate_in_c(AtlantaFrameFit<S>& fit, const std::array<FreeP
   out.ok = std::isfinite(out.rate[0]) && std::isfinite(out.rate[1]);
   if (!fit.kept.empty()) {
     // the rotation's own response to c (left error), as for a Manhattan estimate
-    const Vector3<S> j =
-        (Rotation<S>::from_matrix(plus.r) * Rotation<S>::from_matrix(minus.r).inverse()).as_rotation_vector() / (2 * h);
-    fit.covariance += principal_distance_sigma * principal_distance_sigma * j * j.transpose();
+    fit.covariance += principal_distance_covariance(Rotation<S>::from_matrix(plus.r), Rotation<S>::from_matrix(minus.r),
+                                                    h, principal_distance_sigma);
   }
   return out;
 }
@@ -253,6 +222,9 @@ void describe_directions(BasicAtlantaEstimate<S>& out, const BasicManhattanEstim
   };
   std::vector<Candidate> candidates;
   for (const int k : {a, b}) {
+    // a frame direction is the Manhattan estimate's (two segments determine
+    // it, and its segments keep their direction); kMinGroupSupport is the
+    // rule for directions beyond the frame, which the estimate did not test
     if (e.support[std::size_t(k)] < 2) continue;
     candidates.push_back(
         {scene_direction<S>(frame.col(k), e.support[std::size_t(k)], e.direction_log10_nfa[std::size_t(k)], io), k + 1,
@@ -323,26 +295,43 @@ void resolve_ambiguity(BasicAtlantaEstimate<S>& out, const BasicManhattanEstimat
 /// it (e's covariance then includes c's effect, as estimate_camera's does):
 /// it widens the rotation's covariance and the horizon's band, the band by
 /// the horizon's total derivative in c (the fit repeated at c ± σ_c);
-/// `width` is the image's (the band's columns). An estimate that is not ok
-/// stays so.
+/// `width` is the image's (the band's columns); segments shorter than
+/// `min_length` (the estimator's) take no part, as in e. An estimate that is
+/// not ok stays so. Throws invalid_input for bad options, interior
+/// orientation, or labels that are not e's of these segments.
 template <typename S = double>
 BasicAtlantaEstimate<S> atlanta_from(const BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
                                      const BasicInteriorOrientation<S>& io, const RefinementOptions& refinement,
-                                     detail::NonDeduced<S> width, detail::NonDeduced<S> principal_distance_sigma = 0) {
+                                     detail::NonDeduced<S> width, detail::NonDeduced<S> principal_distance_sigma = 0,
+                                     detail::NonDeduced<S> min_length = 0) {
+  const char* where = "legoland::atlanta_from";
+  refinement.validate(where);
+  detail::check_interior_orientation(io, where);
+  using rotkit::detail::require_option;
+  require_option(width >= 0 && std::isfinite(double(width)), where, "width", double(width), "finite and ≥ 0");
+  require_option(principal_distance_sigma >= 0 && std::isfinite(double(principal_distance_sigma)), where,
+                 "principal_distance_sigma", double(principal_distance_sigma), "finite and ≥ 0");
+  require_option(min_length >= 0 && std::isfinite(double(min_length)), where, "min_length", double(min_length),
+                 "finite and ≥ 0");
+  if (e.has_rotation() && e.labels.size() != segments.size()) {
+    throw invalid_input(std::string(where) + ": the estimate has " + std::to_string(e.labels.size()) +
+                        " labels for " + std::to_string(segments.size()) + " segments (not its segments)");
+  }
   BasicAtlantaEstimate<S> out;
   out.status = e.status;
   out.message = e.message;
   out.labels.assign(segments.size(), 0);
   if (!e.has_rotation()) return out;
   const detail::NoiseModel<S> model(refinement);
-  const std::vector<detail::Observation<S>> obs = detail::prepare(segments, io, S(0), "legoland::estimate_atlanta");
+  const std::vector<detail::Observation<S>> obs = detail::prepare(segments, io, S(min_length), where);
   std::vector<int> labels(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) labels[i] = e.labels[std::size_t(obs[i].index)];
   const Matrix3<S> r = e.rotation.as_matrix();
   const int up = vertical_column(r);
   std::array<detail::FreePoint<S>, 3> points;
   const std::array<bool, 3> have = detail::frame_free_points(obs, labels, e, model, false, refinement.max_log10_nfa, points);
-  const detail::OfferedDirections<S> offered = detail::offered_horizontals(e, obs, labels, Vector3<S>(r.col(up)), model);
+  const detail::OfferedDirections<S> offered =
+      detail::horizontal_free_points(obs, labels, e, Vector3<S>(r.col(up)), model, detail::kMinGroupSupport);
   const S sd = S(std::sin(refinement.direction_sigma_deg * kDegree));
   detail::AtlantaFrameFit<S> fit = detail::fit_atlanta_frame(e, points, have, offered, up, sd);
   const detail::HorizonRate<S> rate =
@@ -373,7 +362,7 @@ BasicAtlantaEstimate<S> estimate_atlanta(const std::vector<BasicSegment<S>>& seg
   detail::check_interior_orientation(io, where);
   const BasicManhattanEstimate<S> e = options.estimator(segments, io);
   const S width = options.image_width > 0 ? S(options.image_width) : 2 * io.principal_point.x() + 1;
-  return atlanta_from(e, segments, io, options.estimator.refinement(), width);
+  return atlanta_from(e, segments, io, options.estimator.refinement(), width, S(0), S(options.estimator.min_length()));
 }
 
 }  // namespace legoland
@@ -385,7 +374,7 @@ BasicAtlantaEstimate<S> estimate_atlanta(const std::vector<BasicSegment<S>>& seg
   namespace rotkit { \
   namespace legoland { \
   EXTERN template AtlantaEstimate estimate_atlanta<double>(const std::vector<Segment>&, const InteriorOrientation&, const AtlantaOptions&); \
-  EXTERN template AtlantaEstimate atlanta_from<double>(const ManhattanEstimate&, const std::vector<Segment>&, const InteriorOrientation&, const RefinementOptions&, double, double); \
+  EXTERN template AtlantaEstimate atlanta_from<double>(const ManhattanEstimate&, const std::vector<Segment>&, const InteriorOrientation&, const RefinementOptions&, double, double, double); \
   } \
   }
 #ifdef ROTKIT_LEGOLAND_PRECOMPILED

@@ -21,10 +21,10 @@
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
-#include "rotkit/legoland/search.hpp"
+#include "rotkit/legoland/detail/search.hpp"
 #include "rotkit/legoland/grouping.hpp"
-#include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
+#include "rotkit/legoland/detail/refinement.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
 
@@ -130,18 +130,16 @@ S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegme
   return box.isEmpty() ? S(1) : std::max(S(1), box.sizes().maxCoeff());
 }
 
-/// Adds c's uncertainty to the rotation's covariance: Σ += σc² J Jᵀ with
-/// J = ∂δ/∂c, the left rotation error per pixel of c, by central differences
-/// of the refinement from the estimate's rotation with c ± σc. (A first
-/// order propagation that treats c as known to σc, independent of the
-/// rotation's own errors.)
+/// Adds c's uncertainty to the rotation's covariance
+/// (principal_distance_covariance, detail/frame_fit.hpp), the rotations at
+/// c ± h refined from the estimate's.
 template <typename S = double>
 void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
                                         const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
                                         const RefinementOptions& options, double min_length) {
   if (!e.has_rotation() || !(sigma > 0)) return;
   const NoiseModel<S> model(options);
-  const S h = std::min<S>(sigma, S(0.5) * io.principal_distance);
+  const S h = principal_distance_step(io.principal_distance, S(sigma));
   auto refined_at = [&](S c) {
     const BasicInteriorOrientation<S> shifted{io.principal_point, c};
     const std::vector<Observation<S>> obs =
@@ -149,8 +147,7 @@ void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std:
     return Rotation<S>::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
   };
   const Rotation<S> plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
-  const Vector3<S> j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
-  e.covariance += sigma * sigma * j * j.transpose();
+  e.covariance += principal_distance_covariance(plus, minus, h, S(sigma));
 }
 
 /// The principal point of a camera estimate: the prior's, else the centre
@@ -239,7 +236,7 @@ void finish_camera(BasicCameraEstimate<S>& result, const std::vector<BasicSegmen
                                      estimator.refinement(), estimator.min_length());
   const S width = size ? S(size->width) : 2 * result.io.principal_point.x() + 1;
   result.atlanta = atlanta_from(result.estimate, segments, result.io, estimator.refinement(), width,
-                                result.principal_distance_sigma);
+                                result.principal_distance_sigma, S(estimator.min_length()));
 }
 
 }  // namespace detail

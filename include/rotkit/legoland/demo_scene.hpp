@@ -5,10 +5,8 @@
 
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland/camera.hpp>
+#include <rotkit/legoland/opencv.hpp>  // the one header that includes OpenCV
 #include <rotkit/rotation.hpp>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <array>

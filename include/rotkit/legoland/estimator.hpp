@@ -54,6 +54,14 @@ struct ManhattanEstimator {
   }
   /// Segments shorter than this (pixels) are not used by the method.
   double min_length() const { return method == Method::sphere ? sphere.min_length : grouping.min_length; }
+  /// Throws invalid_input when the method's options are out of range.
+  void validate(const char* where) const {
+    if (method == Method::sphere) {
+      sphere.validate(where);
+    } else {
+      grouping.validate(where);
+    }
+  }
 };
 
 }  // namespace legoland

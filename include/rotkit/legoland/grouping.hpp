@@ -37,7 +37,7 @@
 
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
-#include "rotkit/legoland/search.hpp"
+#include "rotkit/legoland/detail/search.hpp"
 
 namespace rotkit {
 namespace legoland {

@@ -79,7 +79,8 @@ inline void detect_into(ImageInput& input, const cv::Mat& image, const DetectorO
   input.segments_read = input.segments.size();
   std::ostringstream source;
   source << (detector.detector == Detector::lsd ? "LSD" : "EDLines") << " (at least " << detector.min_length << " px"
-         << (detector.refine ? ", refitted on the image gradient)" : ")");
+         << (detector.refine ? ", refitted on the image gradient" : "")
+         << (detector.refine && detector.join ? ", pieces joined)" : ")");
   input.segments_source = source.str();
   cap_segments(input);
 }

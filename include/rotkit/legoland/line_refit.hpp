@@ -52,6 +52,7 @@
 
 #include "rotkit/constants.hpp"
 #include "rotkit/detail/checks.hpp"
+#include "rotkit/legoland/detail/statistics.hpp"
 #include "rotkit/legoland/camera.hpp"
 
 namespace rotkit {
@@ -306,8 +307,7 @@ inline std::optional<RobustLine> robust_line(const std::vector<EdgePoint>& point
     scaled[k] = std::abs(residual(out.line, points[k])) * std::sqrt(points[k].w);
   }
   std::nth_element(scaled.begin(), scaled.begin() + std::ptrdiff_t(scaled.size() / 2), scaled.end());
-  constexpr double kMadToSigma = 1.4826;  // σ of a normal distribution over its median absolute deviation
-  double sigma = kMadToSigma * scaled[scaled.size() / 2];
+  double sigma = scaled[scaled.size() / 2] / kNormalMedianAbsolute;  // a normal σ from its MAD
   out.inliers = int(points.size());
   for (int round = 0; round < 3; ++round) {
     if (!(sigma > 0)) sigma = std::sqrt(std::max(out.line.sigma0_2, 0.0));
@@ -363,6 +363,7 @@ inline ResidualCorrelation residual_correlation(const std::vector<EdgePoint>& po
 /// few edge points, or a degenerate fit.
 template <typename T>
 LineFit refit_segment(const GradientView<T>& g, const Segment& segment, const RefitOptions& options) {
+  options.validate("legoland::refit_segment");
   LineFit fit;
   const Eigen::Vector2d d = segment.end - segment.start;
   const double length = d.norm();

@@ -24,7 +24,7 @@
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/horizon.hpp"
 #include "rotkit/legoland/line_refit.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/detail/refinement.hpp"
 #include "rotkit/legoland/segment_joining.hpp"
 
 namespace rotkit {
@@ -217,8 +217,7 @@ inline double image_noise_sigma(const cv::Mat& grey) {
   while (median < int(histogram.size()) && 2 * (seen + histogram[std::size_t(median)]) < count) {
     seen += histogram[std::size_t(median++)];
   }
-  constexpr double mad_of_unit_normal = 0.6744897501960817;  // median |z| of z ~ N(0, 1)
-  return std::max(median / (mad_of_unit_normal * 6), quantisation);
+  return std::max(median / (kNormalMedianAbsolute * 6), quantisation);
 }
 
 /// The image's gradient for the refit: the x and y derivatives of its

@@ -43,6 +43,7 @@
 #include "rotkit/constants.hpp"
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/detail/statistics.hpp"
 #include "rotkit/legoland/line_refit.hpp"
 
 namespace rotkit {
@@ -65,8 +66,10 @@ struct JoinOptions {
   int min_curve_pieces = 3;
   /// Drop the pieces of curves.
   bool drop_curves = true;
-  /// Pixels: detections this long are refitted and may join even when
-  /// shorter than the detector's min_length (the joined line must reach it).
+  /// Pixels: pieces this long may join even when shorter than the
+  /// detector's min_length (the joined line must reach it; the OpenCV
+  /// adapter refits detections from this length when it joins); shorter
+  /// ones take no part and are passed through.
   double min_piece_length = 8.0;
 
   /// Throws invalid_input for an option outside its range.
@@ -105,14 +108,6 @@ struct JoinedSegments {
 
 namespace detail {
 
-/// The upper p-quantile of χ²_k by Wilson and Hilferty's cube-root normal
-/// approximation (within 1 % for k ≥ 2 at the 99 % point); z is the normal
-/// quantile.
-inline double chi2_quantile(double k, double z) {
-  const double h = 2 / (9 * k);
-  return k * std::pow(1 - h + z * std::sqrt(h), 3);
-}
-constexpr double kNormalQuantile99 = 2.3263478740408408;
 
 /// The piece's unit direction, and its unit normal signed by the edge's
 /// polarity (the gradient's direction).
@@ -389,8 +384,16 @@ JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePie
   const detail::PieceSet set(pieces);
   const std::size_t n = set.size();
   JoinedSegments out;
+  // 1: joined into a line; 2: shorter than min_piece_length, no part
   std::vector<char> consumed(n, 0);
-  for (const std::vector<int>& group : detail::collinear_groups(set, options)) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pieces[i].segment.length() < options.min_piece_length) consumed[i] = 2;
+  }
+  for (const std::vector<int>& found : detail::collinear_groups(set, options)) {
+    std::vector<int> group;
+    for (int i : found) {
+      if (consumed[std::size_t(i)] == 0) group.push_back(i);
+    }
     if (group.size() < 2) continue;
     const std::optional<Segment> joined = detail::joined_segment(g, set, group, refit);
     if (!joined) continue;
@@ -412,7 +415,7 @@ JoinedSegments join_segments(const GradientView<T>& g, const std::vector<EdgePie
     out.curve_pieces += int(chain.size());
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (consumed[i] || (options.drop_curves && curve[i])) continue;
+    if (consumed[i] == 1 || (options.drop_curves && curve[i])) continue;
     out.segments.push_back(pieces[i].segment);
   }
   return out;

@@ -28,8 +28,8 @@
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
-#include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/search.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
+#include "rotkit/legoland/detail/search.hpp"
 
 namespace rotkit {
 namespace legoland {

@@ -12,6 +12,7 @@ struct FindsNothing {
     return rotkit::legoland::ManhattanEstimate();
   }
   rotkit::legoland::RefinementOptions refinement() const { return {}; }
+  double min_length() const { return 10; }
 };
 
 }  // namespace

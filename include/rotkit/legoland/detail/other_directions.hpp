@@ -25,8 +25,8 @@
 
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/false_alarms.hpp"
-#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/detail/false_alarms.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
 
 namespace rotkit {
@@ -131,11 +131,58 @@ bool determined(const std::vector<Observation<S>>& pool, const std::vector<std::
   return widest * widest > model.threshold2 * (var_first + var_widest);
 }
 
+/// The best-supported direction the longest `tries` segments of
+/// `background` lead to (each the densest on its circle, regrouped twice),
+/// ranked by their consistent segments, away from the directions `is_known`
+/// and determined by its members; no members when none is.
+template <typename S, class Known>
+std::vector<std::size_t> best_candidate_direction(const std::vector<Observation<S>>& background, int tries,
+                                                  const NoiseModel<S>& model, const Known& is_known,
+                                                  Vector3<S>& best_direction) {
+  std::vector<std::size_t> order(background.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return background[a].length > background[b].length; });
+  std::vector<std::size_t> members;
+  best_direction = Vector3<S>::Zero();
+  const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
+  for (std::size_t t = 0; t < count; ++t) {
+    Vector3<S> d;
+    if (!densest_on_circle(background, order[t], model, d)) continue;
+    std::vector<std::size_t> consistent = consistent_with(background, d, model);
+    for (int round = 0; round < 2; ++round) {
+      d = group_direction(background, consistent, d, model);
+      consistent = consistent_with(background, d, model);
+    }
+    if (consistent.size() <= members.size() || is_known(d) || !determined(background, consistent, d, model)) continue;
+    members = std::move(consistent);
+    best_direction = d;
+  }
+  return members;
+}
+
+/// `observations` without the (sorted) positions `members`.
+template <typename S>
+std::vector<Observation<S>> without(const std::vector<Observation<S>>& observations,
+                                    const std::vector<std::size_t>& members) {
+  std::vector<Observation<S>> rest;
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    if (next < members.size() && members[next] == i) {
+      ++next;
+      continue;
+    }
+    rest.push_back(observations[i]);
+  }
+  return rest;
+}
+
 /// Up to `max_count` directions among `background` (the observations the
 /// frame left unlabelled), each with log10 NFA ≤ max_log10_nfa among the
 /// background at the time it is found and more than `separation` from the
 /// directions in `known` and from each other. `tries`: the longest segments
-/// tried as the first of a pair.
+/// tried as the first of a pair (only the best determined candidate is
+/// scored against chance).
 template <typename S = double>
 std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observation<S>> background,
                                                          const detail::NonDeduced<Matrix3<S>>& frame, const NoiseModel<S>& model,
@@ -151,27 +198,8 @@ std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observatio
     return false;
   };
   while (int(found.size()) < max_count && background.size() >= 3) {
-    std::vector<std::size_t> order(background.size());
-    std::iota(order.begin(), order.end(), std::size_t(0));
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return background[a].length > background[b].length; });
-    // the tries' candidates, ranked by their consistent segments; only the
-    // best determined one is scored against chance
-    std::vector<std::size_t> members;
-    Vector3<S> best_direction = Vector3<S>::Zero();
-    const std::size_t count = std::min<std::size_t>(order.size(), std::size_t(std::max(1, tries)));
-    for (std::size_t t = 0; t < count; ++t) {
-      Vector3<S> d;
-      if (!densest_on_circle(background, order[t], model, d)) continue;
-      std::vector<std::size_t> consistent = consistent_with(background, d, model);
-      for (int round = 0; round < 2; ++round) {
-        d = group_direction(background, consistent, d, model);
-        consistent = consistent_with(background, d, model);
-      }
-      if (consistent.size() <= members.size() || is_known(d) || !determined(background, consistent, d, model)) continue;
-      members = std::move(consistent);
-      best_direction = d;
-    }
+    Vector3<S> best_direction;
+    const std::vector<std::size_t> members = best_candidate_direction(background, tries, model, is_known, best_direction);
     if (members.size() < 3) break;
     const S best_nfa = direction_log10_nfa(background, best_direction, model);
     if (!(best_nfa <= max_log10_nfa)) break;
@@ -187,16 +215,7 @@ std::vector<BasicOtherDirection<S>> find_other_directions(std::vector<Observatio
     }
     found.push_back(other);
     known.push_back(best_direction);
-    std::vector<Observation<S>> rest;
-    std::size_t next = 0;
-    for (std::size_t i = 0; i < background.size(); ++i) {
-      if (next < members.size() && members[next] == i) {
-        ++next;
-        continue;
-      }
-      rest.push_back(background[i]);
-    }
-    background.swap(rest);
+    background = without(background, members);
   }
   return found;
 }

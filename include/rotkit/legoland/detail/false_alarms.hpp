@@ -42,7 +42,7 @@
 #include <limits>
 #include <vector>
 
-#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
 
 namespace rotkit {
 namespace legoland {

@@ -22,10 +22,10 @@
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/false_alarms.hpp"
-#include "rotkit/legoland/noise_model.hpp"
-#include "rotkit/legoland/other_directions.hpp"
-#include "rotkit/legoland/refinement.hpp"
+#include "rotkit/legoland/detail/false_alarms.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
+#include "rotkit/legoland/detail/other_directions.hpp"
+#include "rotkit/legoland/detail/refinement.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/rotation.hpp"
@@ -311,6 +311,62 @@ bool holds_own_frame(const Rotation<S>& a, const Rotation<S>& b, const std::vect
   return own >= 2;
 }
 
+/// The screen of a candidate frame (as the scoring segments refined it, at
+/// rotation r) before its refinement on all segments: one that chance
+/// explains, or one with less evidence than e that holds no frame of its own
+/// beside e or that e beats by Vuong's test with kCompetitorScreenZ to
+/// spare, can neither win nor compete. e_background and e_likelihoods are
+/// e's on the scoring segments.
+template <typename S>
+bool screened_out(const BasicManhattanEstimate<S>& e, const std::vector<Observation<S>>& e_background,
+                  const std::vector<S>& e_likelihoods, const Matrix3<S>& r, const std::vector<Observation<S>>& scoring,
+                  const NoiseModel<S>& model, const RefinementOptions& options) {
+  const S candidate_nfa = frame_log10_nfa(scoring, r, model);
+  if (!(candidate_nfa <= S(options.max_log10_nfa))) return true;
+  return candidate_nfa >= e.log10_nfa &&
+         (!holds_own_frame(e.rotation, Rotation<S>::from_matrix(r), e_background, model, S(options.max_log10_nfa)) ||
+          vuong_z(e_likelihoods, frame_log_likelihoods(scoring, r, model)) >= S(options.ambiguity_z + kCompetitorScreenZ));
+}
+
+/// The frame with the most evidence among `frames` (frames[0] is e, whose
+/// background and likelihoods on the scoring segments serve when it stays
+/// the best), with the others it does not beat by Vuong's test as its
+/// alternatives, and then ambiguous.
+template <typename S>
+BasicManhattanEstimate<S> best_against_the_others(std::vector<BasicManhattanEstimate<S>> frames,
+                                                  const std::vector<Observation<S>>& e_background,
+                                                  const std::vector<S>& e_likelihoods,
+                                                  const std::vector<Observation<S>>& scoring,
+                                                  const NoiseModel<S>& model, const RefinementOptions& options) {
+  std::vector<std::size_t> rank(frames.size());
+  for (std::size_t k = 0; k < rank.size(); ++k) rank[k] = k;
+  std::stable_sort(rank.begin(), rank.end(),
+                   [&](std::size_t a, std::size_t b) { return frames[a].log10_nfa < frames[b].log10_nfa; });
+  BasicManhattanEstimate<S>& best = frames[rank[0]];
+  const bool e_best = rank[0] == 0;
+  const std::vector<S> best_likelihoods =
+      e_best ? e_likelihoods : frame_log_likelihoods(scoring, best.rotation.as_matrix(), model);
+  const std::vector<Observation<S>> background = e_best ? e_background : background_of(best, scoring);
+  for (std::size_t k = 1; k < rank.size(); ++k) {
+    const BasicManhattanEstimate<S>& f = frames[rank[k]];
+    if (!holds_own_frame(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
+    const S z = vuong_z(best_likelihoods, frame_log_likelihoods(scoring, f.rotation.as_matrix(), model));
+    if (z < S(options.ambiguity_z)) {
+      best.alternatives.push_back({f.rotation, f.covariance, f.log10_nfa, best.log10_nfa - f.log10_nfa, z, f.support});
+    }
+  }
+  if (!best.alternatives.empty()) {
+    std::ostringstream out;
+    out.precision(3);
+    out << best.message << "; " << best.alternatives.size() << " other frame"
+        << (best.alternatives.size() > 1 ? "s" : "") << " not rejected (Vuong's z " << best.alternatives.front().z
+        << " < " << options.ambiguity_z << ")";
+    best.message = out.str();
+    best.status = Status::ambiguous;
+  }
+  return std::move(best);
+}
+
 /// Competing frames weighed (DESIGN: Status::ambiguous). The search's
 /// refined candidates that are distinct frames from the estimate `e` (and
 /// from each other; not those combine_modes averaged into it), best
@@ -358,52 +414,14 @@ void weigh_competing_frames(BasicManhattanEstimate<S>& e, const std::vector<Mode
     if (in_spread_of_best(*m, *best_of_search, best_rotation, S(kModeEvidenceWindow), near)) continue;
     const Rotation<S> candidate = Rotation<S>::from_matrix(m->refined.r);
     if (!distinct_from_all(candidate, m->refined.covariance)) continue;
-    // A screen before the refinement on all segments, on the candidate as
-    // the scoring segments refined it: one with less evidence than e that
-    // holds no frame of its own beside e, or that e beats by Vuong's test
-    // with kCompetitorScreenZ to spare, can neither win nor compete.
-    const S candidate_nfa = frame_log10_nfa(scoring, m->refined.r, model);
-    if (!(candidate_nfa <= S(options.max_log10_nfa))) continue;
-    if (candidate_nfa >= e.log10_nfa &&
-        (!holds_own_frame(e.rotation, candidate, e_background, model, S(options.max_log10_nfa)) ||
-         vuong_z(e_likelihoods, frame_log_likelihoods(scoring, m->refined.r, model)) >=
-             S(options.ambiguity_z + kCompetitorScreenZ))) {
-      continue;
-    }
+    if (screened_out(e, e_background, e_likelihoods, m->refined.r, scoring, model, options)) continue;
     BasicManhattanEstimate<S> f = finished(m->refined);
     if (!f.ok() || !distinct_from_all(f.rotation, f.covariance)) continue;
     f.log10_nfa = frame_log10_nfa(scoring, f.rotation.as_matrix(), model);
     if (f.log10_nfa <= S(options.max_log10_nfa)) frames.push_back(std::move(f));
   }
   if (frames.size() < 2) return;
-  // frames[0] is e: when it stays the best, its background and likelihoods serve
-  std::vector<std::size_t> rank(frames.size());
-  for (std::size_t k = 0; k < rank.size(); ++k) rank[k] = k;
-  std::stable_sort(rank.begin(), rank.end(),
-                   [&](std::size_t a, std::size_t b) { return frames[a].log10_nfa < frames[b].log10_nfa; });
-  BasicManhattanEstimate<S>& best = frames[rank[0]];
-  const bool e_best = rank[0] == 0;
-  const std::vector<S> best_likelihoods =
-      e_best ? e_likelihoods : frame_log_likelihoods(scoring, best.rotation.as_matrix(), model);
-  const std::vector<Observation<S>> background = e_best ? e_background : background_of(best, scoring);
-  for (std::size_t k = 1; k < rank.size(); ++k) {
-    const BasicManhattanEstimate<S>& f = frames[rank[k]];
-    if (!holds_own_frame(best.rotation, f.rotation, background, model, S(options.max_log10_nfa))) continue;
-    const S z = vuong_z(best_likelihoods, frame_log_likelihoods(scoring, f.rotation.as_matrix(), model));
-    if (z < S(options.ambiguity_z)) {
-      best.alternatives.push_back({f.rotation, f.covariance, f.log10_nfa, best.log10_nfa - f.log10_nfa, z, f.support});
-    }
-  }
-  if (!best.alternatives.empty()) {
-    std::ostringstream out;
-    out.precision(3);
-    out << best.message << "; " << best.alternatives.size() << " other frame"
-        << (best.alternatives.size() > 1 ? "s" : "") << " not rejected (Vuong's z " << best.alternatives.front().z
-        << " < " << options.ambiguity_z << ")";
-    best.message = out.str();
-    best.status = Status::ambiguous;
-  }
-  e = std::move(best);
+  e = best_against_the_others(std::move(frames), e_background, e_likelihoods, scoring, model, options);
 }
 
 /// The estimate of a search whose candidates were refined and ranked on

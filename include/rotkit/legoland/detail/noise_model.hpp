@@ -41,7 +41,6 @@ namespace legoland {
 namespace detail {
 
 // kPi and kDegree: rotkit/constants.hpp
-constexpr double kHalfPi = kPi / 2;
 
 
 /// A usable segment, prepared once.

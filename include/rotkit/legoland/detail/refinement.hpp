@@ -22,7 +22,8 @@
 #include "rotkit/detail/cholesky.hpp"
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/estimate.hpp"
-#include "rotkit/legoland/noise_model.hpp"
+#include "rotkit/legoland/detail/noise_model.hpp"
+#include "rotkit/legoland/detail/statistics.hpp"
 #include "rotkit/rotation.hpp"
 #include "rotkit/tolerances.hpp"
 
@@ -121,9 +122,6 @@ constexpr int kCoarseIterations = 5;
 /// span one: det[p1 p2 p3] of unit vectors above this (1 when orthogonal)
 /// keeps each well off the plane of the other two.
 constexpr double kMinFrameDeterminant = 0.5;
-/// The 95 % quantiles of χ² with 1 and 3 degrees of freedom.
-constexpr double kChi2Quantile95Dof1 = 3.841;
-constexpr double kChi2Quantile95Dof3 = 7.815;
 
 /// Each direction's segments on their own (erratum 8, 4.2.2 step 3):
 /// A_k = Σ_{i∈C_k} n_i n_iᵀ / var r_i (variances at d_k = column k of R), the
