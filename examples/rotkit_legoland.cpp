@@ -86,6 +86,7 @@ struct Settings {
 struct OptionText {
   std::string size, principal_point, method = "grouping", detector = "lsd";
   bool no_refine = false;
+  bool join = false;
   double principal_distance = 0;
   bool principal_distance_given = false;
   unsigned jobs = 0;
@@ -642,6 +643,8 @@ void complete_settings(Settings& s, const OptionText& text) {
   }
   s.detector.detector = detector_from_string(text.detector);
   s.detector.refine = !text.no_refine;
+  s.detector.join = text.join;
+  if (s.detector.join && !s.detector.refine) throw UsageError("--join needs the refit (it joins refitted pieces): drop --no-refine");
   try {
     s.method = method_from_string(text.method);
   } catch (const rotkit::invalid_input&) {
@@ -689,6 +692,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-refine", text.no_refine,
                "take the detector's segments as they are (default: refit each on the image gradient, with its own "
                "covariance)");
+  app.add_flag("--join", text.join,
+               "join collinear refitted pieces of one edge into one line and drop bending chains (default: off)");
   app.add_flag("--json", settings.json, "print one JSON object per input");
   app.add_option("--overlay", settings.overlay,
                  "write a picture of the estimate (PNG); with several images OUT-NAME.png for each image NAME, "

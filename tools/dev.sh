@@ -9,6 +9,9 @@
 #   tools/dev.sh bench-smoke    run every benchmark once, briefly (CI)
 #   tools/dev.sh fuzz [SECONDS] build the libFuzzer targets with clang, run each
 #                               for SECONDS (default 30), as many at once as cores
+#   tools/dev.sh docs [ARGS]    redraw docs/figures/ from fresh runs of the programs
+#                               (tools/docs_figures.py; ROTKIT_YUD, ROTKIT_ECD: the
+#                               datasets, default ../shared/datasets/{yud,ecd}-train)
 #
 # Each command first installs the Debian packages it needs when they are
 # missing (apt-get, as root or through sudo). Build trees go to build/<kind>.
@@ -83,7 +86,8 @@ case "$cmd" in
     cmake --build "$root/build/release" -j "$jobs"
     ctest --test-dir "$root/build/release" --output-on-failure -j "$jobs"
     python_env
-    (cd "$root/tests/python" && ROTKIT_LEGOLAND="$root/build/release/examples/rotkit-legoland" "$python" -m pytest -q -W error)
+    (cd "$root/tests/python" && ROTKIT_LEGOLAND="$root/build/release/examples/rotkit-legoland" \
+      ROTKIT_BUILD="$root/build/release" "$python" -m pytest -q -W error)
     ;;
   sanitize)
     need "${base_packages[@]}" "${fuzz_packages[@]}"
@@ -94,6 +98,20 @@ case "$cmd" in
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" \
       ctest --test-dir "$root/build/sanitize" --output-on-failure -j "$jobs" -LE packaging
+    ;;
+  docs)
+    need "${base_packages[@]}" "${python_packages[@]}"
+    configure "$root/build/release"
+    cmake --build "$root/build/release" -j "$jobs" --target rotkit-legoland rotkit-yud-eval \
+      bench_representations bench_legoland bench_detection
+    # a venv of its own with the tests' pinned requirements (matplotlib among them)
+    docs_venv="$root/build/docs/venv"
+    [ -x "$docs_venv/bin/python" ] || python3 -m venv "$docs_venv"
+    "$docs_venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
+    "$docs_venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "$root"
+    "$docs_venv/bin/python" "$root/tools/docs_figures.py" --build "$root/build/release" \
+      --yud "${ROTKIT_YUD:-$root/../shared/datasets/yud-train}" --ecd "${ROTKIT_ECD:-$root/../shared/datasets/ecd-train}" \
+      --out "$root/docs/figures" "$@"
     ;;
   bench | bench-smoke)
     need "${base_packages[@]}"
@@ -118,7 +136,7 @@ case "$cmd" in
     "$root/tests/fuzz/run_fuzzers.sh" "$root/build/sanitize/tests/fuzz" "$root/tests/fuzz/corpus" "$seconds" "$jobs"
     ;;
   *)
-    sed -n '2,14p' "$0" >&2
+    sed -n '2,17p' "$0" >&2
     exit 2
     ;;
 esac

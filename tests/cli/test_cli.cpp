@@ -2,7 +2,7 @@
 // the README documents, and hostile input (issues #6 and #7). The program runs as a
 // child process; its stdout and stderr go to files in a scratch directory.
 
-#include <catch2/catch.hpp>
+#include "support/catch.hpp"
 
 #include <rotkit/constants.hpp>
 #include <rotkit/groups.hpp>
@@ -216,7 +216,7 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   CHECK(json::parse(sphere.out).at("error_deg").get<double>() < 1.0);
 }
 
-TEST_CASE("the README shows the demo's output, the JSON's keys and the batch status as they are", "[cli][readme]") {
+TEST_CASE("the README shows the demo's output, docs/cli.md the JSON's keys and the batch status, as they are", "[cli][readme]") {
   const std::string readme = slurp(std::string(ROTKIT_SOURCE_DIR) + "/README.md");
   const std::string start = "$ rotkit-legoland --demo\n";
   const std::size_t from = readme.find(start);
@@ -231,15 +231,30 @@ TEST_CASE("the README shows the demo's output, the JSON's keys and the batch sta
     if (printed[i].rfind("  timings ", 0) == 0) continue;  // they vary from run to run
     CHECK(shown[i] == printed[i]);
   }
+  // the reference of the JSON's keys and the batch status is docs/cli.md
+  const std::string cli_doc = slurp(std::string(ROTKIT_SOURCE_DIR) + "/docs/cli.md");
   const json record = json::parse(run_cli(quoted(demo_image()) + " --json").out);
-  const std::size_t keys_from = readme.find("with the keys `input`");
+  const std::size_t keys_from = cli_doc.find("with the keys `input`");
   REQUIRE(keys_from != std::string::npos);
-  const std::string key_text = readme.substr(keys_from, readme.find("(a test", keys_from) - keys_from);
+  const std::string key_text = cli_doc.substr(keys_from, cli_doc.find("(a test", keys_from) - keys_from);
   for (const auto& item : record.items()) {
     INFO(item.key());
     CHECK(key_text.find("`" + item.key() + "`") != std::string::npos);
   }
-  CHECK(readme.find("\"status\": \"unreadable\"") != std::string::npos);
+  CHECK(cli_doc.find("\"status\": \"unreadable\"") != std::string::npos);
+  // every option of --help is documented there
+  const std::string help = run_cli("--help").out;
+  int options = 0;
+  for (std::size_t at = help.find("--"); at != std::string::npos; at = help.find("--", at + 2)) {
+    std::size_t end = at + 2;
+    while (end < help.size() && (std::isalnum(static_cast<unsigned char>(help[end])) || help[end] == '-')) ++end;
+    const std::string option = help.substr(at, end - at);
+    if (option.size() <= 2) continue;
+    ++options;
+    INFO(option);
+    CHECK(cli_doc.find("`" + option) != std::string::npos);
+  }
+  CHECK(options >= 15);
   // where the programs land: the README names the examples/ folder of the
   // release tree (tools/dev.sh builds the demo there), where this very program is
   // built in its own tree (release, or sanitize under the sanitizers)
@@ -683,6 +698,34 @@ TEST_CASE("the command line chooses the detector, the refit and the working size
     return rotkit::Rotationd::from_matrix(rotkit::orthonormalize<double>(m).as_matrix());
   };
   CHECK(rotkit::FiniteGroup<double>::octahedral().distance(rotation(a), rotation(d)) < rotkit::kDegree);
+  // --join: the refitted pieces of one edge joined (fewer segments, the
+  // same rotation within a degree); it needs the refit
+  const Outcome joined = run_cli(quoted(image) + " --json --join");
+  REQUIRE(joined.code == 0);
+  const json e = json::parse(joined.out);
+  CHECK(e.at("segments_source").get<std::string>().find("pieces joined") != std::string::npos);
+  CHECK(a.at("segments_source").get<std::string>().find("joined") == std::string::npos);
+  // some joined line covers two or more of the unjoined run's segments
+  // (both endpoints within 1.5 px of it and inside its extent)
+  const auto covers = [](const json& line, const json& piece) {
+    const Eigen::Vector2d p(line[0].get<double>(), line[1].get<double>()), q(line[2].get<double>(), line[3].get<double>());
+    const Eigen::Vector2d d = (q - p).normalized();
+    for (int k : {0, 2}) {
+      const Eigen::Vector2d x(piece[std::size_t(k)].get<double>(), piece[std::size_t(k + 1)].get<double>());
+      const double along = d.dot(x - p), across = std::abs(d.x() * (x - p).y() - d.y() * (x - p).x());
+      if (across > 1.5 || along < -1.5 || along > (q - p).norm() + 1.5) return false;
+    }
+    return true;
+  };
+  int joined_lines = 0;
+  for (const json& line : e.at("segments")) {
+    int pieces = 0;
+    for (const json& piece : a.at("segments")) pieces += covers(line, piece) ? 1 : 0;
+    joined_lines += pieces >= 2 ? 1 : 0;
+  }
+  CHECK(joined_lines >= 1);
+  CHECK(rotkit::FiniteGroup<double>::octahedral().distance(rotation(a), rotation(e)) < rotkit::kDegree);
+  require_usage_error(run_cli(quoted(image) + " --join --no-refine"), "--join needs the refit");
   require_usage_error(run_cli(quoted(image) + " --detector hough"), "unknown detector 'hough'");
   require_usage_error(run_cli(quoted(image) + " --max-working-pixels 10"), "--max-working-pixels");
 }
