@@ -6,6 +6,7 @@
 
 #include <rotkit/errors.hpp>
 #include <rotkit/legoland/detail/noise_model.hpp>
+#include <rotkit/legoland/detail/statistics.hpp>
 
 #include <Eigen/Cholesky>
 
@@ -137,4 +138,23 @@ TEST_CASE("variance_bound bounds a residual's variance over all directions, and 
     tightest = std::max(tightest, largest / bound);
   }
   CHECK(tightest > 0.5);  // for some segment the sampled directions come within 2× of the bound
+}
+
+TEST_CASE("the quantiles of chi-square and F match the tables", "[legoland][statistics]") {
+  using detail::chi2_quantile;
+  using detail::f_quantile;
+  const double z = detail::kNormalQuantile99;
+  // 99 % points, from the tables
+  CHECK_THAT(chi2_quantile(2, z), Catch::Matchers::WithinRel(9.2103, 0.01));
+  CHECK_THAT(chi2_quantile(10, z), Catch::Matchers::WithinRel(23.2093, 0.005));
+  CHECK_THAT(f_quantile(2, 10, z), Catch::Matchers::WithinRel(7.5594, 0.01));
+  CHECK_THAT(f_quantile(4, 20, z), Catch::Matchers::WithinRel(4.4307, 0.01));
+  CHECK_THAT(f_quantile(6, 100, z), Catch::Matchers::WithinRel(2.9877, 0.01));
+  CHECK_THAT(f_quantile(1, 10, z), Catch::Matchers::WithinRel(10.0443, 0.01));
+  CHECK_THAT(f_quantile(20, 40, z), Catch::Matchers::WithinRel(2.3689, 0.01));
+  // the pooled residual's own uncertainty: F's quantile is χ²/k only as k2 → ∞
+  CHECK_THAT(f_quantile(2, 1e9, z), Catch::Matchers::WithinRel(chi2_quantile(2, z) / 2, 1e-6));
+  CHECK(f_quantile(2, 30, z) > 1.15 * chi2_quantile(2, z) / 2);
+  // few degrees of freedom: above the exact 13.2739, never below it
+  CHECK(f_quantile(2, 5, z) >= 13.2739);
 }

@@ -4,6 +4,7 @@
 
 #include "support/catch.hpp"
 
+#include <rotkit/constants.hpp>
 #include <rotkit/errors.hpp>
 #include <rotkit/legoland/opencv.hpp>
 #include <rotkit/legoland/segment_joining.hpp>
@@ -123,6 +124,41 @@ TEST_CASE("parallel edges, edges of opposite polarity and distant pieces are not
   const JoinedSegments joined = join_segments(field.view(), pieces, RefitOptions(), JoinOptions());
   CHECK(joined.lines_joined == 0);
   CHECK(joined.segments.size() == 3);
+}
+
+TEST_CASE("a jog of one pixel fails the endpoint test, and one line through it fails the F test",
+          "[legoland][joining]") {
+  // broken_edge, its right part one row lower: the pieces pass the cheap
+  // gates (same polarity and direction, an 8 px gap), so what keeps them
+  // apart is the statistics. Each test is checked on its own: the endpoint
+  // χ² on the pair, the F test on one line forced through both; on the
+  // straight edge both accept.
+  cv::Mat image(120, 160, CV_8UC1, cv::Scalar(60));
+  cv::rectangle(image, cv::Point(10, 61), cv::Point(78, 110), cv::Scalar(180), cv::FILLED);
+  cv::rectangle(image, cv::Point(81, 62), cv::Point(150, 110), cv::Scalar(180), cv::FILLED);
+  image = finish(image, 3);
+  const Segment left{Eigen::Vector2d(14, 60.5), Eigen::Vector2d(74, 60.5)};
+  const Segment right{Eigen::Vector2d(85, 61.5), Eigen::Vector2d(146, 61.5)};
+  rotkit::legoland::detail::GradientField field;
+  const std::vector<EdgePiece> jogged = refitted(image, {left, right}, field);
+  REQUIRE(std::abs(jogged[0].segment.start.y() - jogged[1].segment.start.y()) > 0.8);
+  const JoinOptions options;
+  const detail::PieceSet set(jogged);
+  const double chi2_2 = detail::chi2_quantile(2, detail::kNormalQuantile99);
+  CHECK(set.frames[0].gradient_normal.dot(set.frames[1].gradient_normal) > std::cos(options.max_angle_deg * rotkit::kDegree));
+  CHECK_FALSE(detail::on_one_line(jogged[0], set.frames[0], jogged[1], options.max_gap, chi2_2));
+  CHECK(detail::collinear_groups(set, options).size() == 2);
+  CHECK_FALSE(detail::joined_segment(field.view(), set, {0, 1}, RefitOptions()));
+  CHECK(join_segments(field.view(), jogged, RefitOptions(), options).lines_joined == 0);
+
+  rotkit::legoland::detail::GradientField straight_field;
+  const std::vector<EdgePiece> straight =
+      refitted(broken_edge(), {Segment{Eigen::Vector2d(14, 60.0), Eigen::Vector2d(75, 60.2)},
+                               Segment{Eigen::Vector2d(84, 61.0), Eigen::Vector2d(146, 60.7)}},
+               straight_field);
+  const detail::PieceSet straight_set(straight);
+  CHECK(detail::on_one_line(straight[0], straight_set.frames[0], straight[1], options.max_gap, chi2_2));
+  CHECK(detail::joined_segment(straight_field.view(), straight_set, {0, 1}, RefitOptions()));
 }
 
 TEST_CASE("the pieces of an arc are a curve and are dropped, a straight chain is not", "[legoland][joining]") {

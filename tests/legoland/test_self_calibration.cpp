@@ -223,3 +223,46 @@ TEST_CASE("segments shorter than the estimator's min_length take no part in the 
   }
   CHECK(compared >= 15);
 }
+
+TEST_CASE("a free point's direction, covariance and variance factor describe the same segments",
+          "[legoland][self_calibration]") {
+  // Half of direction 1's segments seed the point (label 1); the other half
+  // is background the refit may take in (label 0), or another group's that
+  // it may not (label 7). After one round the point is the seed half's fit
+  // in both cases: its variance factor (the segments are noisier than the
+  // model says, so it exceeds 1) must not count members added after the
+  // fit. Over many rounds the background half joins and the point tightens.
+  SceneOptions so;
+  so.background_segments = 0;
+  so.segments_per_direction = 40;
+  so.endpoint_sigma = 1.5;
+  RefinementOptions ro;
+  ro.endpoint_sigma = 1.0;
+  ro.model_sigma_deg = 0;
+  ro.direction_sigma_deg = 0;
+  const detail::NoiseModel<double> model(ro);
+  std::mt19937_64 rng(5);
+  for (int s = 0; s < 20; ++s) {
+    const Scene scene = make_scene(rng, so);
+    const auto obs = detail::prepare(scene.segments, scene.io, 1.0, "test");
+    std::vector<int> absorbable(obs.size()), foreign(obs.size());
+    int seeds = 0;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      const int label = scene.labels[std::size_t(obs[i].index)];
+      absorbable[i] = foreign[i] = label;
+      if (label == 1 && seeds++ % 2 == 1) {
+        absorbable[i] = 0;
+        foreign[i] = 7;
+      }
+    }
+    const Eigen::Vector3d d0 = scene.rotation.as_matrix().col(0);
+    detail::FreePoint<double> a, b, all, seeded;
+    REQUIRE(detail::free_point(obs, absorbable, 0, d0, model, a, 1));
+    REQUIRE(detail::free_point(obs, foreign, 0, d0, model, b, 1));
+    CHECK((a.direction - b.direction).norm() < 1e-12);
+    CHECK((a.covariance - b.covariance).norm() < 1e-9 * b.covariance.norm());
+    REQUIRE(detail::free_point(obs, absorbable, 0, d0, model, all));
+    REQUIRE(detail::free_point(obs, foreign, 0, d0, model, seeded));
+    CHECK(all.covariance.trace() < 0.8 * seeded.covariance.trace());
+  }
+}

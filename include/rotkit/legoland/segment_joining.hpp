@@ -19,9 +19,10 @@
 // - Candidates are grouped transitively, and each group is refitted as one
 //   segment over its whole extent. The group is one line only when that
 //   line fits the edge points about as well as the pieces' own lines do
-//   (an F test of the extra residual against the pooled one, its 99 %
-//   quantile widened by the union's residual correlation, as in the
-//   refit's covariance); else its pieces stay apart.
+//   (an F test of the extra residual, 2 (pieces − 1) degrees of freedom,
+//   against the pieces' pooled one, Σ (points − 2): its 99 % quantile,
+//   widened by the union's residual correlation as in the refit's
+//   covariance); else its pieces stay apart.
 // - A curve: three or more pieces end to end (gaps ≤ `max_gap`, or
 //   overlaps up to the refit's extension at both ends), each
 //   turning from the one before by more than three times the σ of their
@@ -253,7 +254,7 @@ std::optional<Segment> joined_segment(const GradientView<T>& g, const PieceSet& 
   const double pooled = rss / dof;
   const double f = pooled > 0 ? std::max(0.0, rss_joined - rss) / extra_dof / pooled : 0;
   const double widening = (1 + joined.rho) / (1 - joined.rho);
-  if (f > widening * chi2_quantile(extra_dof, kNormalQuantile99) / extra_dof) return std::nullopt;
+  if (f > widening * f_quantile(extra_dof, dof, kNormalQuantile99)) return std::nullopt;
   return joined.segment;
 }
 

@@ -52,20 +52,25 @@ struct FreePoint {
   Matrix3<S> covariance;
 };
 
+/// One group's free vanishing direction and its covariance. The group of
+/// the constrained estimate (label k + 1) seeds the point; then
+/// the point is refitted to the segments consistent with it alone (|z| ≤ the
+/// inlier threshold, admissible) among the group and the background, so
+/// that a wrong c, which bends the constrained directions and starves a
+/// group, does not bias the point; segments of the other groups stay theirs.
+/// At most `rounds` fits; the last one is of the segments it reports (the
+/// membership is not changed after it), so the direction, its covariance and
+/// the variance factor all describe the same segments.
 template <typename S = double>
 bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& labels, int k,
-                       const detail::NonDeduced<Vector3<S>>& d0, const NoiseModel<S>& model, FreePoint<S>& out) {
-  // The group of the constrained estimate seeds the point; then the point is
-  // refitted to the segments consistent with it alone (|z| ≤ the inlier
-  // threshold, admissible) among the group and the background, so that a
-  // wrong c, which bends the constrained directions and starves a group,
-  // does not bias the point; segments of the other groups stay theirs.
+                const detail::NonDeduced<Vector3<S>>& d0, const NoiseModel<S>& model, FreePoint<S>& out,
+                int rounds = kFreePointRounds) {
   std::vector<char> member(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) member[i] = labels[i] == k + 1;
   Vector3<S> d = d0;
   Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig;
   int count = 0;
-  for (int round = 0; round < kFreePointRounds; ++round) {
+  for (int round = 0; round < rounds; ++round) {
     Matrix3<S> m = Matrix3<S>::Zero();
     count = 0;
     for (std::size_t i = 0; i < obs.size(); ++i) {
@@ -79,6 +84,7 @@ bool free_point(const std::vector<Observation<S>>& obs, const std::vector<int>& 
     eig.computeDirect(m);
     const Vector3<S> v = eig.eigenvectors().col(0);
     d = v.dot(d) < 0 ? Vector3<S>(-v) : v;
+    if (round + 1 == rounds) break;  // no fit would follow a change of members
     bool changed = false;
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const bool in = (labels[i] == 0 || labels[i] == k + 1) && model.z2(obs[i], d) <= model.threshold2 &&
