@@ -18,4 +18,5 @@
 #include "rotkit/legoland/segment_joining.hpp"
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

@@ -1,5 +1,6 @@
 #pragma once
-// rotkit — every numerical threshold of the library, per scalar type.
+// rotkit — every numerical threshold of the core, per scalar type (legoland's
+// are rotkit::legoland::Tolerances, in rotkit/legoland/tolerances.hpp).
 //
 // Algorithms never hard-code a number like 1e-10: they ask Tolerances<S>, so
 // float and double each get thresholds scaled to their precision, and each
@@ -111,40 +112,6 @@ struct Tolerances {
   /// when a finite group is built from its quaternions (the closest distinct
   /// elements of T, O and I are 72° apart).
   static constexpr S same_group_element() { return S(1e-3); }
-};
-
-/// Thresholds of legoland (double constants, cast to the scalar where they
-/// are used), each with its reason; see also
-/// RefinementOptions for the statistical ones.
-struct LegolandTolerances {
-  /// Two unit directions whose cross product is shorter than this are the
-  /// same (or opposite) direction: three vanishing points that give them
-  /// span no frame.
-  static constexpr double parallel_directions() { return 1e-9; }
-  /// A homogeneous point whose w is below this fraction of its scale is at
-  /// infinity (its image position would be rounding noise).
-  static constexpr double at_infinity_relative() { return 1e-12; }
-  /// A normal matrix whose smallest pivot (or determinant, per dimension) is
-  /// below this fraction of its trace is singular: the frame is not fixed.
-  static constexpr double singular_relative() { return 1e-12; }
-  /// Gauss–Newton on a frame stops at a step of this (rad), far below the
-  /// 1e-3 rad precision of an image's rotation.
-  static constexpr double gauss_newton_step() { return 1e-13; }
-  /// A unit direction whose |z| is below this is parallel to the image
-  /// plane: its vanishing point is at infinity and does not move with c
-  /// (self-calibration counts it as not finite).
-  static constexpr double finite_vanishing_point() { return 1e-9; }
-  /// An image line (a, b, c) with a² + b² = 1 whose |b| is below this is
-  /// vertical: its height at a column would be rounding noise.
-  static constexpr double vertical_line() { return 1e-12; }
-  /// A great circle of S³ whose points all have |w| below 1e-12 (ρ² below
-  /// this square) lies at infinity in the gnomonic coordinates u = v/w: it
-  /// draws nothing into a bounded accumulator.
-  static constexpr double circle_at_infinity2() { return 1e-24; }
-  /// The step of the central differences that propagate a covariance
-  /// through a smooth map of rotations and c: 1e-6 (rad, or relative),
-  /// about √ε, where truncation and rounding errors balance.
-  static constexpr double central_difference_step() { return 1e-6; }
 };
 
 }  // namespace rotkit

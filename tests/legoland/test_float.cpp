@@ -67,6 +67,13 @@ TEST_CASE("legoland in float agrees with double on seeded scenes", "[legoland][f
     const BasicHorizon<float> h = horizon(by_float, io, 640.0f);
     const Horizon hd = horizon(by_double, scene.io, 640.0);
     CHECK(std::abs(line_height(h.line, 320.0f) - float(line_height(hd.line, 320.0))) < 0.05f);
+    // the horizon's σ by central differences at float's own step
+    // (Tolerances<float>::central_difference_step; double's 1e-6 would leave
+    // float's rounding, ε/h ≈ 0.1, in the derivative)
+    for (int end = 0; end < 2; ++end) {
+      CHECK_THAT(double(h.sigma[std::size_t(end)]),
+                 Catch::Matchers::WithinRel(hd.sigma[std::size_t(end)], 0.02));
+    }
   }
   CHECK(compared >= 15);
 }
@@ -89,4 +96,25 @@ TEST_CASE("the camera estimate in float estimates c as double does", "[legoland]
     CHECK(std::abs(double(f.io.principal_distance) - d.io.principal_distance) < 1e-3 * d.io.principal_distance);
   }
   CHECK(compared >= 4);
+}
+
+TEST_CASE("legoland's tolerances keep double's values and are within float's reach", "[legoland][float]") {
+  using D = Tolerances<double>;
+  using F = Tolerances<float>;
+  CHECK(D::parallel_directions() == 1e-9);
+  CHECK(D::at_infinity_relative() == 1e-12);
+  CHECK(D::singular_relative() == 1e-12);
+  CHECK(D::gauss_newton_step() == 1e-13);
+  CHECK(D::finite_vanishing_point() == 1e-9);
+  CHECK(D::vertical_line() == 1e-12);
+  CHECK(D::circle_at_infinity2() == 1e-24);
+  CHECK(D::central_difference_step() == 1e-6);
+  // float: a step of a unit vector's size that float can represent, and no
+  // threshold below a hundred of its ε
+  CHECK(1.0f + F::gauss_newton_step() != 1.0f);
+  for (const float t : {F::parallel_directions(), F::at_infinity_relative(), F::singular_relative(),
+                        F::gauss_newton_step(), F::finite_vanishing_point(), F::vertical_line()}) {
+    CHECK(t >= 100 * F::epsilon());
+  }
+  CHECK(F::central_difference_step() > 1e-4f);
 }

@@ -17,6 +17,7 @@
 #include <limits>
 
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/rotation.hpp"
 
@@ -58,7 +59,7 @@ Vector3<S> vanishing_line(const detail::NonDeduced<Vector3<S>>& d, const BasicIn
 /// The height y of a line at column x (NaN for a vertical line).
 template <typename S = double>
 S line_height(const Vector3<S>& l, detail::NonDeduced<S> x) {
-  return std::abs(l.y()) > S(LegolandTolerances::vertical_line()) ? -(l.x() * x + l.z()) / l.y()
+  return std::abs(l.y()) > Tolerances<S>::vertical_line() ? -(l.x() * x + l.z()) / l.y()
                                                                   : std::numeric_limits<S>::quiet_NaN();
 }
 
@@ -78,7 +79,7 @@ BasicHorizon<S> horizon(const Rotation<S>& rotation, const detail::NonDeduced<Ma
   // First-order propagation by central differences: the left error δ turns
   // d into exp([δ]×) d; c moves K.
   const std::array<S, 2> xs{{0.0, width - 1}};
-  const S step = S(LegolandTolerances::central_difference_step()), c_step = step * io.principal_distance;
+  const S step = Tolerances<S>::central_difference_step(), c_step = step * io.principal_distance;
   for (std::size_t i = 0; i < 2; ++i) {
     Vector3<S> j_delta;
     for (int k = 0; k < 3; ++k) {

@@ -21,6 +21,7 @@
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/horizon.hpp"
 #include "rotkit/legoland/line_refit.hpp"
@@ -414,11 +415,11 @@ inline bool clip_line(const Eigen::Vector3d& l, double width, double height, cv:
   auto add = [&](double x, double y) {
     if (x >= -1e-9 && x <= width + 1e-9 && y >= -1e-9 && y <= height + 1e-9) hits.emplace_back(x, y);
   };
-  if (std::abs(l.y()) > LegolandTolerances::vertical_line()) {
+  if (std::abs(l.y()) > Tolerances<double>::vertical_line()) {
     add(0, -l.z() / l.y());
     add(width, -(l.z() + l.x() * width) / l.y());
   }
-  if (std::abs(l.x()) > LegolandTolerances::vertical_line()) {  // nor horizontal
+  if (std::abs(l.x()) > Tolerances<double>::vertical_line()) {  // nor horizontal
     add(-l.z() / l.x(), 0);
     add(-(l.z() + l.y() * height) / l.x(), height);
   }
@@ -517,7 +518,7 @@ inline void draw_vanishing_points(cv::Mat& image, const ManhattanEstimate& estim
   const double width = image.cols, height = image.rows;
   for (int k = 0; k < 3; ++k) {
     const Eigen::Vector3d v = estimate.vanishing_points[std::size_t(k)];
-    if (std::abs(v.z()) < LegolandTolerances::finite_vanishing_point()) continue;
+    if (std::abs(v.z()) < Tolerances<double>::finite_vanishing_point()) continue;
     const Eigen::Vector2d p = v.head<2>() / v.z();
     if (p.x() < -0.25 * width || p.x() > 1.25 * width || p.y() < -0.25 * height || p.y() > 1.25 * height) continue;
     cv::circle(image, to_cv(p), 6, label_colour(k + 1), 2, cv::LINE_AA);

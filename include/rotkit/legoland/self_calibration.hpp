@@ -40,7 +40,6 @@
 #include "rotkit/legoland/detail/noise_model.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"
 #include "rotkit/rotation.hpp"
-#include "rotkit/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {

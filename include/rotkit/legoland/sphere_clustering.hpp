@@ -28,6 +28,7 @@
 #include "rotkit/groups.hpp"
 #include "rotkit/legoland/accumulator.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 #include "rotkit/legoland/detail/noise_model.hpp"
 #include "rotkit/legoland/detail/search.hpp"
 
@@ -164,7 +165,7 @@ void draw_segment_surface(GnomonicAccumulator& acc, const Vector3<S>& n, int k, 
     }
     const S aw = c * a0(0) + si * a1(0), bw = c * b0(0) + si * b1(0);
     const S rho2 = aw * aw + bw * bw;
-    if (rho2 > S(LegolandTolerances::circle_at_infinity2())) {  // else the circle lies at infinity
+    if (rho2 > Tolerances<S>::circle_at_infinity2()) {  // else the circle lies at infinity
       // rotate the span so that B has w = 0: A' = aw A + bw B, B' = −bw A + aw B
       // (both scaled by ρ); then u = A'_v/ρ² + τ B'_v/ρ²
       const S inv = 1 / rho2;

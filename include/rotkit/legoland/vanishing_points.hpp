@@ -14,7 +14,7 @@
 #include "rotkit/orthonormalize.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/rotation.hpp"
-#include "rotkit/tolerances.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -27,7 +27,7 @@ template <typename S = double>
 Vector2<S> finite_point(const Vector3<S>& v, int index, const char* where) {
   rotkit::detail::require_finite(v, where, "vanishing point");
   const S scale = std::max(std::abs(v.x()), std::abs(v.y()));
-  if (!(std::abs(v.z()) > LegolandTolerances::at_infinity_relative() * scale) || v.z() == 0) {
+  if (!(std::abs(v.z()) > Tolerances<S>::at_infinity_relative() * scale) || v.z() == 0) {
     std::ostringstream out;
     out << "vanishing point " << index << " is at infinity (w = " << v.z()
         << "): the principal point needs three finite vanishing points";
@@ -53,7 +53,7 @@ Rotation<S> rotation_from_vanishing_points(const detail::NonDeduced<Vector3<S>>&
                                             direction_from_vanishing_point(v3, io)};
   for (int i = 0; i < 3; ++i) {
     for (int j = i + 1; j < 3; ++j) {
-      if (!(d[std::size_t(i)].cross(d[std::size_t(j)]).norm() > LegolandTolerances::parallel_directions())) {
+      if (!(d[std::size_t(i)].cross(d[std::size_t(j)]).norm() > Tolerances<S>::parallel_directions())) {
         std::ostringstream out;
         out << "vanishing points " << i + 1 << " and " << j + 1 << " give the same direction";
         rotkit::detail::fail(where, out.str());
@@ -76,7 +76,7 @@ Rotation<S> rotation_from_vanishing_points(const detail::NonDeduced<Vector3<S>>&
   const Vector3<S> d1 = direction_from_vanishing_point(v1, io);
   const Vector3<S> d2 = direction_from_vanishing_point(v2, io);
   const Vector3<S> d3 = d1.cross(d2);
-  if (!(d3.norm() > LegolandTolerances::parallel_directions())) rotkit::detail::fail(where, "vanishing points 1 and 2 give the same direction");
+  if (!(d3.norm() > Tolerances<S>::parallel_directions())) rotkit::detail::fail(where, "vanishing points 1 and 2 give the same direction");
   Matrix3<S> m;
   m << d1, d2, d3.normalized();
   return orthonormalize<S>(m);
@@ -103,7 +103,7 @@ BasicInteriorOrientation<S> interior_orientation_from_vanishing_points(const Vec
   const S size = std::max({p1.norm(), p2.norm(), p3.norm()});
   const Vector2<S> e1 = p2 - p1, e2 = p3 - p1;
   const S twice_area = e1.x() * e2.y() - e1.y() * e2.x();
-  if (!(std::abs(twice_area) > LegolandTolerances::singular_relative() * size * size)) {
+  if (!(std::abs(twice_area) > Tolerances<S>::singular_relative() * size * size)) {
     rotkit::detail::fail(where, "the three vanishing points are collinear: the principal point is not determined");
   }
   const Vector3<S> x(p1.x(), p2.x(), p3.x()), y(p1.y(), p2.y(), p3.y());

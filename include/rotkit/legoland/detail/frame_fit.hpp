@@ -22,7 +22,7 @@
 #include "rotkit/legoland/detail/statistics.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/rotation.hpp"
-#include "rotkit/tolerances.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -283,7 +283,7 @@ FrameSteps<S> frame_gauss_newton(FrameFit<S>& fit, const std::array<FreePoint<S>
     fit.r = Rotation<S>::from_rotation_vector(step.template head<3>()).as_matrix() * fit.r;
     fit.t += std::clamp(step(3), S(-kMaxLogDistanceStep), S(kMaxLogDistanceStep));
     out.solved = true;
-    if (step.squaredNorm() + angle_steps < LegolandTolerances::gauss_newton_step() * LegolandTolerances::gauss_newton_step()) {
+    if (step.squaredNorm() + angle_steps < Tolerances<S>::gauss_newton_step() * Tolerances<S>::gauss_newton_step()) {
       break;
     }
   }
@@ -329,7 +329,7 @@ FrameFit<S> fit_frame(const std::array<FreePoint<S>, 3>& points, const std::arra
     fit.finite = 0;
     auto count = [&](const FreePoint<S>& point) {
       ++used;
-      if (std::abs(point.direction.z()) > LegolandTolerances::finite_vanishing_point()) ++fit.finite;
+      if (std::abs(point.direction.z()) > Tolerances<S>::finite_vanishing_point()) ++fit.finite;
     };
     for (std::size_t k = 0; k < 3; ++k) {
       if (have[k]) count(points[k]);
@@ -429,7 +429,7 @@ S distance_information(const FrameFit<S>& fit) {
   Vector3<S> solved;
   if (!rotkit::detail::cholesky_solve<S, 3>(rotation_block, coupling, solved)) return S(0);
   const S information = fit.normal(3, 3) - coupling.dot(solved);
-  return information > LegolandTolerances::singular_relative() * fit.normal(3, 3) ? information : S(0);
+  return information > Tolerances<S>::singular_relative() * fit.normal(3, 3) ? information : S(0);
 }
 
 /// The free points of the frame's three groups (free_point), where the

@@ -25,7 +25,7 @@
 #include "rotkit/legoland/detail/noise_model.hpp"
 #include "rotkit/legoland/detail/statistics.hpp"
 #include "rotkit/rotation.hpp"
-#include "rotkit/tolerances.hpp"
+#include "rotkit/legoland/tolerances.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -209,12 +209,12 @@ Matrix3<S> gauss_newton(const std::vector<Observation<S>>& obs, const std::vecto
     const Matrix3<S>& normal = eq.normal;
     Vector3<S> delta;
     if (!rotkit::detail::cholesky_solve<S, 3>(normal, -eq.gradient, delta,
-                                              S(LegolandTolerances::singular_relative()) * normal.trace())) {
+                                              Tolerances<S>::singular_relative() * normal.trace())) {
       break;
     }
     if (!delta.allFinite()) break;
     r = Rotation<S>::from_rotation_vector(delta).as_matrix() * r;
-    if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
+    if (delta.norm() < Tolerances<S>::gauss_newton_step()) break;
   }
   return orthonormalize<S>(r).as_matrix();  // a rotation to working precision
 }
@@ -275,7 +275,7 @@ bool fuse_rotation(const DirectionConstraints<S>& c, const Matrix3<S>& r, S sd2,
     if (!rotkit::detail::cholesky_solve<S, 3>(normal, -gradient, delta)) return false;
     if (!delta.allFinite()) return false;
     q = Rotation<S>::from_rotation_vector(delta).as_matrix() * q;
-    if (delta.norm() < LegolandTolerances::gauss_newton_step()) break;
+    if (delta.norm() < Tolerances<S>::gauss_newton_step()) break;
   }
   misclosure = 0;
   for (std::size_t k = 0; k < 3; ++k) {
@@ -411,7 +411,7 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   int found = 0;
   for (int s : out.support) found += s >= 2 ? 1 : 0;
   const S third = normal.trace() / 3;
-  out.ok = found >= 2 && normal.determinant() > LegolandTolerances::singular_relative() * third * third * third;
+  out.ok = found >= 2 && normal.determinant() > Tolerances<S>::singular_relative() * third * third * third;
   out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / (S(inliers - 3) * model.truncation)) : S(1);
   out.covariance = out.ok ? Matrix3<S>(out.sigma0 * out.sigma0 * normal.inverse())
                           : Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
