@@ -16,7 +16,25 @@ endif()
 # wheel for the running interpreter.
 nanobind_add_module(_core STABLE_ABI NB_STATIC NB_SUPPRESS_WARNINGS NOMINSIZE
   src/module.cpp src/rotation.cpp src/estimators.cpp src/legoland.cpp)
-target_link_libraries(_core PRIVATE rotkit::image_record ${ROTKIT_LEGOLAND_LINK})
+# A developer's build (tools/dev.sh) links the precompiled legoland of its
+# release tree, built from the same checkout with the same compiler, instead
+# of instantiating the estimators a second time here (src/legoland.cpp: 17 s
+# instead of 42 s); `pip install .` alone compiles them. Read once and not
+# kept in the cache, so that a later `pip install .` without it stands alone.
+set(python_legoland_library "${ROTKIT_PYTHON_LEGOLAND_LIBRARY}")
+unset(ROTKIT_PYTHON_LEGOLAND_LIBRARY CACHE)
+if(python_legoland_library)
+  if(NOT EXISTS "${python_legoland_library}")
+    message(FATAL_ERROR "ROTKIT_PYTHON_LEGOLAND_LIBRARY: no file ${python_legoland_library}")
+  endif()
+  add_library(rotkit_python_legoland STATIC IMPORTED)
+  set_target_properties(rotkit_python_legoland PROPERTIES IMPORTED_LOCATION "${python_legoland_library}"
+    INTERFACE_COMPILE_DEFINITIONS ROTKIT_LEGOLAND_PRECOMPILED INTERFACE_LINK_LIBRARIES rotkit::legoland)
+  set(python_legoland rotkit_python_legoland)
+else()
+  set(python_legoland ${ROTKIT_LEGOLAND_LINK})
+endif()
+target_link_libraries(_core PRIVATE rotkit::image_record ${python_legoland})
 target_include_directories(_core PRIVATE src)
 rotkit_project_target(_core)
 

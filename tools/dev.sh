@@ -59,15 +59,24 @@ configure_sanitize() {
     -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
 }
 
+# `pip install .` into the venv $1 (the extension's build tree,
+# build/python/<wheel tag>, is kept between runs), linking the release
+# tree's precompiled legoland when it is there (python/CMakeLists.txt,
+# ROTKIT_PYTHON_LEGOLAND_LIBRARY).
+pip_install_rotkit() {
+  local library="$root/build/release/librotkit_legoland_precompiled.a" defines=()
+  [ -f "$library" ] && defines=(-C "cmake.define.ROTKIT_PYTHON_LEGOLAND_LIBRARY=$library")
+  "$1/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "${defines[@]}" "$root"
+}
+
 # The Python package: a virtual environment under build/ with the pinned
-# build and test requirements from PyPI, and `pip install .` into it (the
-# extension's build tree, build/python/<wheel tag>, is kept between runs).
+# build and test requirements from PyPI, and rotkit installed into it.
 python_env() {
   need "${python_packages[@]}"
   local venv="$root/build/python/venv"
   [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
   "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "$root"
+  pip_install_rotkit "$venv"
   python="$venv/bin/python"
 }
 
@@ -108,7 +117,7 @@ case "$cmd" in
     docs_venv="$root/build/docs/venv"
     [ -x "$docs_venv/bin/python" ] || python3 -m venv "$docs_venv"
     "$docs_venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
-    "$docs_venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "$root"
+    pip_install_rotkit "$docs_venv"
     "$docs_venv/bin/python" "$root/tools/docs_figures.py" --build "$root/build/release" \
       --yud "${ROTKIT_YUD:-$root/../shared/datasets/yud-train}" --ecd "${ROTKIT_ECD:-$root/../shared/datasets/ecd-train}" \
       --out "$root/docs/figures" "$@"
