@@ -10,7 +10,7 @@ target_include_directories(rotkit_catch_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(rotkit_catch_main PUBLIC Catch2::Catch2)
 rotkit_project_target(rotkit_catch_main)
 # The runner needs no optimisation: at -O0 it compiles in half the time of
-# -O3 with GCC and a third of clang's -O1 under the sanitizers.
+# -O3 with GCC and a third of clang's -O2 under the sanitizers.
 set_source_files_properties(support/catch_main.cpp PROPERTIES COMPILE_OPTIONS -O0)
 
 # rotkit_add_tests(<executable> SOURCES ... LIBRARIES ... [BATCH n]): one Catch2 main per

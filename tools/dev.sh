@@ -49,13 +49,16 @@ configure() {
 
 # The sanitizer tree, shared by `sanitize` and `fuzz`: clang (libFuzzer is
 # clang's; its ASan build of the suite also compiles in 2/3 of GCC's time,
-# and a second compiler checks the warnings), -O1 -g1 (half the compile
-# time of -O2 -g, line tables for the reports). What only tests the build
+# and a second compiler checks the warnings), -O2 -g1: line tables for the
+# reports (full -g doubles the compile time); -O2 compiles as fast as -O1
+# under the sanitizers (legoland's grouping.cpp: 27.6 s against 26.4 s) and
+# runs the suite's heaviest tests in half the time (the structureless sets:
+# 15 s against 24 s). What only tests the build
 # (each header alone) or is not run by the tests (benchmarks, the YUD
 # evaluation) is built in `test`.
 configure_sanitize() {
   configure "$root/build/sanitize" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DROTKIT_SANITIZE=ON -DROTKIT_BUILD_FUZZERS=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DROTKIT_SANITIZE=ON -DROTKIT_BUILD_FUZZERS=ON \
     -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_BUILD_HEADER_TESTS=OFF -DROTKIT_BUILD_YUD_EVAL=OFF
 }
 
