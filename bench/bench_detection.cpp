@@ -2,13 +2,19 @@
 // 640 and 1280: LSD and EDLines alone (no refit), and the refit of LSD's
 // segments on the image gradient alone (gradient included), so that their
 // ratios come from one run. Counters: segments per image, and for the refit
-// the fraction it supports.
+// the fraction it supports. And the decoding of a 4032 × 3024 JPEG of it,
+// reduced for detection against whole (counter: the reduction).
 
 #include <benchmark/benchmark.h>
 
 #include <rotkit/legoland/opencv.hpp>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
 #include <map>
+#include <string>
 
 #include <rotkit/legoland/demo_scene.hpp>
 
@@ -58,10 +64,62 @@ void BM_refine_segments(benchmark::State& state) {
   state.counters["supported"] = lsd.empty() ? 0.0 : double(supported) / double(lsd.size());
 }
 
+/// The demo rendered at width × 3/4 width as a JPEG (quality 92) in the
+/// temporary folder, written once and removed at exit.
+const std::string& demo_jpeg(int width) {
+  struct File {
+    std::string path;
+    ~File() {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  };
+  static std::map<int, File> files;
+  auto it = files.find(width);
+  if (it == files.end()) {
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("rotkit-bench-" + std::to_string(::getpid()) + "-" + std::to_string(width) + ".jpg"))
+                                 .string();
+    it = files.emplace(width, File{}).first;  // (the temporary File holds no path to remove)
+    it->second.path = path;
+    cv::imwrite(path, demo_image(width), {cv::IMWRITE_JPEG_QUALITY, 92});
+  }
+  return it->second.path;
+}
+
+/// A phone photograph's decoding: reduced to what the 1 MP working image
+/// needs (read_image_for_detection: 2016 × 1512 for 4032 × 3024) against
+/// the whole picture (read_image), each followed by the reduction to the
+/// working image that detection makes first.
+void read_benchmark(benchmark::State& state, bool whole) {
+  const std::string& path = demo_jpeg(int(state.range(0)));
+  const double working = DetectorOptions().max_working_pixels;
+  int reduction = 1;
+  for (auto _ : state) {
+    DecodedImage d;
+    if (whole) {
+      d.image = read_image(path);
+    } else {
+      d = read_image_for_detection(path, working);
+    }
+    reduction = d.reduction;
+    const double scale = std::sqrt(working / (double(d.image.cols) * double(d.image.rows)));
+    cv::Mat reduced;
+    cv::resize(d.image, reduced, cv::Size(), scale, scale, cv::INTER_AREA);
+    benchmark::DoNotOptimize(reduced.data);
+  }
+  state.counters["reduction"] = reduction;
+}
+
+void BM_read_image(benchmark::State& state) { read_benchmark(state, false); }
+void BM_read_image_whole(benchmark::State& state) { read_benchmark(state, true); }
+
 }  // namespace
 
 BENCHMARK(BM_detect_lsd)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_detect_edlines)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_refine_segments)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_read_image)->Arg(4032)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_read_image_whole)->Arg(4032)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -202,14 +202,15 @@ class QuietStderr {
 /// does not swallow another's progress line.
 std::mutex stderr_mutex;
 
-/// The image as every rotkit program decodes it (legoland::read_image),
-/// the codecs' own complaints silenced.
-cv::Mat load_image(const std::string& path) {
-  check_readable_file(path, "image");
+/// The job's image as every rotkit program decodes it (decode_into: a
+/// large JPEG at the size detection needs, unless `whole`), the codecs' own
+/// complaints silenced.
+DecodedImage load_image(Job& job, const DetectorOptions& detector, bool whole) {
+  check_readable_file(job.name, "image");
   try {
     const std::lock_guard<std::mutex> lock(stderr_mutex);
     const QuietStderr quiet;
-    return read_image(path);
+    return decode_into(job, detector, whole);
   } catch (const rotkit::invalid_input& e) {
     const std::string what = e.what();
     const std::string prefix = "legoland::read_image: ";
@@ -336,7 +337,9 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
   const auto counts = label_counts(e, job.segments.size());
   out.printf("  segments            direction 1: %d, direction 2: %d, direction 3: %d, background: %d\n", counts[1],
               counts[2], counts[3], counts[0]);
-  out.printf("  timings             detection %.1f ms, estimation %.1f ms\n", job.detection_ms, r.estimation_ms);
+  out.printf("  timings             ");
+  if (job.decode_ms > 0) out.printf("decode %.1f ms, ", job.decode_ms);  // an image file was decoded
+  out.printf("detection %.1f ms, estimation %.1f ms\n", job.detection_ms, r.estimation_ms);
   return out.s;
 }
 
@@ -439,9 +442,9 @@ std::vector<Job> read_jobs(const Settings& settings) {
 
 /// Loads the image of a job and its segments (detected, or from the file).
 void load(Job& job, const Settings& settings) {
-  job.image = load_image(job.name);
-  job.width = job.image.cols;
-  job.height = job.image.rows;
+  // the whole picture for an overlay (drawn on it); else what detection needs
+  const DecodedImage decoded = load_image(job, settings.detector, !settings.overlay.empty());
+  job.image = decoded.image;
   if (settings.exif) read_exif(job, job.name);
   if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
     throw UsageError("--size " + std::to_string(settings.size->width) + "x" + std::to_string(settings.size->height) +
@@ -450,7 +453,7 @@ void load(Job& job, const Settings& settings) {
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
   } else {
-    detect_into(job, job.image, settings.detector);
+    detect_into(job, job.image, settings.detector, decoded.reduction);
   }
 }
 
@@ -483,7 +486,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
     if (several) {
       Text line;
       line.printf("%s: [%zu/%zu] %s: %s, %zu segments, %.1f ms", kProgram, n + 1, count, job.name.c_str(),
-                  to_string(r.camera.estimate.status), job.segments.size(), job.detection_ms + r.estimation_ms);
+                  to_string(r.camera.estimate.status), job.segments.size(), job.decode_ms + job.detection_ms + r.estimation_ms);
       o.progress = line.s;
     }
     o.out = settings.json ? estimate_record(job, r.camera, settings.method, r.estimation_ms).dump() + "\n"

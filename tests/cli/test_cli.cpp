@@ -207,7 +207,7 @@ TEST_CASE("the demo renders a scene, estimates its rotation within 1 degree and 
   CHECK(j.at("principal_distance_source") == "vanishing_points");
   CHECK(j.at("labels").size() == j.at("segments").size());
   CHECK(j.at("segments").size() > 50);
-  for (const char* t : {"detection", "estimation", "total"}) CHECK(j.at("timings_ms").at(t).get<double>() >= 0);
+  for (const char* t : {"decode", "detection", "estimation", "total"}) CHECK(j.at("timings_ms").at(t).get<double>() >= 0);
   const double c_truth = j.at("truth").at("principal_distance").get<double>();
   CHECK(std::abs(j.at("principal_distance").get<double>() - c_truth) < 0.05 * c_truth);
 

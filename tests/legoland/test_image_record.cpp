@@ -17,6 +17,7 @@
 #include <set>
 #include <string>
 
+#include "legoland/exif_writer.hpp"
 #include "synthetic/scene.hpp"
 
 using namespace rotkit::legoland;
@@ -145,4 +146,126 @@ TEST_CASE("the overlay's caption gives the rotation, c with its source, and the 
   REQUIRE(no_lines.size() == 2);
   CHECK(no_lines[0] == "no estimate: too_few_segments");
   CHECK(no_lines[1] == "c = 600.0 px (given)");
+}
+
+namespace {
+
+/// The frame error (degrees) of an estimate of `image` with the scene's
+/// interior orientation given, segments detected at a reduction.
+struct Detected {
+  Detection detection;
+  ManhattanEstimate estimate;
+};
+
+Detected detect_and_estimate(const cv::Mat& image, int reduction, const InteriorOrientation& io) {
+  Detected d;
+  d.detection = detect_segments_counted(image, DetectorOptions(), reduction);
+  d.estimate = estimate_by_grouping(d.detection.segments, io);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("a large JPEG is decoded at the size detection needs, with the segments and rotation of the whole",
+          "[legoland][record]") {
+  // The demo at 2560 × 1920 (4.9 MP): decoded at 1280 × 960, the smallest
+  // power-of-two reduction that still holds the 1 MP working image.
+  const demo::DemoScene scene = demo::render_demo_scene(2560, 1920);
+  const std::string path = record_scratch("large.jpg");
+  REQUIRE(cv::imwrite(path, scene.image, {cv::IMWRITE_JPEG_QUALITY, 95}));
+  REQUIRE(detail::jpeg_size(path) == std::make_pair(2560, 1920));
+  const DecodedImage decoded = read_image_for_detection(path, 1e6);
+  CHECK(decoded.reduction == 2);
+  CHECK(decoded.width == 2560);
+  CHECK(decoded.height == 1920);
+  CHECK(decoded.image.cols == 1280);
+  CHECK(decoded.image.rows == 960);
+  const Detected reduced = detect_and_estimate(decoded.image, decoded.reduction, scene.io);
+  const Detected whole = detect_and_estimate(read_image(path), 1, scene.io);
+  CHECK_THAT(reduced.detection.scale, Catch::Matchers::WithinRel(whole.detection.scale, 1e-9));
+  REQUIRE(reduced.estimate.ok());
+  REQUIRE(whole.estimate.ok());
+  const double error = rotkit_synthetic::frame_error_deg(reduced.estimate.rotation, scene.rotation);
+  const double whole_error = rotkit_synthetic::frame_error_deg(whole.estimate.rotation, scene.rotation);
+  CAPTURE(error, whole_error, reduced.detection.segments.size(), whole.detection.segments.size());
+  CHECK(error < 0.2);
+  CHECK(rotkit_synthetic::frame_error_deg(reduced.estimate.rotation, whole.estimate.rotation) < 0.1);
+  // the segments in the input's pixels: each midpoint on a segment of the
+  // whole picture's, to a fraction of a working pixel (2.2 input pixels)
+  std::vector<double> across;
+  for (const Segment& a : reduced.detection.segments) {
+    const Eigen::Vector2d mid = (a.start + a.end) / 2;
+    double nearest = 1e9;
+    for (const Segment& b : whole.detection.segments) {
+      const Eigen::Vector2d t = (b.end - b.start).normalized();
+      const Eigen::Vector2d rel = mid - b.start;
+      const double along = rel.dot(t);
+      if (along < 0 || along > b.length() || std::abs(t.x() * (a.end - a.start).normalized().y() -
+                                                      t.y() * (a.end - a.start).normalized().x()) > 0.05) {
+        continue;
+      }
+      nearest = std::min(nearest, std::abs(t.x() * rel.y() - t.y() * rel.x()));
+    }
+    across.push_back(nearest);
+  }
+  REQUIRE(across.size() > 50);
+  std::nth_element(across.begin(), across.begin() + long(across.size() / 2), across.end());
+  CHECK(across[across.size() / 2] < 0.1);
+  // the record: the input's size, and the decoding's time
+  const nlohmann::json r = image_record(path, CameraPrior(), Method::grouping, DetectorOptions(), false);
+  CHECK(r["image_size"] == nlohmann::json({2560, 1920}));
+  CHECK(r["timings_ms"]["decode"].get<double>() > 0);
+  // a picture no larger than the working image is decoded whole
+  const std::string small = record_scratch("small.jpg");
+  REQUIRE(cv::imwrite(small, demo::render_demo_scene().image));
+  CHECK(read_image_for_detection(small, 1e6).reduction == 1);
+}
+
+TEST_CASE("a JPEG turned by its EXIF orientation is decoded reduced as the turned picture", "[legoland][record]") {
+  // Stored sideways with orientation 6 (shown turned 90° clockwise): what
+  // is shown is the 2560 × 1920 demo.
+  const demo::DemoScene scene = demo::render_demo_scene(2560, 1920);
+  cv::Mat stored;
+  cv::rotate(scene.image, stored, cv::ROTATE_90_COUNTERCLOCKWISE);
+  exif_writer::Tags tags;
+  tags.orientation = 6;
+  const std::string turned = record_scratch("turned.jpg"), upright = record_scratch("upright.jpg");
+  exif_writer::write_jpeg(turned, stored, exif_writer::block(tags));
+  exif_writer::write_jpeg(upright, scene.image, {});
+  REQUIRE(detail::jpeg_size(turned) == std::make_pair(1920, 2560));  // as stored
+  const DecodedImage a = read_image_for_detection(turned, 1e6), b = read_image_for_detection(upright, 1e6);
+  CHECK(a.reduction == 2);
+  CHECK(a.width == 2560);
+  CHECK(a.height == 1920);
+  CHECK(a.image.size() == b.image.size());
+  const Detected from_turned = detect_and_estimate(a.image, a.reduction, scene.io);
+  const Detected from_upright = detect_and_estimate(b.image, b.reduction, scene.io);
+  REQUIRE(from_turned.estimate.ok());
+  REQUIRE(from_upright.estimate.ok());
+  CHECK(rotkit_synthetic::frame_error_deg(from_turned.estimate.rotation, from_upright.estimate.rotation) < 0.1);
+  CHECK(rotkit_synthetic::frame_error_deg(from_turned.estimate.rotation, scene.rotation) < 0.2);
+}
+
+TEST_CASE("a JPEG's stored size is read from its frame header, and nothing else passes for one",
+          "[legoland][record]") {
+  CHECK(detail::decoding_reduction(4032, 3024, 1e6) == 2);
+  CHECK(detail::decoding_reduction(8000, 6000, 1e6) == 4);
+  CHECK(detail::decoding_reduction(16000, 12000, 1e6) == 8);
+  CHECK(detail::decoding_reduction(1400, 1000, 1e6) == 1);
+  CHECK(detail::decoding_reduction(640, 480, 1e6) == 1);
+  const std::string png = record_scratch("picture.png");
+  REQUIRE(cv::imwrite(png, demo::render_demo_scene().image));
+  CHECK_FALSE(detail::jpeg_size(png).has_value());
+  CHECK(read_image_for_detection(png, 1e3).reduction == 1);  // a PNG is decoded whole
+  CHECK_FALSE(detail::jpeg_size(record_scratch("missing.jpg")).has_value());
+  // a JPEG cut inside its header, and one whose marker length runs past the end
+  std::vector<unsigned char> jpeg;
+  cv::imencode(".jpg", demo::render_demo_scene().image, jpeg);
+  const std::string cut = record_scratch("cut.jpg");
+  std::ofstream(cut, std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()), 5);
+  CHECK_FALSE(detail::jpeg_size(cut).has_value());
+  const std::string runaway = record_scratch("runaway.jpg");
+  const unsigned char bytes[] = {0xFF, 0xD8, 0xFF, 0xE0, 0xFF, 0xF0, 0x00};
+  std::ofstream(runaway, std::ios::binary).write(reinterpret_cast<const char*>(bytes), sizeof bytes);
+  CHECK_FALSE(detail::jpeg_size(runaway).has_value());
 }

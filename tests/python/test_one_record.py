@@ -75,7 +75,7 @@ def cli_record(path, *args):
 
 def without_timings(record):
     out = dict(record)
-    assert set(out.pop("timings_ms")) == {"detection", "estimation", "total"}
+    assert set(out.pop("timings_ms")) == {"decode", "detection", "estimation", "total"}
     return out
 
 

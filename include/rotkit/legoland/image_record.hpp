@@ -43,6 +43,7 @@ struct ImageInput {
   std::vector<std::string> notes;
   std::optional<exif::Camera> exif;       ///< read unless told not to
   std::optional<exif::FocalPrior> focal;  ///< c from the EXIF, for the image as read
+  double decode_ms = 0;  ///< decoding the image file (0: none decoded)
   double detection_ms = 0;
 
   std::optional<ImageSize> size() const {
@@ -72,9 +73,9 @@ inline void cap_segments(ImageInput& input) {
 
 /// The segments of `image` by the detector, capped, with their source text
 /// and the time it took.
-inline void detect_into(ImageInput& input, const cv::Mat& image, const DetectorOptions& detector) {
+inline void detect_into(ImageInput& input, const cv::Mat& image, const DetectorOptions& detector, int reduction = 1) {
   const auto t0 = std::chrono::steady_clock::now();
-  input.segments = detect_segments(image, detector);
+  input.segments = detect_segments_counted(image, detector, reduction).segments;
   input.detection_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   input.segments_read = input.segments.size();
   std::ostringstream source;
@@ -259,9 +260,10 @@ inline nlohmann::json estimate_record(const ImageInput& input, const CameraEstim
   detail::add_camera_keys(out, input, camera);
   detail::add_atlanta_keys(out, input, camera.atlanta);
   detail::add_segment_keys(out, input, camera.estimate);
-  out["timings_ms"] = {{"detection", input.detection_ms},
+  out["timings_ms"] = {{"decode", input.decode_ms},
+                       {"detection", input.detection_ms},
                        {"estimation", estimation_ms},
-                       {"total", input.detection_ms + estimation_ms}};
+                       {"total", input.decode_ms + input.detection_ms + estimation_ms}};
   out["notes"] = input.notes;
   return out;
 }
@@ -308,19 +310,37 @@ inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, in
   return lines;
 }
 
+/// The image file of `input.name` decoded for detection
+/// (read_image_for_detection, or whole when `whole`), its size and the
+/// decoding's time in `input`.
+inline DecodedImage decode_into(ImageInput& input, const DetectorOptions& detector, bool whole = false) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DecodedImage decoded;
+  if (whole) {
+    decoded.image = read_image(input.name);
+    decoded.width = decoded.image.cols;
+    decoded.height = decoded.image.rows;
+  } else {
+    decoded = read_image_for_detection(input.name, detector.max_working_pixels);
+  }
+  input.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  input.width = decoded.width;
+  input.height = decoded.height;
+  return decoded;
+}
+
 /// An image file's record as `rotkit-legoland --json IMAGE` makes it: the
-/// image decoded (read_image), its EXIF prior unless `use_exif` is false,
-/// its segments detected, the estimate with `given`'s principal point and
-/// distance. Throws invalid_input for an unreadable image.
+/// image decoded (decode_into: a large JPEG at the size detection needs),
+/// its EXIF prior unless `use_exif` is false, its segments detected, the
+/// estimate with `given`'s principal point and distance. Throws
+/// invalid_input for an unreadable image.
 inline nlohmann::json image_record(const std::string& path, const CameraPrior& given, Method method,
                                    const DetectorOptions& detector, bool use_exif) {
   ImageInput input;
   input.name = path;
-  const cv::Mat image = read_image(path);
-  input.width = image.cols;
-  input.height = image.rows;
+  const DecodedImage decoded = decode_into(input, detector);
   if (use_exif) read_exif(input, path);
-  detect_into(input, image, detector);
+  detect_into(input, decoded.image, detector, decoded.reduction);
   const auto t0 = std::chrono::steady_clock::now();
   const CameraEstimate camera = estimate_camera(input.segments, input.size(), prior_with_exif(input, given), method);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -13,10 +13,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rotkit/detail/checks.hpp"
@@ -79,6 +81,109 @@ inline cv::Mat read_image(const std::string& path) {
                                     " pixels on a side");
   }
   return image;
+}
+
+namespace detail {
+
+/// The width and height a JPEG file stores (its frame header, SOFn), or
+/// nothing when the file is not a JPEG or its header cannot be read: the
+/// markers up to the first frame header, each length checked against the
+/// file.
+inline std::optional<std::pair<int, int>> jpeg_size(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return std::nullopt;
+  std::optional<std::pair<int, int>> size;
+  unsigned char b[9];
+  if (std::fread(b, 1, 2, f) == 2 && b[0] == 0xFF && b[1] == 0xD8) {
+    for (int markers = 0; markers < 10000; ++markers) {
+      if (std::fread(b, 1, 4, f) != 4 || b[0] != 0xFF) break;
+      const int marker = b[1], length = (b[2] << 8) | b[3];
+      if (marker == 0xFF || length < 2) break;  // fill bytes or a broken length: give up
+      const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+      if (frame) {
+        if (length >= 8 && std::fread(b, 1, 5, f) == 5) {
+          const int height = (b[1] << 8) | b[2], width = (b[3] << 8) | b[4];
+          if (width > 0 && height > 0) size = std::make_pair(width, height);
+        }
+        break;
+      }
+      if (marker == 0xDA || std::fseek(f, length - 2, SEEK_CUR) != 0) break;  // scan data before a frame
+    }
+  }
+  std::fclose(f);
+  return size;
+}
+
+/// How many of the input's pixels along each axis one decoded pixel of a
+/// width × height picture may stand for (8, 4, 2 or 1) so that the decoded
+/// picture still holds max_working_pixels: detection then reduces it by
+/// area to the same working image as from the whole picture.
+inline int decoding_reduction(int width, int height, double max_working_pixels) {
+  for (int k : {8, 4, 2}) {
+    const double w = std::ceil(double(width) / k), h = std::ceil(double(height) / k);
+    if (w * h >= max_working_pixels) return k;
+  }
+  return 1;
+}
+
+}  // namespace detail
+
+/// An image file decoded for detection (read_image_for_detection).
+struct DecodedImage {
+  /// 8-bit BGR, its EXIF orientation applied, reduced by `reduction`.
+  cv::Mat image;
+  /// The input's pixels per decoded pixel along each axis (1, 2, 4 or 8):
+  /// decoded pixel centre x stands for the input's k x + (k − 1)/2.
+  int reduction = 1;
+  /// The input's size as shown (its EXIF orientation applied), whatever the
+  /// reduction.
+  int width = 0, height = 0;
+};
+
+/// The image file at `path` decoded at the size detection needs: a JPEG
+/// larger than the working image (max_working_pixels, as DetectorOptions)
+/// is decoded reduced by libjpeg's DCT scaling (cv::IMREAD_REDUCED_COLOR_k,
+/// each decoded pixel the mean of a k × k block), by the largest k that
+/// keeps at least max_working_pixels; every other image as read_image
+/// decodes it. A 4032 × 3024 phone photograph is decoded at 2016 × 1512, in
+/// about half the time. detect_segments_counted(image, options, reduction)
+/// returns its segments in the input's pixels. Throws as read_image.
+inline DecodedImage read_image_for_detection(const std::string& path, double max_working_pixels) {
+  const char* where = "legoland::read_image";
+  DecodedImage out;
+  const std::optional<std::pair<int, int>> stored = detail::jpeg_size(path);
+  const int k = stored ? detail::decoding_reduction(stored->first, stored->second, max_working_pixels) : 1;
+  if (stored && (stored->first > kMaxImageSide || stored->second > kMaxImageSide)) {
+    rotkit::detail::fail(where, "image '" + path + "' is larger than " + std::to_string(kMaxImageSide) +
+                                    " pixels on a side");
+  }
+  if (k > 1) {
+    const int flag = k == 8 ? cv::IMREAD_REDUCED_COLOR_8 : k == 4 ? cv::IMREAD_REDUCED_COLOR_4 : cv::IMREAD_REDUCED_COLOR_2;
+    try {
+      out.image = cv::imread(path, flag);
+    } catch (const cv::Exception&) {
+      out.image.release();  // the whole decoding below says why
+    }
+    // the decoded size tells whether the orientation turned the picture
+    const int w = (stored->first + k - 1) / k, h = (stored->second + k - 1) / k;
+    if (!out.image.empty() && out.image.cols == w && out.image.rows == h) {
+      out.reduction = k;
+      out.width = stored->first;
+      out.height = stored->second;
+      return out;
+    }
+    if (!out.image.empty() && out.image.cols == h && out.image.rows == w) {
+      out.reduction = k;
+      out.width = stored->second;
+      out.height = stored->first;
+      return out;
+    }
+  }
+  out.image = read_image(path);
+  out.reduction = 1;
+  out.width = out.image.cols;
+  out.height = out.image.rows;
+  return out;
 }
 
 /// Options of detect_segments.
@@ -344,22 +449,29 @@ inline std::vector<cv::Vec4f> detector_lines(const cv::Mat& grey, const Detector
 
 }  // namespace detail
 
-/// detect_segments, with the counts of each step.
-inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOptions& options = DetectorOptions()) {
+/// detect_segments, with the counts of each step. `image` may be the input
+/// already reduced by an integer `reduction` along each axis
+/// (read_image_for_detection): the segments are then in the input's pixels
+/// all the same.
+inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOptions& options = DetectorOptions(),
+                                         int reduction = 1) {
   const char* where = "legoland::detect_segments";
   options.validate(where);
   if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  if (reduction < 1) rotkit::detail::fail(where, "the reduction " + std::to_string(reduction) + " is not at least 1");
   Detection result;
   // The working image: reduced (before its grey conversion, which then
-  // touches few pixels) when the input is larger than max_working_pixels.
+  // touches few pixels) when the image is larger than max_working_pixels.
   const double pixels = double(image.cols) * double(image.rows);
   cv::Mat working = image;
+  double working_scale = 1;  // working image / image
   if (pixels > options.max_working_pixels) {
-    result.scale = std::sqrt(options.max_working_pixels / pixels);
-    const cv::Size size(std::max(1, int(std::lround(image.cols * result.scale))),
-                        std::max(1, int(std::lround(image.rows * result.scale))));
+    working_scale = std::sqrt(options.max_working_pixels / pixels);
+    const cv::Size size(std::max(1, int(std::lround(image.cols * working_scale))),
+                        std::max(1, int(std::lround(image.rows * working_scale))));
     cv::resize(image, working, size, 0, 0, cv::INTER_AREA);
   }
+  result.scale = working_scale / reduction;
   const cv::Mat grey = detail::grey_8bit(working, where);
   const std::vector<cv::Vec4f> lines = detail::detector_lines(grey, options);
   // Pieces shorter than min_length may still join into a line long enough.
@@ -382,8 +494,8 @@ inline Detection detect_segments_counted(const cv::Mat& image, const DetectorOpt
   }
   if (scale < 1) {
     // Back to the input's pixels: a working pixel centre x_w is the input's
-    // (x_w + ½)/s − ½ (pixel centres at integers); a covariance in pixels²
-    // grows by 1/s².
+    // (x_w + ½)/s − ½ (pixel centres at integers; for the decoder's k × k
+    // blocks too); a covariance in pixels² grows by 1/s².
     for (Segment& seg : result.segments) {
       seg.start = (seg.start.array() + 0.5) / scale - 0.5;
       seg.end = (seg.end.array() + 0.5) / scale - 0.5;
