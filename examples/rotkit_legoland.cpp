@@ -79,6 +79,7 @@ struct Settings {
   bool json = false, demo = false;
   bool exif = true;  // use the images' EXIF focal length as a prior of c
   bool same_camera = false;  // one c for all images (else each image its own)
+  std::optional<CameraCalibration> calibration;  // --calibration: segments undistorted, K's c and principal point
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -89,6 +90,8 @@ struct OptionText {
   bool join = false;
   double principal_distance = 0;
   bool principal_distance_given = false;
+  std::string calibration;
+  bool fisheye = false;
   unsigned jobs = 0;
   bool jobs_given = false;  // else every core
 };
@@ -216,6 +219,12 @@ DecodedImage load_image(Job& job, const DetectorOptions& detector, bool whole) {
     const std::string prefix = "legoland::read_image: ";
     throw UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
   }
+}
+
+/// With --calibration, the job's segments undistorted onto the
+/// calibration's pinhole camera, points and covariances.
+void undistort(Job& job, const Settings& settings) {
+  if (settings.calibration) undistort_into(job, *settings.calibration);
 }
 
 void read_segments(const std::string& path, Job& job) {
@@ -350,9 +359,11 @@ std::string overlay_path(const std::string& overlay, const std::string& name, bo
   return (p.parent_path() / (p.stem().string() + "-" + stem + p.extension().string())).string();
 }
 
-void write_overlay(const std::string& path, const Job& job, const Result& r) {
-  cv::Mat canvas = job.image.empty() ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
-                                     : job.image.clone();
+void write_overlay(const std::string& path, const Job& job, const Result& r, const Settings& settings) {
+  // the segments are undistorted with --calibration: so is their canvas
+  cv::Mat canvas = job.image.empty()         ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
+                   : settings.calibration ? undistort_image(job.image, *settings.calibration)
+                                          : job.image.clone();
   OverlayOptions options;
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
   options.caption = overlay_caption(r.camera, job.width);
@@ -401,7 +412,7 @@ int run_demo(const Settings& settings) {
                   error, c_error);
     }
   }
-  if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r);
+  if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r, settings);
   if (!ok) {
     std::fprintf(stderr, "%s: demo: no estimate: %s\n", kProgram, r.camera.estimate.message.c_str());
     return 1;
@@ -429,6 +440,7 @@ std::vector<Job> read_jobs(const Settings& settings) {
       job.height = settings.size->height;
     }
     read_segments(settings.segments_path, job);
+    undistort(job, settings);
     jobs.push_back(std::move(job));
     return jobs;
   }
@@ -455,6 +467,7 @@ void load(Job& job, const Settings& settings) {
   } else {
     detect_into(job, job.image, settings.detector, decoded.reduction);
   }
+  undistort(job, settings);
 }
 
 /// What one job of a run leaves: its stdout text, its stderr line (for
@@ -493,7 +506,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
                           : summary(job, r, settings);
     if (!settings.overlay.empty()) {
       const std::string path = overlay_path(settings.overlay, job.name, several);
-      write_overlay(path, job, r);
+      write_overlay(path, job, r, settings);
       if (several) o.progress += (o.progress.empty() ? "" : "\n") + std::string(kProgram) + ": overlay of " + job.name + " written to " + path;
     }
     if (!r.camera.estimate.has_rotation()) {
@@ -665,6 +678,23 @@ void complete_settings(Settings& s, const OptionText& text) {
   if (!s.segments_path.empty() && s.images.size() > 1) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
   }
+  if (text.fisheye && text.calibration.empty()) throw UsageError("--fisheye says which model --calibration FILE is in");
+  if (!text.calibration.empty()) {
+    if (s.principal_distance || s.principal_point) {
+      throw UsageError("--calibration gives the principal distance and point: drop --principal-distance and "
+                       "--principal-point");
+    }
+    if (s.same_camera) throw UsageError("--calibration gives the principal distance: drop --same-camera");
+    try {
+      s.calibration = read_calibration(text.calibration, text.fisheye);
+    } catch (const rotkit::invalid_input& e) {
+      const std::string what = e.what(), prefix = "legoland::read_calibration: ";
+      throw UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+    }
+    const CameraPrior prior = calibrated_prior(CameraPrior(), *s.calibration, "--calibration");
+    s.principal_point = prior.principal_point;
+    s.principal_distance = prior.principal_distance;
+  }
   if (text.jobs_given && text.jobs < 1) throw UsageError("--jobs must be at least 1");
   s.jobs = text.jobs_given ? text.jobs : std::max(1u, std::thread::hardware_concurrency());
 
@@ -686,6 +716,10 @@ int main(int argc, char** argv) {
   auto* c_option = app.add_option("--principal-distance", text.principal_distance,
                                   "principal distance in pixels (default: estimated from the vanishing points)");
   app.add_option("--principal-point", text.principal_point, "principal point X,Y in pixels (default: image centre)");
+  app.add_option("--calibration", text.calibration,
+                 "OpenCV's calibration of the camera (YAML, JSON or XML with camera_matrix and "
+                 "distortion_coefficients): segments undistorted, c and the principal point from it");
+  app.add_flag("--fisheye", text.fisheye, "the --calibration is cv::fisheye's model (4 coefficients)");
   app.add_option("--method", text.method, "grouping (default) or sphere");
   app.add_option("--min-length", settings.detector.min_length, "the detector's minimum segment length in pixels (default 20)");
   app.add_option("--detector", text.detector, "lsd (default) or edlines");

@@ -89,7 +89,8 @@ endif()
 
 # --- OpenCV: detection and overlays; the command line as users run it -------
 if(ROTKIT_HAVE_OPENCV)
-  set(opencv_test_sources legoland/test_opencv.cpp legoland/test_line_refit.cpp legoland/test_segment_joining.cpp
+  set(opencv_test_sources legoland/test_opencv.cpp legoland/test_calibration.cpp legoland/test_line_refit.cpp
+                           legoland/test_segment_joining.cpp
                            legoland/test_demo_scene.cpp)
   set(opencv_test_libraries rotkit::opencv ${ROTKIT_LEGOLAND_LINK})
   if(ROTKIT_HAVE_IMAGE_RECORD)

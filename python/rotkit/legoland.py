@@ -268,15 +268,21 @@ def estimate_image(
     detector: str = "lsd",
     min_length: float = 20.0,
     refine: bool = True,
+    calibration: Optional[str | os.PathLike] = None,
+    fisheye: bool = False,
 ) -> Estimate:
     """The estimate of an image file exactly as ``rotkit-legoland --json
     PATH`` computes it: the same decoding, the EXIF focal length as a prior
     of c (``exif=False`` is ``--no-exif``), the same detector and refit
     (``detector``, ``min_length``, ``refine=False`` is ``--no-refine``), the
-    same estimate. ``as_dict()`` is the command line's JSON object."""
+    same estimate. ``calibration`` is ``--calibration FILE`` (OpenCV's
+    calibration file; ``fisheye=True`` is ``--fisheye``): the segments
+    undistorted, c and the principal point from it. ``as_dict()`` is the
+    command line's JSON object."""
     point = None if principal_point is None else _pair(principal_point, "principal_point")
+    calibration_path = None if calibration is None else os.fspath(calibration)
     text = _core._legoland_estimate_image(os.fspath(path), principal_distance, point, method, bool(exif), detector,
-                                          float(min_length), bool(refine))
+                                          float(min_length), bool(refine), calibration_path, bool(fisheye))
     return Estimate(json.loads(text))
 
 

@@ -133,10 +133,10 @@ nb::ndarray<nb::numpy, std::uint8_t> rgb_array(const cv::Mat& bgr) {
 
 /// A missing file is Python's FileNotFoundError (legoland::read_image's
 /// invalid_input, a ValueError, is for a file that is not an image).
-void require_file(const std::string& path) {
+void require_file(const std::string& path, const char* what = "image") {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    PyErr_SetString(PyExc_FileNotFoundError, ("image '" + path + "' is not a file").c_str());
+    PyErr_SetString(PyExc_FileNotFoundError, (std::string(what) + " '" + path + "' is not a file").c_str());
     throw nb::python_error();
   }
 }
@@ -226,8 +226,15 @@ std::string estimate(nb::handle segments, std::optional<std::pair<double, double
 /// (legoland::image_record), as JSON text.
 std::string estimate_image(const std::string& path, std::optional<double> principal_distance,
                            std::optional<std::pair<double, double>> principal_point, const std::string& method,
-                           bool exif, const std::string& detector, double min_length, bool refine) {
+                           bool exif, const std::string& detector, double min_length, bool refine,
+                           std::optional<std::string> calibration, bool fisheye) {
   require_file(path);
+  if (fisheye && !calibration) throw nb::value_error("fisheye=True says which model the calibration is in: give calibration");
+  std::optional<ll::CameraCalibration> camera;
+  if (calibration) {
+    require_file(*calibration, "calibration");
+    camera = ll::read_calibration(*calibration, fisheye);
+  }
   if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
   ll::CameraPrior prior = given_prior(principal_distance, principal_point);
   ll::DetectorOptions options;
@@ -238,7 +245,7 @@ std::string estimate_image(const std::string& path, std::optional<double> princi
   std::string text;
   {
     nb::gil_scoped_release release;
-    text = ll::image_record(path, prior, m, options, exif).dump();
+    text = ll::image_record(path, prior, m, options, exif, camera).dump();
   }
   return text;
 }
@@ -283,7 +290,7 @@ void bind_legoland(nb::module_& m) {
                 arg("segment_covariances").none(), arg("name"));
   ll_module.def("_legoland_estimate_image", &estimate_image, arg("path"), arg("principal_distance").none(),
                 arg("principal_point").none(), arg("method"), arg("exif"), arg("detector"), arg("min_length"),
-                arg("refine"));
+                arg("refine"), arg("calibration").none(), arg("fisheye"));
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "legoland/exif_writer.hpp"
+#include "legoland/lens.hpp"
 #include <rotkit/legoland/demo_scene.hpp>
 #include "support/sanitizers.hpp"
 #include "synthetic/scene.hpp"
@@ -825,4 +826,45 @@ TEST_CASE("a million segments: the longest are kept, both methods finish in boun
     CHECK(o.peak_rss_kb < kPeakRssBoundMb * 1024);
     WARN(method << ": " << o.seconds << " s, peak RSS " << o.peak_rss_kb / 1024 << " MB");
   }
+}
+
+TEST_CASE("with --calibration the segments are undistorted, and c and the principal point not given",
+          "[cli][calibration]") {
+  const rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene();
+  const rotkit::legoland::CameraCalibration lens = rotkit_lens_test::barrel(scene.io);
+  const std::string image = scratch("lens.png"), calibration = scratch("lens.yml");
+  REQUIRE(cv::imwrite(image, rotkit_lens_test::through_lens(scene.image, lens)));
+  {
+    cv::FileStorage fs(calibration, cv::FileStorage::WRITE);
+    fs << "camera_matrix" << cv::Mat(lens.camera_matrix) << "distortion_coefficients"
+       << cv::Mat(lens.distortion_coefficients);
+  }
+  const std::string overlay = scratch("lens-overlay.png");
+  const Outcome o = run_cli(quoted(image) + " --json --calibration " + quoted(calibration) + " --overlay " + quoted(overlay));
+  REQUIRE(o.code == 0);
+  const json j = json::parse(o.out);
+  CHECK(j.at("distortion_source") == "calibration");
+  CHECK(j.at("distortion").is_null());
+  CHECK(j.at("principal_distance_source") == "given");
+  CHECK(j.at("principal_distance").get<double>() == scene.io.principal_distance);
+  CHECK(j.at("segments_source").get<std::string>().find("undistorted by the calibration") != std::string::npos);
+  CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.3);
+  CHECK(std::filesystem::file_size(overlay) > 1000);
+  // the same camera taken for a pinhole: the lens bends the rotation
+  const Outcome bent = run_cli(quoted(image) + " --json --principal-distance " +
+                               std::to_string(scene.io.principal_distance) + " --principal-point " +
+                               std::to_string(scene.io.principal_point.x()) + "," +
+                               std::to_string(scene.io.principal_point.y()));
+  REQUIRE(bent.code == 0);
+  const json b = json::parse(bent.out);
+  CHECK(b.at("distortion_source") == "none");
+  CHECK(b.at("distortion").get<double>() == 0);
+  CHECK(error_deg(rotation_of(b.at("rotation")), scene.rotation) > 1.0);
+  // what does not go with it, and a calibration that is not one
+  require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --principal-distance 600"),
+                      "--calibration gives the principal distance");
+  require_usage_error(run_cli(quoted(image) + " --fisheye"), "--fisheye says which model");
+  require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(scratch("no-such.yml"))), "is not a file");
+  require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --fisheye"),
+                      "fisheye model takes 4");
 }

@@ -116,3 +116,36 @@ def test_estimate_image_takes_path_like_objects_and_reports_missing_files(photog
     (tmp_path / "bad.jpg").write_bytes(b"not a jpeg")
     with pytest.raises(ValueError, match="not an image OpenCV can read"):
         legoland.estimate_image(tmp_path / "bad.jpg")
+
+
+def opencv_calibration(path, camera_matrix, coefficients):
+    """An OpenCV FileStorage JSON file as its calibration sample writes it."""
+    def matrix(m):
+        m = np.asarray(m, dtype=float)
+        rows, cols = (m.shape[0], m.shape[1]) if m.ndim == 2 else (m.size, 1)
+        return {"type_id": "opencv-matrix", "rows": rows, "cols": cols, "dt": "d", "data": m.ravel().tolist()}
+    path.write_text(json.dumps({"camera_matrix": matrix(camera_matrix), "distortion_coefficients": matrix(coefficients)}))
+    return path
+
+
+def test_a_calibration_file_is_the_command_lines_and_excludes_c_given(photographs, tmp_path):
+    # a lens without distortion: the estimate of c and the principal point
+    # given, undistorted by nothing, and the record says where they came from
+    k = [[600.0, 0, 319.5], [0, 600.0, 239.5], [0, 0, 1]]
+    calibration = opencv_calibration(tmp_path / "camera.json", k, [0.0] * 5)
+    ours = legoland.estimate_image(photographs[0], calibration=calibration, exif=False).as_dict()
+    theirs = cli_record(photographs[0], "--calibration", str(calibration), "--no-exif")
+    assert without_timings(ours) == without_timings(theirs)
+    assert ours["distortion_source"] == "calibration" and ours["distortion"] is None
+    assert ours["principal_distance"] == 600.0 and ours["principal_distance_source"] == "given"
+    given = legoland.estimate_image(photographs[0], principal_distance=600.0, principal_point=(319.5, 239.5), exif=False)
+    assert given.as_dict()["distortion_source"] == "none"
+    assert np.allclose(given.as_dict()["rotation"], ours["rotation"], atol=1e-9)
+    with pytest.raises(ValueError, match="gives the principal distance"):
+        legoland.estimate_image(photographs[0], calibration=calibration, principal_distance=600.0)
+    with pytest.raises(ValueError, match="fisheye"):
+        legoland.estimate_image(photographs[0], fisheye=True)
+    with pytest.raises(ValueError, match="fisheye model takes 4"):
+        legoland.estimate_image(photographs[0], calibration=calibration, fisheye=True)
+    with pytest.raises(FileNotFoundError, match="calibration"):
+        legoland.estimate_image(photographs[0], calibration=tmp_path / "missing.json")

@@ -43,6 +43,9 @@ struct ImageInput {
   std::vector<std::string> notes;
   std::optional<exif::Camera> exif;       ///< read unless told not to
   std::optional<exif::FocalPrior> focal;  ///< c from the EXIF, for the image as read
+  /// The segments were undistorted by a camera's calibration
+  /// (undistort_segments): the estimate is of its pinhole camera.
+  bool undistorted = false;
   double decode_ms = 0;  ///< decoding the image file (0: none decoded)
   double detection_ms = 0;
 
@@ -84,6 +87,26 @@ inline void detect_into(ImageInput& input, const cv::Mat& image, const DetectorO
          << (detector.refine && detector.join ? ", pieces joined)" : ")");
   input.segments_source = source.str();
   cap_segments(input);
+}
+
+/// The input's segments undistorted onto a calibrated camera's pinhole
+/// camera (undistort_segments), and said so in its record.
+inline void undistort_into(ImageInput& input, const CameraCalibration& calibration) {
+  input.segments = undistort_segments(input.segments, calibration);
+  input.segments_source += ", undistorted by the calibration";
+  input.undistorted = true;
+}
+
+/// The principal point and distance of a calibrated camera's pinhole camera
+/// in `given`, which must hold neither (invalid_input).
+inline CameraPrior calibrated_prior(CameraPrior given, const CameraCalibration& calibration, const char* where) {
+  if (given.principal_point || given.principal_distance) {
+    rotkit::detail::fail(where, "a calibration gives the principal distance and point: give neither with it");
+  }
+  const InteriorOrientation io = calibration.interior_orientation();
+  given.principal_point = io.principal_point;
+  given.principal_distance = io.principal_distance;
+  return given;
 }
 
 /// The prior of an estimate: the one given, with the EXIF's c (σ
@@ -176,6 +199,12 @@ inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const 
   out["principal_distance_estimated"] = camera.principal_distance_source == DistanceSource::vanishing_points;
   out["principal_distance_note"] = camera.principal_distance_note;
   out["principal_distance_sigma"] = camera.principal_distance_sigma;
+  // κ of the division model (DESIGN.md) is not estimated yet: the segments
+  // are a pinhole camera's, as the lens left them or as a calibration
+  // undistorted them (its own model; no κ)
+  out["distortion"] = input.undistorted ? json(nullptr) : json(0.0);
+  out["distortion_sigma"] = input.undistorted ? json(nullptr) : json(0.0);
+  out["distortion_source"] = input.undistorted ? "calibration" : "none";
   if (input.exif && input.exif->has_exif) {
     const exif::Camera& x = *input.exif;
     auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
@@ -332,17 +361,22 @@ inline DecodedImage decode_into(ImageInput& input, const DetectorOptions& detect
 /// An image file's record as `rotkit-legoland --json IMAGE` makes it: the
 /// image decoded (decode_into: a large JPEG at the size detection needs),
 /// its EXIF prior unless `use_exif` is false, its segments detected, the
-/// estimate with `given`'s principal point and distance. Throws
-/// invalid_input for an unreadable image.
+/// estimate with `given`'s principal point and distance, or with a
+/// `calibration` the segments undistorted and its pinhole camera's (then
+/// `given` holds neither). Throws invalid_input for an unreadable image or
+/// an invalid calibration.
 inline nlohmann::json image_record(const std::string& path, const CameraPrior& given, Method method,
-                                   const DetectorOptions& detector, bool use_exif) {
+                                   const DetectorOptions& detector, bool use_exif,
+                                   const std::optional<CameraCalibration>& calibration = std::nullopt) {
+  const CameraPrior prior = calibration ? calibrated_prior(given, *calibration, "legoland::image_record") : given;
   ImageInput input;
   input.name = path;
   const DecodedImage decoded = decode_into(input, detector);
   if (use_exif) read_exif(input, path);
   detect_into(input, decoded.image, detector, decoded.reduction);
+  if (calibration) undistort_into(input, *calibration);
   const auto t0 = std::chrono::steady_clock::now();
-  const CameraEstimate camera = estimate_camera(input.segments, input.size(), prior_with_exif(input, given), method);
+  const CameraEstimate camera = estimate_camera(input.segments, input.size(), prior_with_exif(input, prior), method);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return estimate_record(input, camera, method, ms);
 }

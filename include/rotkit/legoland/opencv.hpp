@@ -3,9 +3,11 @@
 // EDLines from OpenCV contrib's EdgeDrawing), the sub-pixel refit of the
 // segments on the image gradient (line_refit.hpp) with each segment's own
 // covariance, conversion from cv::Vec4f, an overlay picture of an
-// estimate, and the decoding of image files that every rotkit program and
-// Python share. The OpenCV component (target rotkit::opencv).
+// estimate, the decoding of image files that every rotkit program and
+// Python share, and a camera calibrated by OpenCV as input (its segments
+// undistorted). The OpenCV component (target rotkit::opencv).
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -183,6 +185,182 @@ inline DecodedImage read_image_for_detection(const std::string& path, double max
   out.reduction = 1;
   out.width = out.image.cols;
   out.height = out.image.rows;
+  return out;
+}
+
+/// A camera calibrated by OpenCV (cv::calibrateCamera or cv::fisheye::
+/// calibrate): its camera matrix K and distortion coefficients. Segments
+/// detected on its pictures are undistorted (undistort_segments) onto the
+/// pinhole camera that remains, interior_orientation(): the principal point
+/// (c_x, c_y) and c = f_x, with square pixels (rows scaled by f_x / f_y).
+struct CameraCalibration {
+  cv::Matx33d camera_matrix = cv::Matx33d::eye();
+  /// OpenCV's 4, 5, 8, 12 or 14 coefficients (k1, k2, p1, p2[, k3[, k4, k5,
+  /// k6[, s1, s2, s3, s4[, τx, τy]]]]), or with `fisheye` cv::fisheye's 4
+  /// (k1, k2, k3, k4).
+  std::vector<double> distortion_coefficients;
+  bool fisheye = false;
+
+  /// Throws invalid_input for a camera matrix that is not [f_x 0 c_x; 0 f_y
+  /// c_y; 0 0 1] with positive finite f_x, f_y and finite c_x, c_y (OpenCV's
+  /// calibration has no skew), or a coefficient
+  /// count the model does not have, or a non-finite coefficient.
+  void validate(const char* where) const {
+    const cv::Matx33d& k = camera_matrix;
+    const bool finite = std::isfinite(k(0, 0)) && std::isfinite(k(1, 1)) && std::isfinite(k(0, 2)) &&
+                        std::isfinite(k(1, 2)) && std::isfinite(k(0, 1));
+    if (!finite || !(k(0, 0) > 0) || !(k(1, 1) > 0) || k(0, 1) != 0 || k(1, 0) != 0 || k(2, 0) != 0 || k(2, 1) != 0 ||
+        k(2, 2) != 1) {
+      rotkit::detail::fail(where, "the camera matrix is not [fx 0 cx; 0 fy cy; 0 0 1] with fx, fy > 0");
+    }
+    const std::size_t n = distortion_coefficients.size();
+    const bool count = fisheye ? n == 4 : (n == 4 || n == 5 || n == 8 || n == 12 || n == 14);
+    if (!count) {
+      rotkit::detail::fail(where, std::string("the ") + (fisheye ? "fisheye model takes 4" : "model takes 4, 5, 8, 12 or 14") +
+                                      " distortion coefficients, not " + std::to_string(n));
+    }
+    for (double d : distortion_coefficients) {
+      if (!std::isfinite(d)) rotkit::detail::fail(where, "a distortion coefficient is not finite");
+    }
+  }
+
+  /// The camera matrix of that pinhole camera: f_x on both axes.
+  cv::Matx33d pinhole_matrix() const {
+    const cv::Matx33d& k = camera_matrix;
+    return cv::Matx33d(k(0, 0), 0, k(0, 2), 0, k(0, 0), k(1, 2), 0, 0, 1);
+  }
+
+  /// The pinhole camera of the undistorted segments.
+  InteriorOrientation interior_orientation() const {
+    return InteriorOrientation{Eigen::Vector2d(camera_matrix(0, 2), camera_matrix(1, 2)), camera_matrix(0, 0)};
+  }
+};
+
+/// The calibration in an OpenCV FileStorage file (YAML, JSON or XML), under
+/// the names OpenCV's calibration sample writes: `camera_matrix` (3 × 3)
+/// and `distortion_coefficients` (a row or a column). Throws invalid_input
+/// when the file cannot be read, lacks either, or holds an invalid one.
+inline CameraCalibration read_calibration(const std::string& path, bool fisheye = false) {
+  const char* where = "legoland::read_calibration";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) rotkit::detail::fail(where, "calibration '" + path + "' is not a file");
+  cv::Mat k, d;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) rotkit::detail::fail(where, "calibration '" + path + "' is not a file OpenCV's FileStorage reads");
+    fs["camera_matrix"] >> k;
+    fs["distortion_coefficients"] >> d;
+  } catch (const cv::Exception& e) {
+    rotkit::detail::fail(where, "calibration '" + path + "' cannot be read: " + e.msg);
+  }
+  if (k.empty() || k.rows != 3 || k.cols != 3) {
+    rotkit::detail::fail(where, "calibration '" + path + "' has no 3 × 3 camera_matrix");
+  }
+  if (d.empty() || (d.rows != 1 && d.cols != 1)) {
+    rotkit::detail::fail(where, "calibration '" + path + "' has no distortion_coefficients vector");
+  }
+  CameraCalibration c;
+  k.convertTo(k, CV_64F);
+  d.convertTo(d, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int col = 0; col < 3; ++col) c.camera_matrix(r, col) = k.at<double>(r, col);
+  }
+  c.distortion_coefficients.assign(d.begin<double>(), d.end<double>());
+  c.fisheye = fisheye;
+  c.validate(where);
+  return c;
+}
+
+namespace detail {
+
+/// Image points undistorted by the calibration onto its pinhole camera
+/// (CameraCalibration::interior_orientation), by OpenCV's iterative inversion of
+/// the model (to 1e-10 of the normalised coordinates, at most 100 rounds).
+inline std::vector<cv::Point2d> undistorted_points(const std::vector<cv::Point2d>& points, const CameraCalibration& c) {
+  if (points.empty()) return {};
+  const cv::Matx33d& k = c.camera_matrix;
+  std::vector<cv::Point2d> out;
+  if (c.fisheye) {
+    cv::fisheye::undistortPoints(points, out, k, c.distortion_coefficients, cv::noArray(), c.pinhole_matrix());
+  } else {
+    cv::undistortPoints(points, out, k, c.distortion_coefficients, cv::noArray(), c.pinhole_matrix(),
+                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-10));
+  }
+  return out;
+}
+
+}  // namespace detail
+
+/// The segments undistorted onto the calibration's pinhole camera
+/// (CameraCalibration::interior_orientation): their endpoints mapped by the
+/// inverse of the lens model (a straight edge's endpoints then lie on its
+/// straight image), and their covariances carried through it. A segment's
+/// covariance is of its endpoints' displacements across it (Segment): the
+/// undistortion's Jacobian J at an endpoint (central differences of ½ px)
+/// turns a displacement e along the normal ν into one of (ν'ᵀ J ν) e along
+/// the undistorted segment's normal ν'. Throws invalid_input for an invalid
+/// calibration or non-finite segments.
+inline std::vector<Segment> undistort_segments(const std::vector<Segment>& segments, const CameraCalibration& calibration) {
+  const char* where = "legoland::undistort_segments";
+  calibration.validate(where);
+  constexpr double h = 0.5;
+  // each endpoint with its four neighbours for the Jacobian
+  std::vector<cv::Point2d> points;
+  points.reserve(segments.size() * 10);
+  for (const Segment& s : segments) {
+    if (!s.start.allFinite() || !s.end.allFinite()) rotkit::detail::fail(where, "a segment is not finite");
+    for (const Eigen::Vector2d& p : {s.start, s.end}) {
+      points.emplace_back(p.x(), p.y());
+      points.emplace_back(p.x() + h, p.y());
+      points.emplace_back(p.x() - h, p.y());
+      points.emplace_back(p.x(), p.y() + h);
+      points.emplace_back(p.x(), p.y() - h);
+    }
+  }
+  const std::vector<cv::Point2d> u = detail::undistorted_points(points, calibration);
+  auto at = [&](std::size_t i) { return Eigen::Vector2d(u[i].x, u[i].y); };
+  std::vector<Segment> out(segments.size());
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const Segment& s = segments[i];
+    Segment& t = out[i];
+    const std::size_t a = 10 * i, b = 10 * i + 5;
+    t.start = at(a);
+    t.end = at(b);
+    if (!s.covariance || !(t.length() > 0) || !(s.length() > 0)) continue;
+    const Eigen::Vector2d d = (s.end - s.start) / s.length(), nu(-d.y(), d.x());
+    const Eigen::Vector2d d2 = (t.end - t.start) / t.length(), nu2(-d2.y(), d2.x());
+    Eigen::Vector2d scale;
+    for (int e = 0; e < 2; ++e) {
+      const std::size_t base = e == 0 ? a : b;
+      Eigen::Matrix2d jacobian;
+      jacobian.col(0) = (at(base + 1) - at(base + 2)) / (2 * h);
+      jacobian.col(1) = (at(base + 3) - at(base + 4)) / (2 * h);
+      scale(e) = nu2.dot(jacobian * nu);
+    }
+    // diag(s) C diag(s), written out so that it stays exactly symmetric
+    const Eigen::Matrix2d& c = *s.covariance;
+    const double across = scale(0) * scale(1) * c(0, 1);
+    t.covariance = Eigen::Matrix2d{{scale(0) * scale(0) * c(0, 0), across}, {across, scale(1) * scale(1) * c(1, 1)}};
+    if (!t.covariance->allFinite()) t.covariance.reset();  // beyond the model's reach: no covariance
+  }
+  return out;
+}
+
+/// The picture as the calibration's pinhole camera would have taken it
+/// (CameraCalibration::interior_orientation; the lens's bending undone,
+/// the same size): the canvas of undistorted segments. Throws
+/// invalid_input for an invalid calibration or an empty image.
+inline cv::Mat undistort_image(const cv::Mat& image, const CameraCalibration& calibration) {
+  const char* where = "legoland::undistort_image";
+  calibration.validate(where);
+  if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  const cv::Matx33d& k = calibration.camera_matrix;
+  cv::Mat out;
+  if (calibration.fisheye) {
+    cv::fisheye::undistortImage(image, out, k, calibration.distortion_coefficients, calibration.pinhole_matrix());
+  } else {
+    cv::undistort(image, out, k, calibration.distortion_coefficients, calibration.pinhole_matrix());
+  }
   return out;
 }
 
