@@ -70,6 +70,9 @@ struct UsageError : std::runtime_error {
 struct Settings {
   std::vector<std::string> images;
   std::string segments_path, overlay;
+  std::string upright;  // --upright OUT: the upright picture
+  UprightMode upright_mode = UprightMode::vertical;
+  UprightCrop upright_crop = UprightCrop::whole;
   std::optional<ImageSize> size;
   std::optional<Eigen::Vector2d> principal_point;
   std::optional<double> principal_distance;
@@ -92,6 +95,7 @@ struct OptionText {
   bool principal_distance_given = false;
   std::string calibration;
   bool fisheye = false;
+  std::string upright_mode = "vertical", upright_crop = "whole";
   unsigned jobs = 0;
   bool jobs_given = false;  // else every core
 };
@@ -204,6 +208,10 @@ class QuietStderr {
 /// Held while stderr is silenced or written, so that a job decoding an image
 /// does not swallow another's progress line.
 std::mutex stderr_mutex;
+
+/// Whether the run draws on the pictures (--overlay, --upright): then they
+/// are decoded whole and kept until the job is done.
+bool needs_picture(const Settings& settings) { return !settings.overlay.empty() || !settings.upright.empty(); }
 
 /// The job's image as every rotkit program decodes it (decode_into: a
 /// large JPEG at the size detection needs, unless `whole`), the codecs' own
@@ -452,10 +460,49 @@ std::vector<Job> read_jobs(const Settings& settings) {
   return jobs;
 }
 
+/// What --upright made of a job: the JSON's `upright` (null when none was
+/// written), the picture's path, or the note that says why there is none.
+struct UprightOutcome {
+  json record = nullptr;
+  std::string path, note;
+};
+
+/// The upright picture of a job (upright_image; with --calibration of the
+/// undistorted picture), when the run asks for one and the estimate is ok.
+UprightOutcome write_upright(const Job& job, const Result& r, const Settings& settings, bool several) {
+  UprightOutcome out;
+  if (settings.upright.empty()) return out;
+  const ManhattanEstimate& e = r.camera.estimate;
+  if (!e.ok()) {
+    out.note = std::string("no upright picture: the estimate is ") + to_string(e.status) +
+               ", so no frame says which way is up";
+    return out;
+  }
+  const Upright geometry = upright_homography(e.rotation, r.camera.io, ImageSize{job.width, job.height},
+                                              settings.upright_mode, settings.upright_crop);
+  const cv::Mat pinhole = settings.calibration ? undistort_image(job.image, *settings.calibration) : job.image;
+  out.path = overlay_path(settings.upright, job.name, several);
+  bool written = false;
+  try {
+    written = cv::imwrite(out.path, upright_image(pinhole, geometry));
+  } catch (const cv::Exception& ex) {
+    throw UsageError("cannot write the upright picture '" + out.path + "': " + ex.msg);
+  }
+  if (!written) throw UsageError("cannot write the upright picture '" + out.path + "'");
+  json h = json::array();
+  for (int i = 0; i < 3; ++i) h.push_back({geometry.homography(i, 0), geometry.homography(i, 1), geometry.homography(i, 2)});
+  out.record = {{"mode", to_string(geometry.mode)},
+                {"crop", to_string(geometry.crop)},
+                {"homography", h},
+                {"size", {geometry.size.width, geometry.size.height}},
+                {"path", out.path}};
+  return out;
+}
+
 /// Loads the image of a job and its segments (detected, or from the file).
 void load(Job& job, const Settings& settings) {
-  // the whole picture for an overlay (drawn on it); else what detection needs
-  const DecodedImage decoded = load_image(job, settings.detector, !settings.overlay.empty());
+  // the whole picture for an overlay or an upright picture; else what detection needs
+  const DecodedImage decoded = load_image(job, settings.detector, needs_picture(settings));
   job.image = decoded.image;
   if (settings.exif) read_exif(job, job.name);
   if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
@@ -485,7 +532,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
   const bool several = count > 1;
   try {
     try {
-      const bool loaded = job.width > 0 && (!job.image.empty() || settings.overlay.empty());
+      const bool loaded = job.width > 0 && (!job.image.empty() || !needs_picture(settings));
       if (!loaded && !settings.images.empty()) load(job, settings);
     } catch (const UsageError& e) {
       if (!several) throw;
@@ -502,8 +549,20 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
                   to_string(r.camera.estimate.status), job.segments.size(), job.decode_ms + job.detection_ms + r.estimation_ms);
       o.progress = line.s;
     }
-    o.out = settings.json ? estimate_record(job, r.camera, settings.method, r.estimation_ms).dump() + "\n"
-                          : summary(job, r, settings);
+    const UprightOutcome upright = write_upright(job, r, settings, several);
+    if (settings.json) {
+      json record = estimate_record(job, r.camera, settings.method, r.estimation_ms);
+      if (!settings.upright.empty()) {
+        record["upright"] = upright.record;
+        if (!upright.note.empty()) record["notes"].push_back(upright.note);
+      }
+      o.out = record.dump() + "\n";
+    } else {
+      o.out = summary(job, r, settings);
+      if (!settings.upright.empty()) {
+        o.out += "  upright             " + (upright.note.empty() ? "written to " + upright.path : upright.note) + "\n";
+      }
+    }
     if (!settings.overlay.empty()) {
       const std::string path = overlay_path(settings.overlay, job.name, several);
       write_overlay(path, job, r, settings);
@@ -550,7 +609,7 @@ void share_principal_distances(std::vector<Job>& jobs, const Settings& settings)
     } catch (const UsageError&) {
       return;
     }
-    if (settings.overlay.empty()) job.image.release();  // the second pass needs only the segments
+    if (!needs_picture(settings)) job.image.release();  // the second pass needs only the segments
     job.alone = estimate(job, settings);
     const Result& r = *job.alone;
     if (r.camera.principal_distance_source == DistanceSource::vanishing_points ||
@@ -679,6 +738,15 @@ void complete_settings(Settings& s, const OptionText& text) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
   }
   if (text.fisheye && text.calibration.empty()) throw UsageError("--fisheye says which model --calibration FILE is in");
+  if (text.upright_mode != "vertical" && text.upright_mode != "level") {
+    throw UsageError("unknown upright mode '" + text.upright_mode + "': use vertical or level");
+  }
+  if (text.upright_crop != "whole" && text.upright_crop != "valid") {
+    throw UsageError("unknown upright crop '" + text.upright_crop + "': use whole or valid");
+  }
+  s.upright_mode = upright_mode_from_string(text.upright_mode);
+  s.upright_crop = upright_crop_from_string(text.upright_crop);
+  if (!s.upright.empty() && s.images.empty()) throw UsageError("--upright needs an image (it turns the picture)");
   if (!text.calibration.empty()) {
     if (s.principal_distance || s.principal_point) {
       throw UsageError("--calibration gives the principal distance and point: drop --principal-distance and "
@@ -735,6 +803,13 @@ int main(int argc, char** argv) {
   app.add_option("--overlay", settings.overlay,
                  "write a picture of the estimate (PNG); with several images OUT-NAME.png for each image NAME, "
                  "each named on stderr");
+  app.add_option("--upright", settings.upright,
+                 "write the upright picture (verticals vertical, the horizon level); with several images "
+                 "OUT-NAME.ext for each image NAME");
+  app.add_option("--upright-mode", text.upright_mode,
+                 "vertical (default: the keystone correction) or level (the horizon levelled by a roll only)");
+  app.add_option("--upright-crop", text.upright_crop,
+                 "whole (default: all of the picture) or valid (the largest rectangle of picture pixels)");
   auto* jobs_option = app.add_option("--jobs", text.jobs,
                                      "images estimated at once, at least 1 (default: every core); results stay in "
                                      "input order");

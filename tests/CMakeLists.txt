@@ -74,6 +74,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_segments_file.cpp
     legoland/test_float.cpp
     legoland/test_search.cpp
+    legoland/test_upright.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK}
   BATCH 8)
 

@@ -19,4 +19,5 @@
 #include "rotkit/legoland/self_calibration.hpp"
 #include "rotkit/legoland/sphere_clustering.hpp"
 #include "rotkit/legoland/tolerances.hpp"
+#include "rotkit/legoland/upright.hpp"
 #include "rotkit/legoland/vanishing_points.hpp"

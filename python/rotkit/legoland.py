@@ -28,7 +28,7 @@ from . import _core
 from ._core import demo_scene, detect_segments
 from ._rotation import Rotation
 
-__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "estimate_image", "read_image"]
+__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "estimate_image", "read_image", "upright"]
 
 
 class Estimate:
@@ -284,6 +284,27 @@ def estimate_image(
     text = _core._legoland_estimate_image(os.fspath(path), principal_distance, point, method, bool(exif), detector,
                                           float(min_length), bool(refine), calibration_path, bool(fisheye))
     return Estimate(json.loads(text))
+
+
+def upright(image: np.ndarray, estimate: Estimate, mode: str = "vertical", crop: str = "whole") -> np.ndarray:
+    """The upright picture of ``image`` (RGB uint8, as ``read_image`` returns
+    it) for its ``estimate``, as ``rotkit-legoland --upright`` writes it:
+    ``mode="vertical"`` turns the virtual camera so that the scene's vertical
+    is the picture's vertical and the horizon level (c kept), ``"level"``
+    only levels the horizon; ``crop="whole"`` keeps all of the picture,
+    ``"valid"`` the largest centred rectangle of picture pixels. Raises
+    ValueError for an estimate that is not ok, and for an estimate of
+    undistorted segments (``calibration=``), whose picture this does not
+    undistort."""
+    record = estimate.as_dict()
+    if record["status"] != "ok":
+        raise ValueError(f"the estimate is {record['status']}, so no frame says which way is up")
+    if record.get("distortion_source") == "calibration":
+        raise ValueError("the estimate is of undistorted segments: use rotkit-legoland --upright with --calibration")
+    rotation = [float(v) for row in record["rotation"] for v in row]
+    point = _pair(record["principal_point"], "principal_point")
+    return _core._legoland_upright(np.ascontiguousarray(image), rotation, point, float(record["principal_distance"]),
+                                   mode, crop)
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:

@@ -11,6 +11,7 @@
 #include <rotkit/legoland/demo_scene.hpp>
 #include <rotkit/legoland/image_record.hpp>
 #include <rotkit/legoland/opencv.hpp>
+#include <rotkit/orthonormalize.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -250,6 +251,34 @@ std::string estimate_image(const std::string& path, std::optional<double> princi
   return text;
 }
 
+/// The upright picture (legoland::upright_image) of an RGB uint8 image for
+/// the frame `rotation` (row-major 3 × 3) of an estimate at (x0, y0, c).
+nb::ndarray<nb::numpy, std::uint8_t> upright(nb::handle image, const std::vector<double>& rotation,
+                                             std::pair<double, double> principal_point, double principal_distance,
+                                             const std::string& mode, const std::string& crop) {
+  Uint8In bytes;
+  if (!nb::try_cast<Uint8In>(image, bytes, false) || bytes.ndim() != 3 || bytes.shape(2) != 3 || bytes.shape(0) == 0 ||
+      bytes.shape(1) == 0) {
+    throw nb::value_error("image must be an RGB (H, W, 3) uint8 array, as read_image returns");
+  }
+  if (rotation.size() != 9) throw nb::value_error("rotation must be a 3 x 3 matrix");
+  const ll::UprightMode m = ll::upright_mode_from_string(mode);
+  const ll::UprightCrop c = ll::upright_crop_from_string(crop);
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = rotation[std::size_t(i)];
+  const rotkit::Rotationd frame = rotkit::orthonormalize<double>(r);
+  const int rows = static_cast<int>(bytes.shape(0)), cols = static_cast<int>(bytes.shape(1));
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(rows, cols, CV_8UC3, const_cast<std::uint8_t*>(bytes.data())), bgr, cv::COLOR_RGB2BGR);
+  cv::Mat out;
+  {
+    nb::gil_scoped_release release;
+    const ll::InteriorOrientation io{Eigen::Vector2d(principal_point.first, principal_point.second), principal_distance};
+    out = ll::upright_image(bgr, ll::upright_homography(frame, io, ll::ImageSize{cols, rows}, m, c));
+  }
+  return rgb_array(out);
+}
+
 nb::dict demo_scene(int width, int height, std::uint64_t seed) {
   if (width < 64 || height < 64 || width > 4096 || height > 4096) {
     throw nb::value_error("the demo scene is from 64 to 4096 pixels on a side");
@@ -291,6 +320,8 @@ void bind_legoland(nb::module_& m) {
   ll_module.def("_legoland_estimate_image", &estimate_image, arg("path"), arg("principal_distance").none(),
                 arg("principal_point").none(), arg("method"), arg("exif"), arg("detector"), arg("min_length"),
                 arg("refine"), arg("calibration").none(), arg("fisheye"));
+  ll_module.def("_legoland_upright", &upright, arg("image"), arg("rotation"), arg("principal_point"),
+                arg("principal_distance"), arg("mode"), arg("crop"));
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

@@ -868,3 +868,29 @@ TEST_CASE("with --calibration the segments are undistorted, and c and the princi
   require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --fisheye"),
                       "fisheye model takes 4");
 }
+
+TEST_CASE("with --upright the upright picture is written and its homography is in the JSON", "[cli][upright]") {
+  const std::string out = scratch("upright.png");
+  const Outcome o = run_cli(quoted(demo_image()) + " --json --upright " + quoted(out) + " --upright-crop valid");
+  REQUIRE(o.code == 0);
+  const json j = json::parse(o.out);
+  REQUIRE(j.at("upright").is_object());
+  CHECK(j.at("upright").at("mode") == "vertical");
+  CHECK(j.at("upright").at("crop") == "valid");
+  CHECK(j.at("upright").at("path") == out);
+  REQUIRE(j.at("upright").at("homography").size() == 3);
+  const cv::Mat picture = cv::imread(out);
+  REQUIRE_FALSE(picture.empty());
+  CHECK(picture.cols == j.at("upright").at("size")[0].get<int>());
+  CHECK(picture.rows == j.at("upright").at("size")[1].get<int>());
+  // the text output says where it went; level is a mode too
+  const Outcome text = run_cli(quoted(demo_image()) + " --upright " + quoted(out) + " --upright-mode level");
+  REQUIRE(text.code == 0);
+  CHECK(text.out.find("upright             written to " + out) != std::string::npos);
+  require_usage_error(run_cli(quoted(demo_image()) + " --upright " + quoted(out) + " --upright-mode tilted"),
+                      "unknown upright mode");
+  require_usage_error(run_cli(quoted(demo_image()) + " --upright " + quoted(out) + " --upright-crop some"),
+                      "unknown upright crop");
+  require_usage_error(run_cli("--segments " + quoted(scratch("none.txt")) + " --size 640x480 --upright " + quoted(out)),
+                      "--upright needs an image");
+}

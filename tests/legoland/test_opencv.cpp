@@ -4,6 +4,7 @@
 
 #include "support/catch.hpp"
 
+#include <rotkit/constants.hpp>
 #include <rotkit/errors.hpp>
 #include <rotkit/groups.hpp>
 #include <rotkit/legoland/grouping.hpp>
@@ -13,6 +14,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -250,4 +252,57 @@ TEST_CASE("detector options out of range are rejected", "[legoland][opencv]") {
   bad = DetectorOptions();
   bad.lsd.density_threshold = 2;
   CHECK_THROWS_WITH(detect_segments(image, bad), Catch::Contains("density_threshold"));
+}
+
+TEST_CASE("the upright picture of the demo has its verticals vertical, and without an estimate there is none",
+          "[legoland][opencv][upright]") {
+  const demo::DemoScene scene = demo::render_demo_scene();
+  const std::vector<Segment> segments = detect_segments(scene.image);
+  const ManhattanEstimate e = estimate_by_grouping(segments, scene.io);
+  REQUIRE(e.ok());
+  auto vertical_tilts = [](const std::vector<Segment>& segments, double min_length = 30) {
+    std::vector<double> tilts;  // degrees from the image's vertical, of the near-vertical segments
+    for (const Segment& s : segments) {
+      const Eigen::Vector2d d = s.end - s.start;
+      const double tilt = std::atan2(std::abs(d.x()), std::abs(d.y())) / rotkit::kDegree;
+      if (tilt < 12 && s.length() > min_length) tilts.push_back(tilt);
+    }
+    std::sort(tilts.begin(), tilts.end());
+    return tilts;
+  };
+  const std::vector<double> before = vertical_tilts(detect_segments(scene.image));
+  const cv::Mat upright = upright_image(scene.image, e, scene.io, UprightMode::vertical);
+  const std::vector<double> after = vertical_tilts(detect_segments(upright));
+  REQUIRE(before.size() > 10);
+  REQUIRE(after.size() > 10);
+  CAPTURE(before[before.size() / 2], after[after.size() / 2]);
+  CHECK(before[before.size() / 2] > 1.5);  // the demo camera is tilted: its verticals converge
+  CHECK(after[after.size() / 2] < 0.3);
+  // the segments of the estimate's vertical, mapped by the homography: all upright
+  const Upright geometry = upright_homography(e.rotation, scene.io, ImageSize{640, 480}, UprightMode::vertical);
+  const int vertical = vertical_column(e.rotation.as_matrix());
+  std::vector<Segment> mapped;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (e.labels[i] != vertical + 1) continue;
+    mapped.push_back(Segment{(geometry.homography * segments[i].start.homogeneous()).hnormalized(),
+                             (geometry.homography * segments[i].end.homogeneous()).hnormalized()});
+  }
+  const std::vector<double> labelled = vertical_tilts(mapped), long_ones = vertical_tilts(mapped, 100);
+  REQUIRE(labelled.size() > 10);
+  REQUIRE(long_ones.size() >= 4);
+  CAPTURE(labelled[labelled.size() / 2], long_ones.back());
+  CHECK(labelled[labelled.size() / 2] < 0.2);
+  // the long ones, whose direction their endpoints fix to a fraction of a
+  // degree, all of them (short ones stray by their own noise, up to 3σ)
+  CHECK(long_ones.back() < 0.5);
+  // level: the same size as the homography says, the picture rolled only
+  const Upright level = upright_homography(e.rotation, scene.io, ImageSize{640, 480}, UprightMode::level);
+  const cv::Mat rolled = upright_image(scene.image, e, scene.io, UprightMode::level);
+  CHECK(rolled.cols == level.size.width);
+  CHECK(rolled.rows == level.size.height);
+  // an estimate without a frame gives none
+  ManhattanEstimate none = e;
+  none.status = Status::no_structure;
+  CHECK_THROWS_WITH(upright_image(scene.image, none, scene.io, UprightMode::vertical),
+                    Catch::Matchers::Contains("no_structure"));
 }

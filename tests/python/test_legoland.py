@@ -1,6 +1,9 @@
 """rotkit.legoland on the rendered demo scene of rotkit-legoland --demo."""
 
+import json
+import os
 import pickle
+import subprocess
 
 import numpy as np
 import pytest
@@ -228,3 +231,35 @@ def test_two_buildings_are_ambiguous_with_both_frames():
     alone = legoland.estimate(segments[: 3 * 12], (480, 640), principal_distance=600.0)
     assert alone.ok and alone.alternatives == []
     assert rotkit.octahedral().distance(alone.rotation, first) < 1 * DEGREE
+
+
+def test_the_upright_picture_is_the_command_lines(tmp_path):
+    # the demo's picture (its camera is tilted), upright: the same pixels as
+    # rotkit-legoland --upright writes, for both modes and crops
+    scene = legoland.demo_scene()
+    path = tmp_path / "demo.png"
+    run = subprocess.run([os.environ.get("ROTKIT_LEGOLAND", "rotkit-legoland"), "--demo", "--overlay", str(path)],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    image = legoland.read_image(path)
+    e = legoland.estimate_image(path, exif=False)
+    assert e.ok
+    for mode, crop in (("vertical", "whole"), ("level", "valid")):
+        ours = legoland.upright(image, e, mode=mode, crop=crop)
+        out = tmp_path / f"upright-{mode}.png"
+        cli = subprocess.run([os.environ.get("ROTKIT_LEGOLAND", "rotkit-legoland"), str(path), "--no-exif", "--json",
+                              "--upright", str(out), "--upright-mode", mode, "--upright-crop", crop],
+                             capture_output=True, text=True)
+        assert cli.returncode == 0, cli.stderr
+        record = json.loads(cli.stdout)
+        assert list(record["upright"]["size"]) == [ours.shape[1], ours.shape[0]]
+        theirs = legoland.read_image(out)
+        assert ours.shape == theirs.shape and ours.dtype == np.uint8
+        assert np.abs(ours.astype(int) - theirs.astype(int)).max() <= 1
+    with pytest.raises(ValueError, match="RGB"):
+        legoland.upright(image[:, :, 0], e)
+    with pytest.raises(ValueError, match="vertical or level"):
+        legoland.upright(image, e, mode="tilted")
+    none = legoland.estimate(np.zeros((0, 4)), (480, 640))
+    with pytest.raises(ValueError, match="no frame says which way is up"):
+        legoland.upright(image, none)

@@ -39,6 +39,11 @@ struct BasicSegment {
 };
 using Segment = BasicSegment<double>;
 
+/// An image's size in pixels.
+struct ImageSize {
+  int width = 0, height = 0;
+};
+
 /// Principal point (x0, y0) and principal distance c > 0, in pixels.
 template <typename S = double>
 struct BasicInteriorOrientation {

@@ -55,11 +55,6 @@ inline const char* to_string(DistanceSource s) {
   return "unknown";
 }
 
-/// An image's size in pixels.
-struct ImageSize {
-  int width = 0, height = 0;
-};
-
 /// A prior of the principal distance with its standard deviation (pixels),
 /// e.g. from the EXIF focal length.
 struct DistancePrior {

@@ -31,6 +31,7 @@
 #include "rotkit/legoland/line_refit.hpp"
 #include "rotkit/legoland/detail/refinement.hpp"
 #include "rotkit/legoland/segment_joining.hpp"
+#include "rotkit/legoland/upright.hpp"
 
 namespace rotkit {
 namespace legoland {
@@ -362,6 +363,40 @@ inline cv::Mat undistort_image(const cv::Mat& image, const CameraCalibration& ca
     cv::undistort(image, out, k, calibration.distortion_coefficients, calibration.pinhole_matrix());
   }
   return out;
+}
+
+/// The input warped by an upright geometry (upright_homography), bilinear,
+/// black where no input pixel falls.
+inline cv::Mat upright_image(const cv::Mat& image, const Upright& upright) {
+  const char* where = "legoland::upright_image";
+  if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  cv::Matx33d h;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) h(r, c) = upright.homography(r, c);
+  }
+  cv::Mat out;
+  cv::warpPerspective(image, out, h, cv::Size(upright.size.width, upright.size.height), cv::INTER_LINEAR,
+                      cv::BORDER_CONSTANT);
+  return out;
+}
+
+/// The upright picture of an image whose estimate is `estimate` at `io`
+/// (upright.hpp): the verticals vertical and the horizon level (`vertical`),
+/// or the horizon level only (`level`); with a calibration, the image is
+/// undistorted first (its estimate is of the pinhole camera that remains).
+/// Throws invalid_input for an estimate that is not ok (an ambiguous one
+/// does not say which frame is upright), and as upright_homography.
+inline cv::Mat upright_image(const cv::Mat& image, const ManhattanEstimate& estimate, const InteriorOrientation& io,
+                             UprightMode mode, UprightCrop crop = UprightCrop::whole,
+                             const CameraCalibration* calibration = nullptr) {
+  const char* where = "legoland::upright_image";
+  if (!estimate.ok()) {
+    rotkit::detail::fail(where, std::string("the estimate is ") + to_string(estimate.status) +
+                                    ", so no frame says which way is up");
+  }
+  if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  const cv::Mat pinhole = calibration ? undistort_image(image, *calibration) : image;
+  return upright_image(pinhole, upright_homography(estimate.rotation, io, ImageSize{image.cols, image.rows}, mode, crop));
 }
 
 /// Options of detect_segments.
