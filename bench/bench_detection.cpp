@@ -3,7 +3,8 @@
 // segments on the image gradient alone (gradient included), so that their
 // ratios come from one run. Counters: segments per image, and for the refit
 // the fraction it supports. And the decoding of a 4032 × 3024 JPEG of it,
-// reduced for detection against whole (counter: the reduction).
+// reduced for detection against whole (counter: the reduction), and the
+// warp of its upright picture.
 
 #include <benchmark/benchmark.h>
 
@@ -111,6 +112,20 @@ void read_benchmark(benchmark::State& state, bool whole) {
   state.counters["reduction"] = reduction;
 }
 
+/// The upright picture of the demo render at a width (the demo camera's
+/// own frame: its rotation and interior orientation, no estimate), whole.
+void BM_upright_image(benchmark::State& state) {
+  const int width = int(state.range(0));
+  const rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene(width, width * 3 / 4);
+  const Upright geometry = upright_homography(scene.rotation, scene.io, ImageSize{scene.image.cols, scene.image.rows},
+                                              UprightMode::vertical);
+  for (auto _ : state) {
+    const cv::Mat out = upright_image(scene.image, geometry);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.counters["output_megapixels"] = double(geometry.size.width) * geometry.size.height / 1e6;
+}
+
 void BM_read_image(benchmark::State& state) { read_benchmark(state, false); }
 void BM_read_image_whole(benchmark::State& state) { read_benchmark(state, true); }
 
@@ -120,6 +135,7 @@ BENCHMARK(BM_detect_lsd)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_detect_edlines)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_refine_segments)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_read_image)->Arg(4032)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_upright_image)->Arg(640)->Arg(4032)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_read_image_whole)->Arg(4032)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
