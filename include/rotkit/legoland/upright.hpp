@@ -25,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "rotkit/detail/checks.hpp"
 #include "rotkit/legoland/camera.hpp"
@@ -101,6 +102,39 @@ bool inside_convex(const std::array<Vector2<S>, 4>& q, const Vector2<S>& p) {
   return positive == 0 || negative == 0;
 }
 
+/// The box [lo, hi] of the upright picture in the warped plane: the
+/// largest centred rectangle of the input's aspect inside the warped
+/// corners (valid, by bisection of its scale), or the box of the corners
+/// (whole; a corner behind the camera makes it unbounded); either within
+/// kUprightMaxGrowth times the input's size of the centre.
+template <typename S>
+std::pair<Vector2<S>, Vector2<S>> upright_box(const std::array<Vector2<S>, 4>& warped, bool in_front,
+                                              const Vector2<S>& centre, S w, S h, UprightCrop crop) {
+  const S growth = S(kUprightMaxGrowth);
+  const Vector2<S> limit(growth * w / 2, growth * h / 2);
+  if (crop == UprightCrop::valid && in_front) {
+    S a = 0, b = 4 * growth;
+    for (int it = 0; it < 50; ++it) {
+      const S s = (a + b) / 2;
+      const Vector2<S> half(s * w / 2, s * h / 2);
+      bool fits = true;
+      for (const Vector2<S>& sign : {Vector2<S>(-1, -1), Vector2<S>(1, -1), Vector2<S>(1, 1), Vector2<S>(-1, 1)}) {
+        fits = fits && inside_convex(warped, Vector2<S>(centre + sign.cwiseProduct(half)));
+      }
+      (fits ? a : b) = s;
+    }
+    const Vector2<S> half(a * w / 2, a * h / 2);
+    return {centre - half, centre + half};
+  }
+  if (!in_front) return {centre - limit, centre + limit};
+  Vector2<S> lo = centre, hi = centre;
+  for (const Vector2<S>& p : warped) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return {lo.cwiseMax(Vector2<S>(centre - limit)), hi.cwiseMin(Vector2<S>(centre + limit))};
+}
+
 }  // namespace detail
 
 /// The upright picture of a camera with frame `rotation` (columns: the
@@ -131,38 +165,9 @@ BasicUpright<S> upright_homography(const Rotation<S>& rotation, const BasicInter
     in_front = in_front && x.z() > 0;
     warped[i] = x.hnormalized();
   }
-  // the output's box in the warped plane: [lo, hi]
+  // the output's box in the warped plane
   const Vector2<S> centre = (h0 * Vector2<S>(w / 2, h / 2).homogeneous()).hnormalized();
-  Vector2<S> lo, hi;
-  if (crop == UprightCrop::valid && in_front) {
-    // the largest centred rectangle of the input's aspect inside the quad
-    S a = 0, b = 4 * kUprightMaxGrowth;
-    for (int it = 0; it < 50; ++it) {
-      const S s = (a + b) / 2;
-      const Vector2<S> half(s * w / 2, s * h / 2);
-      const bool fits = detail::inside_convex(warped, Vector2<S>(centre - half)) &&
-                        detail::inside_convex(warped, Vector2<S>(centre + half)) &&
-                        detail::inside_convex(warped, Vector2<S>(centre.x() - half.x(), centre.y() + half.y())) &&
-                        detail::inside_convex(warped, Vector2<S>(centre.x() + half.x(), centre.y() - half.y()));
-      (fits ? a : b) = s;
-    }
-    lo = centre - Vector2<S>(a * w / 2, a * h / 2);
-    hi = centre + Vector2<S>(a * w / 2, a * h / 2);
-  } else {
-    lo = hi = centre;
-    for (const Vector2<S>& p : warped) {
-      if (!in_front) break;
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    if (!in_front) {  // a corner behind the camera: the box is unbounded
-      lo = centre - Vector2<S>(kUprightMaxGrowth * w / 2, kUprightMaxGrowth * h / 2);
-      hi = centre + Vector2<S>(kUprightMaxGrowth * w / 2, kUprightMaxGrowth * h / 2);
-    }
-    const Vector2<S> limit(kUprightMaxGrowth * w / 2, kUprightMaxGrowth * h / 2);
-    lo = lo.cwiseMax(Vector2<S>(centre - limit));
-    hi = hi.cwiseMin(Vector2<S>(centre + limit));
-  }
+  const auto [lo, hi] = detail::upright_box(warped, in_front, centre, w, h, crop);
   // whole: the pixels that cover the box; valid: those inside it (within
   // 1e-6 px, the rounding of the homography's product)
   const bool inward = crop == UprightCrop::valid && in_front;
