@@ -209,6 +209,13 @@ class QuietStderr {
 /// does not swallow another's progress line.
 std::mutex stderr_mutex;
 
+/// Bad input a library function refused, as a usage error: its reason
+/// without the function's name.
+UsageError usage_error(const rotkit::invalid_input& e, const std::string& where) {
+  const std::string what = e.what(), prefix = where + ": ";
+  return UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+}
+
 /// Whether the run draws on the pictures (--overlay, --upright): then they
 /// are decoded whole and kept until the job is done.
 bool needs_picture(const Settings& settings) { return !settings.overlay.empty() || !settings.upright.empty(); }
@@ -223,9 +230,7 @@ DecodedImage load_image(Job& job, const DetectorOptions& detector, bool whole) {
     const QuietStderr quiet;
     return decode_into(job, detector, whole);
   } catch (const rotkit::invalid_input& e) {
-    const std::string what = e.what();
-    const std::string prefix = "legoland::read_image: ";
-    throw UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+    throw usage_error(e, "legoland::read_image");
   }
 }
 
@@ -367,11 +372,10 @@ std::string overlay_path(const std::string& overlay, const std::string& name, bo
   return (p.parent_path() / (p.stem().string() + "-" + stem + p.extension().string())).string();
 }
 
-void write_overlay(const std::string& path, const Job& job, const Result& r, const Settings& settings) {
-  // the segments are undistorted with --calibration: so is their canvas
-  cv::Mat canvas = job.image.empty()         ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
-                   : settings.calibration ? undistort_image(job.image, *settings.calibration)
-                                          : job.image.clone();
+void write_overlay(const std::string& path, const Job& job, const Result& r) {
+  // (with --calibration, job.image is the undistorted picture, as its segments are: load)
+  cv::Mat canvas = job.image.empty() ? cv::Mat(job.height, job.width, CV_8UC3, cv::Scalar(255, 255, 255))
+                                     : job.image.clone();
   OverlayOptions options;
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
   options.caption = overlay_caption(r.camera, job.width);
@@ -420,7 +424,7 @@ int run_demo(const Settings& settings) {
                   error, c_error);
     }
   }
-  if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r, settings);
+  if (!settings.overlay.empty()) write_overlay(settings.overlay, job, r);
   if (!ok) {
     std::fprintf(stderr, "%s: demo: no estimate: %s\n", kProgram, r.camera.estimate.message.c_str());
     return 1;
@@ -480,11 +484,10 @@ UprightOutcome write_upright(const Job& job, const Result& r, const Settings& se
   }
   const Upright geometry = upright_homography(e.rotation, r.camera.io, ImageSize{job.width, job.height},
                                               settings.upright_mode, settings.upright_crop);
-  const cv::Mat pinhole = settings.calibration ? undistort_image(job.image, *settings.calibration) : job.image;
   out.path = overlay_path(settings.upright, job.name, several);
   bool written = false;
   try {
-    written = cv::imwrite(out.path, upright_image(pinhole, geometry));
+    written = cv::imwrite(out.path, upright_image(job.image, geometry));  // undistorted with --calibration (load)
   } catch (const cv::Exception& ex) {
     throw UsageError("cannot write the upright picture '" + out.path + "': " + ex.msg);
   }
@@ -503,7 +506,9 @@ UprightOutcome write_upright(const Job& job, const Result& r, const Settings& se
 void load(Job& job, const Settings& settings) {
   // the whole picture for an overlay or an upright picture; else what detection needs
   const DecodedImage decoded = load_image(job, settings.detector, needs_picture(settings));
-  job.image = decoded.image;
+  // drawn on with undistorted segments: the undistorted picture (once, for the overlay and the upright picture)
+  job.image = settings.calibration && needs_picture(settings) ? undistort_image(decoded.image, *settings.calibration)
+                                                              : decoded.image;
   if (settings.exif) read_exif(job, job.name);
   if (settings.size && (settings.size->width != job.width || settings.size->height != job.height)) {
     throw UsageError("--size " + std::to_string(settings.size->width) + "x" + std::to_string(settings.size->height) +
@@ -512,7 +517,7 @@ void load(Job& job, const Settings& settings) {
   if (!settings.segments_path.empty()) {
     read_segments(settings.segments_path, job);
   } else {
-    detect_into(job, job.image, settings.detector, decoded.reduction);
+    detect_into(job, decoded.image, settings.detector, decoded.reduction);  // the picture as the lens saw it
   }
   undistort(job, settings);
 }
@@ -565,7 +570,7 @@ Outcome process(Job& job, std::size_t n, std::size_t count, const Settings& sett
     }
     if (!settings.overlay.empty()) {
       const std::string path = overlay_path(settings.overlay, job.name, several);
-      write_overlay(path, job, r, settings);
+      write_overlay(path, job, r);
       if (several) o.progress += (o.progress.empty() ? "" : "\n") + std::string(kProgram) + ": overlay of " + job.name + " written to " + path;
     }
     if (!r.camera.estimate.has_rotation()) {
@@ -738,14 +743,16 @@ void complete_settings(Settings& s, const OptionText& text) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
   }
   if (text.fisheye && text.calibration.empty()) throw UsageError("--fisheye says which model --calibration FILE is in");
-  if (text.upright_mode != "vertical" && text.upright_mode != "level") {
-    throw UsageError("unknown upright mode '" + text.upright_mode + "': use vertical or level");
+  try {
+    s.upright_mode = upright_mode_from_string(text.upright_mode);
+  } catch (const rotkit::invalid_input& e) {
+    throw usage_error(e, "legoland::upright_mode_from_string");
   }
-  if (text.upright_crop != "whole" && text.upright_crop != "valid") {
-    throw UsageError("unknown upright crop '" + text.upright_crop + "': use whole or valid");
+  try {
+    s.upright_crop = upright_crop_from_string(text.upright_crop);
+  } catch (const rotkit::invalid_input& e) {
+    throw usage_error(e, "legoland::upright_crop_from_string");
   }
-  s.upright_mode = upright_mode_from_string(text.upright_mode);
-  s.upright_crop = upright_crop_from_string(text.upright_crop);
   if (!s.upright.empty() && s.images.empty()) throw UsageError("--upright needs an image (it turns the picture)");
   if (!text.calibration.empty()) {
     if (s.principal_distance || s.principal_point) {
@@ -756,8 +763,7 @@ void complete_settings(Settings& s, const OptionText& text) {
     try {
       s.calibration = read_calibration(text.calibration, text.fisheye);
     } catch (const rotkit::invalid_input& e) {
-      const std::string what = e.what(), prefix = "legoland::read_calibration: ";
-      throw UsageError(what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+      throw usage_error(e, "legoland::read_calibration");
     }
     const CameraPrior prior = calibrated_prior(CameraPrior(), *s.calibration, "--calibration");
     s.principal_point = prior.principal_point;

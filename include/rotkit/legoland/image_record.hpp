@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -199,7 +200,7 @@ inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const 
   out["principal_distance_estimated"] = camera.principal_distance_source == DistanceSource::vanishing_points;
   out["principal_distance_note"] = camera.principal_distance_note;
   out["principal_distance_sigma"] = camera.principal_distance_sigma;
-  // κ of the division model (DESIGN.md) is not estimated yet: the segments
+  // κ of the division model is not estimated yet: the segments
   // are a pinhole camera's, as the lens left them or as a calibration
   // undistorted them (its own model; no κ)
   out["distortion"] = input.undistorted ? json(nullptr) : json(0.0);
@@ -344,14 +345,9 @@ inline std::vector<std::string> overlay_caption(const CameraEstimate& camera, in
 /// decoding's time in `input`.
 inline DecodedImage decode_into(ImageInput& input, const DetectorOptions& detector, bool whole = false) {
   const auto t0 = std::chrono::steady_clock::now();
-  DecodedImage decoded;
-  if (whole) {
-    decoded.image = read_image(input.name);
-    decoded.width = decoded.image.cols;
-    decoded.height = decoded.image.rows;
-  } else {
-    decoded = read_image_for_detection(input.name, detector.max_working_pixels);
-  }
+  // no working size is too large for the whole picture: it is decoded unreduced
+  const DecodedImage decoded = read_image_for_detection(
+      input.name, whole ? std::numeric_limits<double>::infinity() : detector.max_working_pixels);
   input.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   input.width = decoded.width;
   input.height = decoded.height;

@@ -169,16 +169,12 @@ inline DecodedImage read_image_for_detection(const std::string& path, double max
     }
     // the decoded size tells whether the orientation turned the picture
     const int w = (stored->first + k - 1) / k, h = (stored->second + k - 1) / k;
-    if (!out.image.empty() && out.image.cols == w && out.image.rows == h) {
+    const bool as_stored = out.image.cols == w && out.image.rows == h;
+    const bool turned = out.image.cols == h && out.image.rows == w;
+    if (!out.image.empty() && (as_stored || turned)) {
       out.reduction = k;
-      out.width = stored->first;
-      out.height = stored->second;
-      return out;
-    }
-    if (!out.image.empty() && out.image.cols == h && out.image.rows == w) {
-      out.reduction = k;
-      out.width = stored->second;
-      out.height = stored->first;
+      out.width = as_stored ? stored->first : stored->second;
+      out.height = as_stored ? stored->second : stored->first;
       return out;
     }
   }
