@@ -6,6 +6,7 @@
 //                   [--method grouping|sphere] [--min-length PX] [--json]
 //                   [--overlay OUT.png] [--jobs N] [--no-exif] [--same-camera] [--demo]
 //                   [--detector lsd|edlines] [--no-refine] [--max-working-pixels N]
+//                   [--calibration FILE [--fisheye] | --distortion K | --no-distortion]
 //
 // Segments come from OpenCV's LSD (or EDLines) on the image, refitted on its
 // gradient with a covariance each (line_refit.hpp), or from --segments. Without
@@ -83,6 +84,8 @@ struct Settings {
   bool exif = true;  // use the images' EXIF focal length as a prior of c
   bool same_camera = false;  // one c for all images (else each image its own)
   std::optional<CameraCalibration> calibration;  // --calibration: segments undistorted, K's c and principal point
+  std::optional<double> distortion;              // --distortion K (κ given)
+  bool estimate_distortion = true;               // false: --no-distortion (a pinhole)
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -95,6 +98,8 @@ struct OptionText {
   bool principal_distance_given = false;
   std::string calibration;
   bool fisheye = false;
+  double distortion = 0;
+  bool distortion_given = false, no_distortion = false;
   std::string upright_mode = "vertical", upright_crop = "whole";
   unsigned jobs = 0;
   bool jobs_given = false;  // else every core
@@ -265,7 +270,12 @@ Result estimate(const Job& job, const Settings& settings) {
   std::optional<ImageSize> size;
   if (job.width > 0) size = ImageSize{job.width, job.height};
   const auto t0 = std::chrono::steady_clock::now();
-  CameraPrior prior = prior_with_exif(job, CameraPrior{settings.principal_point, settings.principal_distance, std::nullopt});
+  CameraPrior given;
+  given.principal_point = settings.principal_point;
+  given.principal_distance = settings.principal_distance;
+  given.distortion = settings.distortion;
+  given.estimate_distortion = settings.estimate_distortion && !settings.calibration;
+  CameraPrior prior = prior_with_exif(job, given);
   if (job.shared && !settings.principal_distance) {
     // the c of the run's camera, from all its images, with that c's uncertainty
     prior.principal_distance = job.shared->value;
@@ -293,6 +303,35 @@ std::string point_text(const Eigen::Vector3d& v) {
     out << "(" << v.x() / v.z() << ", " << v.y() / v.z() << ")";
   }
   return out.str();
+}
+
+/// The summary's distortion line: the calibration's, or κ with its source.
+std::string distortion_text(const Job& job, const CameraEstimate& camera) {
+  if (job.undistorted) return "undone by the calibration";
+  char buffer[256];
+  switch (camera.distortion_source) {
+    case DistortionSource::given:
+      std::snprintf(buffer, sizeof buffer, "kappa %.4f, given", camera.io.distortion);
+      break;
+    case DistortionSource::estimated:
+      if (!camera.distortion.estimated) {
+        std::snprintf(buffer, sizeof buffer, "none assumed: %s", camera.distortion.message.c_str());
+      } else if (camera.distortion.significant) {
+        std::snprintf(buffer, sizeof buffer, "kappa %.4f ± %.4f, estimated from the lines", camera.io.distortion,
+                      camera.distortion_sigma);
+      } else if (std::isfinite(camera.distortion.evidence_z)) {
+        std::snprintf(buffer, sizeof buffer, "none: kappa %.4f ± %.4f from the lines, but their evidence is against it (z %.2f)",
+                      camera.distortion.value, camera.distortion_sigma, camera.distortion.evidence_z);
+      } else {
+        std::snprintf(buffer, sizeof buffer, "none: kappa %.4f ± %.4f from the lines is not significant",
+                      camera.distortion.value, camera.distortion_sigma);
+      }
+      break;
+    case DistortionSource::none:
+      std::snprintf(buffer, sizeof buffer, "none (a pinhole camera)");
+      break;
+  }
+  return buffer;
 }
 
 /// The human-readable summary of one job.
@@ -347,6 +386,7 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
   out.printf("  principal distance  %.1f px, %s", r.camera.io.principal_distance, distance_text.c_str());
   if (r.camera.principal_distance_sigma > 0) out.printf(", σ %.1f px", r.camera.principal_distance_sigma);
   out.printf("\n");
+  out.printf("  distortion          %s\n", distortion_text(job, r.camera).c_str());
   if (job.focal) {
     out.printf("  EXIF prior          %.1f px (%s), σ %.0f %%\n", job.focal->principal_distance, job.focal->tag.c_str(),
                100 * rotkit::legoland::exif::kRelativeSigma);
@@ -392,6 +432,9 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
 
 /// The demo: a rendered scene of known rotation through the whole pipeline.
 int run_demo(const Settings& settings) {
+  if (settings.calibration) {
+    throw UsageError("the demo renders its own pinhole camera: --calibration goes with an image or --segments");
+  }
   const rotkit::legoland::demo::DemoScene scene = rotkit::legoland::demo::render_demo_scene();
   Job job;
   job.name = "demo";
@@ -487,7 +530,8 @@ UprightOutcome write_upright(const Job& job, const Result& r, const Settings& se
   out.path = overlay_path(settings.upright, job.name, several);
   bool written = false;
   try {
-    written = cv::imwrite(out.path, upright_image(job.image, geometry));  // undistorted with --calibration (load)
+    // undistorted with --calibration (load), and here by the κ found
+    written = cv::imwrite(out.path, upright_image(undistort_image(job.image, r.camera.io), geometry));
   } catch (const cv::Exception& ex) {
     throw UsageError("cannot write the upright picture '" + out.path + "': " + ex.msg);
   }
@@ -754,7 +798,18 @@ void complete_settings(Settings& s, const OptionText& text) {
     throw usage_error(e, "legoland::upright_crop_from_string");
   }
   if (!s.upright.empty() && s.images.empty()) throw UsageError("--upright needs an image (it turns the picture)");
+  if (text.distortion_given && text.no_distortion) throw UsageError("--distortion K and --no-distortion contradict");
+  if (text.distortion_given) {
+    if (!(std::abs(text.distortion) < rotkit::legoland::kMaxDistortion)) {
+      throw UsageError("--distortion must be a finite κ with |κ| < 1 (the division model over the half-diagonal)");
+    }
+    s.distortion = text.distortion;
+  }
+  s.estimate_distortion = !text.no_distortion;
   if (!text.calibration.empty()) {
+    if (text.distortion_given || text.no_distortion) {
+      throw UsageError("--calibration gives the lens's distortion: drop --distortion and --no-distortion");
+    }
     if (s.principal_distance || s.principal_point) {
       throw UsageError("--calibration gives the principal distance and point: drop --principal-distance and "
                        "--principal-point");
@@ -794,6 +849,11 @@ int main(int argc, char** argv) {
                  "OpenCV's calibration of the camera (YAML, JSON or XML with camera_matrix and "
                  "distortion_coefficients): segments undistorted, c and the principal point from it");
   app.add_flag("--fisheye", text.fisheye, "the --calibration is cv::fisheye's model (4 coefficients)");
+  auto* distortion_option =
+      app.add_option("--distortion", text.distortion,
+                     "the lens's radial distortion: kappa of the division model over the image's half-diagonal "
+                     "(negative: barrel; default: estimated from the lines, applied when significant)");
+  app.add_flag("--no-distortion", text.no_distortion, "a pinhole camera: no distortion estimated (kappa = 0)");
   app.add_option("--method", text.method, "grouping (default) or sphere");
   app.add_option("--min-length", settings.detector.min_length, "the detector's minimum segment length in pixels (default 20)");
   app.add_option("--detector", text.detector, "lsd (default) or edlines");
@@ -837,6 +897,7 @@ int main(int argc, char** argv) {
   }
   try {
     text.principal_distance_given = c_option->count() > 0;
+    text.distortion_given = distortion_option->count() > 0;
     text.jobs_given = jobs_option->count() > 0;
     settings.exif = !no_exif;
     complete_settings(settings, text);

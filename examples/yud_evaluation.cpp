@@ -197,6 +197,8 @@ struct Row {
   int c_not_estimated = 0, c_iterations = 0;
   bool self_calibrated = false, exif = false;
   std::map<std::string, int> c_sources;  // self-calibrated: how often each source of c
+  std::vector<double> distortion_z;  // |κ̂| / σ_κ of each image (NaN where the lines do not tell κ)
+  int distortion_significant = 0;     // images whose κ was applied
   std::vector<double> horizon_errors;    // per image, over the image height (not with --self-calibrate-from)
   std::vector<DistancePrior> c_found;    // self-calibrated: c and σ of the images whose c the VPs gave
   std::vector<double> c_z;               // self-calibrated: |c error| / σ_c where c was not assumed
@@ -256,6 +258,17 @@ void print_row(const Row& r) {
   std::printf("|   | ok beyond 3°: %d; ambiguous: %d (the truth within 2° among its frames: %d); refused: %d (counted "
               "as 90°) |\n", r.ok_beyond_3, r.ambiguous, r.ambiguous_holding, r.no_estimate);
   if (!r.self_calibrated && !r.horizon_errors.empty()) std::printf("|   | horizon AUC %.3f |\n", horizon_auc(r.horizon_errors));
+  if (!r.distortion_z.empty()) {
+    std::vector<double> z;
+    for (double x : r.distortion_z) {
+      if (std::isfinite(x)) z.push_back(x);
+    }
+    std::sort(z.begin(), z.end());
+    std::printf("|   | distortion: kappa applied in %d of %zu images; median |kappa|/sigma %.2f over the %zu where the "
+                "lines tell it (0.67 without distortion) |\n",
+                r.distortion_significant, r.distortion_z.size(),
+                z.empty() ? std::numeric_limits<double>::quiet_NaN() : z[z.size() / 2], z.size());
+  }
   if (r.self_calibrated) {
     std::vector<double> a;
     for (double x : r.c_errors) a.push_back(std::abs(x));
@@ -290,6 +303,7 @@ struct Settings {
   bool self_calibrate = false;  // as rotkit-legoland does, without and with EXIF
   bool centre_principal_point = false;  // self-calibrated: the image centre, not the dataset's principal point
   bool refit_labelled = false;  // the labelled segments refitted on the image, with their covariances
+  bool estimate_distortion = true;  // κ from the lines as rotkit-legoland does (false: --no-distortion)
 };
 
 /// The horizon error of the header comment: the largest vertical distance
@@ -316,13 +330,24 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
   // one estimator with the swept options, which the self-calibration and
   // c's uncertainty then share
   const ManhattanEstimator run{method_from_string(row.method), settings.grouping, settings.sphere};
+  const ImageSize size{im.image.cols, im.image.rows};
+  auto report_distortion = [&](const CameraEstimate& c) {
+    row.distortion_z.push_back(std::abs(c.distortion.value) / c.distortion.sigma);
+    row.distortion_significant += c.distortion.significant ? 1 : 0;
+    if (settings.per_image && c.distortion.estimated) {
+      std::fprintf(stderr, "%s %s %s: kappa %+.4f ± %.4f%s\n", im.name.c_str(), row.input.c_str(), row.method.c_str(),
+                   c.distortion.value, c.distortion.sigma, c.distortion.significant ? " (applied)" : "");
+    }
+  };
   if (row.self_calibrated) {
     CameraPrior prior;
+    prior.estimate_distortion = settings.estimate_distortion;
     if (!settings.centre_principal_point) prior.principal_point = io.principal_point;
     if (row.exif && im.focal) {
       prior.distance_prior = DistancePrior{im.focal->principal_distance, rotkit::legoland::exif::kRelativeSigma * im.focal->principal_distance};
     }
-    CameraEstimate c = estimate_camera_with(segments, ImageSize{im.image.cols, im.image.rows}, prior, run);
+    CameraEstimate c = estimate_camera_with(segments, size, prior, run);
+    report_distortion(c);
     row.c_errors.push_back(100 * (c.io.principal_distance / io.principal_distance - 1));
     ++row.c_sources[to_string(c.principal_distance_source)];
     if (settings.per_image) {
@@ -340,10 +365,15 @@ ManhattanEstimate estimate_for_row(const std::vector<Segment>& segments, const I
     return c.estimate;
   }
   if (!(settings.c_ratio > 0)) {
-    ManhattanEstimate e = run(segments, io);
-    row.horizon_errors.push_back(
-        horizon_error(atlanta_from(e, segments, io, run.refinement(), double(im.image.cols)), im, io));
-    return e;
+    // the camera given, as rotkit-legoland --principal-distance --principal-point does
+    CameraPrior prior;
+    prior.principal_point = io.principal_point;
+    prior.principal_distance = io.principal_distance;
+    prior.estimate_distortion = settings.estimate_distortion;
+    const CameraEstimate c = estimate_camera_with(segments, size, prior, run);
+    report_distortion(c);
+    row.horizon_errors.push_back(horizon_error(c.atlanta, im, io));
+    return c.estimate;
   }
   InteriorOrientation guess{io.principal_point, settings.c_ratio * im.image.cols};
   PrincipalDistanceEstimate info;
@@ -523,6 +553,8 @@ int main(int argc, char** argv) {
   app.add_option("--detector", detector, "lsd (default) or edlines")->check(CLI::IsMember({"lsd", "edlines"}));
   app.add_flag("--no-refine", no_refine, "the detector's segments as they are (default: refitted on the image gradient)");
   app.add_flag("--join", settings.detector.join, "join the refitted pieces of one edge and drop curves");
+  bool no_distortion = false;
+  app.add_flag("--no-distortion", no_distortion, "a pinhole camera: no distortion estimated (as rotkit-legoland --no-distortion)");
   app.add_flag("--refit-labelled", settings.refit_labelled,
                "refit the hand-labelled segments on the image too (the ground truth is made from them as clicked)");
   app.add_option("--lsd-scale", settings.detector.lsd.scale, "LSD's image scale (default OpenCV's 0.8)");
@@ -541,6 +573,7 @@ int main(int argc, char** argv) {
   app.add_option("--turned-camera", turns,
                  "instead of the tables: this many turned cameras per image (central 512×384 windows, LSD)");
   CLI11_PARSE(app, argc, argv);
+  settings.estimate_distortion = !no_distortion;
 
   settings.sphere.rasterizer = sphere_rasterizer;
   for (RefinementOptions* r : {&settings.grouping.refinement, &settings.sphere.refinement}) {

@@ -54,6 +54,13 @@ struct SceneOptions {
   /// direction of that frame, the competing direction × the shared axis.
   /// Label 5. (No random numbers are drawn for it when false.)
   bool competing_frame = false;
+  /// A lens of radial distortion κ (camera.hpp's division model over the
+  /// image's half-diagonal): each segment is seen through it as pieces of
+  /// at most piece_length pixels (a detector's pieces of a bent edge), their
+  /// endpoints distorted, then noisy. The scene's io carries κ. 0: a
+  /// pinhole (and the segments and random numbers of a seed as without it).
+  double distortion = 0;
+  double piece_length = 60;
 };
 
 struct Scene {
@@ -104,6 +111,10 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
   const double c = o.principal_distance_min + (o.principal_distance_max - o.principal_distance_min) * u(rng);
   const Eigen::Vector2d centre((o.width - 1) / 2.0, (o.height - 1) / 2.0);
   s.io = {centre + o.principal_point_jitter * (2 * draw<2>(u, rng) - Eigen::Vector2d::Ones()), c};
+  if (o.distortion != 0) {
+    s.io.distortion = o.distortion;
+    s.io.distortion_radius = rotkit::legoland::half_diagonal({o.width, o.height});
+  }
   const Eigen::Matrix3d r = s.rotation.as_matrix();
   auto project = [&](const Eigen::Vector3d& x) {
     return Eigen::Vector2d(s.io.principal_point.x() + c * x.x() / x.z(), s.io.principal_point.y() + c * x.y() / x.z());
@@ -112,6 +123,17 @@ inline Scene make_scene(std::mt19937_64& rng, const SceneOptions& o = SceneOptio
     if (!scene_detail::clip(p, q, o.width, o.height)) return false;
     const double length = (q - p).norm();
     if (length < o.min_length || length > o.max_length) return false;
+    if (o.distortion != 0) {
+      // the pieces of the bent image of the straight (pinhole) segment p q
+      const int pieces = std::max(1, int(std::ceil(length / o.piece_length)));
+      for (int j = 0; j < pieces; ++j) {
+        const Eigen::Vector2d a = p + (q - p) * (double(j) / pieces), b = p + (q - p) * (double(j + 1) / pieces);
+        s.segments.push_back({rotkit::legoland::distort_point(a, s.io) + rotkit_synthetic::draw<2>(noise, rng),
+                              rotkit::legoland::distort_point(b, s.io) + rotkit_synthetic::draw<2>(noise, rng)});
+        s.labels.push_back(label);
+      }
+      return true;
+    }
     p += rotkit_synthetic::draw<2>(noise, rng);
     q += rotkit_synthetic::draw<2>(noise, rng);
     s.segments.push_back({p, q});

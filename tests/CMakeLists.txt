@@ -75,6 +75,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_float.cpp
     legoland/test_search.cpp
     legoland/test_upright.cpp
+    legoland/test_distortion.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK}
   BATCH 8)
 

@@ -10,6 +10,7 @@
 #include "rotkit/legoland/atlanta.hpp"
 #include "rotkit/legoland/camera.hpp"
 #include "rotkit/legoland/camera_estimate.hpp"
+#include "rotkit/legoland/distortion.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
 #include "rotkit/legoland/grouping.hpp"

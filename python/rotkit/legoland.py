@@ -229,6 +229,8 @@ def estimate(
     method: str = "grouping",
     principal_distance_prior: Optional[Sequence[float]] = None,
     segment_covariances: Any = None,
+    distortion: Optional[float] = None,
+    estimate_distortion: bool = True,
 ) -> Estimate:
     """The Manhattan estimate of segments (N, 4) of an image of numpy shape
     ``image_shape`` = (height, width) (``image.shape`` itself will do), or
@@ -243,8 +245,13 @@ def estimate(
     "sphere" (paper 4.3). ``segment_covariances`` (N, 2, 2), as
     ``detect_segments(..., return_covariance=True)`` gives them, are the
     segments' own covariances (NaN: none; the noise model's endpoint sigma
-    stands in). Bad input is a ValueError; an image that holds no estimate
-    is not an error: see ``status``.
+    stands in). The lens's radial distortion (kappa of the division model
+    over the half-diagonal, as ``rotkit-legoland --distortion``) is
+    ``distortion`` when given, else estimated from the lines
+    (``estimate_distortion=False`` is ``--no-distortion``: a pinhole); the
+    record's ``distortion``, ``distortion_sigma`` and ``distortion_source``
+    say which. Bad input is a ValueError; an image that holds no estimate is
+    not an error: see ``status``.
     """
     size = None
     if image_shape is not None:
@@ -255,7 +262,8 @@ def estimate(
         size = (width, height)
     point = None if principal_point is None else _pair(principal_point, "principal_point")
     prior = None if principal_distance_prior is None else _pair(principal_distance_prior, "principal_distance_prior")
-    text = _core._legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances, "")
+    text = _core._legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances, "",
+                                    distortion, bool(estimate_distortion))
     return Estimate(json.loads(text))
 
 
@@ -270,6 +278,8 @@ def estimate_image(
     refine: bool = True,
     calibration: Optional[str | os.PathLike] = None,
     fisheye: bool = False,
+    distortion: Optional[float] = None,
+    estimate_distortion: bool = True,
 ) -> Estimate:
     """The estimate of an image file exactly as ``rotkit-legoland --json
     PATH`` computes it: the same decoding, the EXIF focal length as a prior
@@ -277,12 +287,15 @@ def estimate_image(
     (``detector``, ``min_length``, ``refine=False`` is ``--no-refine``), the
     same estimate. ``calibration`` is ``--calibration FILE`` (OpenCV's
     calibration file; ``fisheye=True`` is ``--fisheye``): the segments
-    undistorted, c and the principal point from it. ``as_dict()`` is the
-    command line's JSON object."""
+    undistorted, c and the principal point from it. ``distortion`` is
+    ``--distortion K``, ``estimate_distortion=False`` ``--no-distortion``
+    (without either, kappa is estimated from the lines). ``as_dict()`` is
+    the command line's JSON object."""
     point = None if principal_point is None else _pair(principal_point, "principal_point")
     calibration_path = None if calibration is None else os.fspath(calibration)
     text = _core._legoland_estimate_image(os.fspath(path), principal_distance, point, method, bool(exif), detector,
-                                          float(min_length), bool(refine), calibration_path, bool(fisheye))
+                                          float(min_length), bool(refine), calibration_path, bool(fisheye), distortion,
+                                          bool(estimate_distortion))
     return Estimate(json.loads(text))
 
 
@@ -303,8 +316,10 @@ def upright(image: np.ndarray, estimate: Estimate, mode: str = "vertical", crop:
         raise ValueError("the estimate is of undistorted segments: use rotkit-legoland --upright with --calibration")
     rotation = [float(v) for row in record["rotation"] for v in row]
     point = _pair(record["principal_point"], "principal_point")
+    # the lens's kappa, as the estimate found or was given it (the picture is undistorted by it first)
+    kappa = float(record.get("distortion") or 0.0)
     return _core._legoland_upright(np.ascontiguousarray(image), rotation, point, float(record["principal_distance"]),
-                                   mode, crop)
+                                   kappa, mode, crop)
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:

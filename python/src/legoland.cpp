@@ -144,10 +144,16 @@ void require_file(const std::string& path, const char* what = "image") {
 
 /// The principal distance and point a caller gave (each optional).
 ll::CameraPrior given_prior(std::optional<double> principal_distance,
-                            std::optional<std::pair<double, double>> principal_point) {
+                            std::optional<std::pair<double, double>> principal_point, std::optional<double> distortion,
+                            bool estimate_distortion) {
   ll::CameraPrior prior;
   prior.principal_distance = principal_distance;
   if (principal_point) prior.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+  if (distortion && !estimate_distortion) {
+    throw nb::value_error("distortion=K gives κ, estimate_distortion=False says κ = 0: give one of them");
+  }
+  prior.distortion = distortion;
+  prior.estimate_distortion = estimate_distortion;
   return prior;
 }
 
@@ -192,7 +198,8 @@ std::vector<ll::Segment> segments_of(nb::handle segments, nb::handle covariances
 std::string estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
                      std::optional<double> principal_distance, std::optional<std::pair<double, double>> principal_point,
                      std::optional<std::pair<double, double>> principal_distance_prior, const std::string& method,
-                     nb::handle segment_covariances, const std::string& name) {
+                     nb::handle segment_covariances, const std::string& name, std::optional<double> distortion,
+                     bool estimate_distortion) {
   ll::ImageInput input;
   input.name = name;
   input.segments = segments_of(segments, segment_covariances);
@@ -207,7 +214,7 @@ std::string estimate(nb::handle segments, std::optional<std::pair<double, double
     input.width = int(w);
     input.height = int(h);
   }
-  ll::CameraPrior prior = given_prior(principal_distance, principal_point);
+  ll::CameraPrior prior = given_prior(principal_distance, principal_point, distortion, estimate_distortion);
   if (principal_distance_prior) {
     prior.distance_prior = ll::DistancePrior{principal_distance_prior->first, principal_distance_prior->second};
   }
@@ -228,7 +235,8 @@ std::string estimate(nb::handle segments, std::optional<std::pair<double, double
 std::string estimate_image(const std::string& path, std::optional<double> principal_distance,
                            std::optional<std::pair<double, double>> principal_point, const std::string& method,
                            bool exif, const std::string& detector, double min_length, bool refine,
-                           std::optional<std::string> calibration, bool fisheye) {
+                           std::optional<std::string> calibration, bool fisheye, std::optional<double> distortion,
+                           bool estimate_distortion) {
   require_file(path);
   if (fisheye && !calibration) throw nb::value_error("fisheye=True says which model the calibration is in: give calibration");
   std::optional<ll::CameraCalibration> camera;
@@ -237,7 +245,10 @@ std::string estimate_image(const std::string& path, std::optional<double> princi
     camera = ll::read_calibration(*calibration, fisheye);
   }
   if (!std::isfinite(min_length) || min_length < 0) throw nb::value_error("min_length must be a non-negative number of pixels");
-  ll::CameraPrior prior = given_prior(principal_distance, principal_point);
+  if (calibration && (distortion || !estimate_distortion)) {
+    throw nb::value_error("a calibration gives the lens's distortion: give neither distortion nor estimate_distortion=False with it");
+  }
+  ll::CameraPrior prior = given_prior(principal_distance, principal_point, distortion, estimate_distortion);
   ll::DetectorOptions options;
   options.detector = ll::detector_from_string(detector);
   options.min_length = min_length;
@@ -255,7 +266,7 @@ std::string estimate_image(const std::string& path, std::optional<double> princi
 /// the frame `rotation` (row-major 3 × 3) of an estimate at (x0, y0, c).
 nb::ndarray<nb::numpy, std::uint8_t> upright(nb::handle image, const std::vector<double>& rotation,
                                              std::pair<double, double> principal_point, double principal_distance,
-                                             const std::string& mode, const std::string& crop) {
+                                             double distortion, const std::string& mode, const std::string& crop) {
   Uint8In bytes;
   if (!nb::try_cast<Uint8In>(image, bytes, false) || bytes.ndim() != 3 || bytes.shape(2) != 3 || bytes.shape(0) == 0 ||
       bytes.shape(1) == 0) {
@@ -273,8 +284,10 @@ nb::ndarray<nb::numpy, std::uint8_t> upright(nb::handle image, const std::vector
   cv::Mat out;
   {
     nb::gil_scoped_release release;
-    const ll::InteriorOrientation io{Eigen::Vector2d(principal_point.first, principal_point.second), principal_distance};
-    out = ll::upright_image(bgr, ll::upright_homography(frame, io, ll::ImageSize{cols, rows}, m, c));
+    // κ over the picture's half-diagonal, as the estimate of this picture had it
+    const ll::InteriorOrientation io{Eigen::Vector2d(principal_point.first, principal_point.second), principal_distance,
+                                     distortion, ll::half_diagonal(ll::ImageSize{cols, rows})};
+    out = ll::upright_image(ll::undistort_image(bgr, io), ll::upright_homography(frame, io, ll::ImageSize{cols, rows}, m, c));
   }
   return rgb_array(out);
 }
@@ -316,12 +329,13 @@ void bind_legoland(nb::module_& m) {
                 "its EXIF orientation).");
   ll_module.def("_legoland_estimate", &estimate, arg("segments"), arg("image_size").none(), arg("principal_distance").none(),
                 arg("principal_point").none(), arg("principal_distance_prior").none(), arg("method"),
-                arg("segment_covariances").none(), arg("name"));
+                arg("segment_covariances").none(), arg("name"), arg("distortion").none(), arg("estimate_distortion"));
   ll_module.def("_legoland_estimate_image", &estimate_image, arg("path"), arg("principal_distance").none(),
                 arg("principal_point").none(), arg("method"), arg("exif"), arg("detector"), arg("min_length"),
-                arg("refine"), arg("calibration").none(), arg("fisheye"));
+                arg("refine"), arg("calibration").none(), arg("fisheye"), arg("distortion").none(),
+                arg("estimate_distortion"));
   ll_module.def("_legoland_upright", &upright, arg("image"), arg("rotation"), arg("principal_point"),
-                arg("principal_distance"), arg("mode"), arg("crop"));
+                arg("principal_distance"), arg("distortion"), arg("mode"), arg("crop"));
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

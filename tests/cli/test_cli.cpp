@@ -851,15 +851,27 @@ TEST_CASE("with --calibration the segments are undistorted, and c and the princi
   CHECK(error_deg(rotation_of(j.at("rotation")), scene.rotation) < 0.3);
   CHECK(std::filesystem::file_size(overlay) > 1000);
   // the same camera taken for a pinhole: the lens bends the rotation
-  const Outcome bent = run_cli(quoted(image) + " --json --principal-distance " +
-                               std::to_string(scene.io.principal_distance) + " --principal-point " +
-                               std::to_string(scene.io.principal_point.x()) + "," +
-                               std::to_string(scene.io.principal_point.y()));
+  const std::string camera = " --json --principal-distance " + std::to_string(scene.io.principal_distance) +
+                             " --principal-point " + std::to_string(scene.io.principal_point.x()) + "," +
+                             std::to_string(scene.io.principal_point.y());
+  const Outcome bent = run_cli(quoted(image) + camera + " --no-distortion");
   REQUIRE(bent.code == 0);
   const json b = json::parse(bent.out);
   CHECK(b.at("distortion_source") == "none");
   CHECK(b.at("distortion").get<double>() == 0);
-  CHECK(error_deg(rotation_of(b.at("rotation")), scene.rotation) > 1.0);
+  const double bent_error = error_deg(rotation_of(b.at("rotation")), scene.rotation);
+  CHECK(bent_error > 1.0);
+  // without a calibration the division model's κ, from the lines, undoes most of the bending
+  const Outcome found = run_cli(quoted(image) + camera);
+  REQUIRE(found.code == 0);
+  const json f = json::parse(found.out);
+  CHECK(f.at("distortion_source") == "estimated");
+  CHECK(f.at("distortion").get<double>() < -0.05);
+  CHECK(f.at("distortion_sigma").get<double>() > 0);
+  const double found_error = error_deg(rotation_of(f.at("rotation")), scene.rotation);
+  CHECK(found_error < bent_error / 2);
+  WARN("the barrel lens taken for a pinhole: " << bent_error << " deg; with kappa " << f.at("distortion").get<double>()
+                                               << " from the lines: " << found_error << " deg");
   // what does not go with it, and a calibration that is not one
   require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --principal-distance 600"),
                       "--calibration gives the principal distance");

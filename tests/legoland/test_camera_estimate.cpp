@@ -73,6 +73,7 @@ TEST_CASE("a given principal distance is used as is", "[legoland][camera_estimat
   const std::vector<Segment> s = segments_of(r, io, rng, 12, 0.5);
   CameraPrior prior;
   prior.principal_distance = 700;
+  prior.estimate_distortion = false;
   const CameraEstimate e = estimate_camera(s, ImageSize{kWidth, kHeight}, prior);
   REQUIRE(e.estimate.ok());
   CHECK(e.principal_distance_source == DistanceSource::given);
@@ -81,6 +82,19 @@ TEST_CASE("a given principal distance is used as is", "[legoland][camera_estimat
   CHECK(e.estimate.covariance == estimate_by_grouping(s, io).covariance);
   CHECK(e.io.principal_point == kCentre);
   CHECK_FALSE(e.principal_point_given);
+  CHECK(e.distortion_source == DistortionSource::none);
+  // κ from the lines of a pinhole: not significant, the same rotation, and
+  // a covariance grown by κ's σ only
+  prior.estimate_distortion = true;
+  const CameraEstimate k = estimate_camera(s, ImageSize{kWidth, kHeight}, prior);
+  REQUIRE(k.estimate.ok());
+  CHECK(k.distortion_source == DistortionSource::estimated);
+  CHECK_FALSE(k.distortion.significant);
+  CHECK(k.io.distortion == 0);
+  CHECK(k.distortion_sigma > 0);
+  CHECK(k.estimate.rotation.as_matrix() == e.estimate.rotation.as_matrix());
+  const Eigen::Matrix3d grown = k.estimate.covariance - e.estimate.covariance;
+  CHECK(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(grown).eigenvalues().minCoeff() > -1e-15);
 }
 
 TEST_CASE("c from the vanishing points, with an honest sigma", "[legoland][camera_estimate]") {

@@ -24,6 +24,14 @@ using namespace rotkit::legoland;
 
 namespace {
 
+/// A camera whose principal point (optionally) and distance are known.
+CameraPrior known_camera(const std::optional<Eigen::Vector2d>& principal_point, double principal_distance) {
+  CameraPrior prior;
+  prior.principal_point = principal_point;
+  prior.principal_distance = principal_distance;
+  return prior;
+}
+
 std::string record_scratch(const std::string& name) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("rotkit-record-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
@@ -80,7 +88,7 @@ TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its
   input.segments_read = scene.segments.size();
   const CameraEstimate camera = estimate_camera_with(
       scene.segments, ImageSize{640, 480},
-      CameraPrior{Eigen::Vector2d(scene.io.principal_point), scene.io.principal_distance, std::nullopt}, estimator);
+      known_camera(scene.io.principal_point, scene.io.principal_distance), estimator);
   REQUIRE(camera.estimate.status == Status::ambiguous);
   const nlohmann::json r = estimate_record(input, camera, Method::grouping, 0);
   CHECK(r["status"] == "ambiguous");
@@ -101,7 +109,7 @@ TEST_CASE("an ambiguous estimate's record has its rotation and alternatives, its
   estimator.grouping.refinement.ambiguity_z = 0;
   const CameraEstimate plain = estimate_camera_with(
       scene.segments, ImageSize{640, 480},
-      CameraPrior{Eigen::Vector2d(scene.io.principal_point), scene.io.principal_distance, std::nullopt}, estimator);
+      known_camera(scene.io.principal_point, scene.io.principal_distance), estimator);
   REQUIRE(plain.estimate.ok());
   CHECK(plain.estimate.alternatives.empty());
   CHECK(estimate_record(input, plain, Method::grouping, 0)["alternatives"].empty());
@@ -142,7 +150,7 @@ TEST_CASE("the overlay's caption gives the rotation, c with its source, and the 
   CHECK_THAT(lines[0], Catch::StartsWith("rotation (Euler xyz): "));
   CHECK_THAT(lines[1], Catch::StartsWith("c = ") && Catch::Contains("vanishing_points") && Catch::Contains("sigma"));
   CHECK_THAT(lines[2], Catch::StartsWith("horizon: y = "));
-  const CameraEstimate none = estimate_camera({}, ImageSize{640, 480}, CameraPrior{std::nullopt, 600.0, std::nullopt});
+  const CameraEstimate none = estimate_camera({}, ImageSize{640, 480}, known_camera(std::nullopt, 600.0));
   const std::vector<std::string> no_lines = overlay_caption(none, 640);
   REQUIRE(no_lines.size() == 2);
   CHECK(no_lines[0] == "no estimate: too_few_segments");

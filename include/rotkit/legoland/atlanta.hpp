@@ -189,7 +189,9 @@ HorizonRate<S> horizon_rate_in_c(AtlantaFrameFit<S>& fit, const std::array<FreeP
   };
   const FrameFit<S> plus = refit(c + h), minus = refit(c - h);
   if (!plus.ok || !minus.ok) return out;
-  const BasicInteriorOrientation<S> io_plus{io.principal_point, c + h}, io_minus{io.principal_point, c - h};
+  BasicInteriorOrientation<S> io_plus = io, io_minus = io;
+  io_plus.principal_distance = c + h;
+  io_minus.principal_distance = c - h;
   const Vector3<S> l_plus = vanishing_line(Vector3<S>(plus.r.col(up)), io_plus),
                    l_minus = vanishing_line(Vector3<S>(minus.r.col(up)), io_minus);
   const std::array<S, 2> xs{{S(0), width - 1}};
@@ -199,7 +201,7 @@ HorizonRate<S> horizon_rate_in_c(AtlantaFrameFit<S>& fit, const std::array<FreeP
   out.ok = std::isfinite(out.rate[0]) && std::isfinite(out.rate[1]);
   if (!fit.kept.empty()) {
     // the rotation's own response to c (left error), as for a Manhattan estimate
-    fit.covariance += principal_distance_covariance(Rotation<S>::from_matrix(plus.r), Rotation<S>::from_matrix(minus.r),
+    fit.covariance += parameter_covariance(Rotation<S>::from_matrix(plus.r), Rotation<S>::from_matrix(minus.r),
                                                     h, principal_distance_sigma);
   }
   return out;

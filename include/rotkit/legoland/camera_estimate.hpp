@@ -19,6 +19,7 @@
 #include "rotkit/errors.hpp"
 #include "rotkit/legoland/atlanta.hpp"
 #include "rotkit/legoland/camera.hpp"
+#include "rotkit/legoland/distortion.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
 #include "rotkit/legoland/detail/search.hpp"
@@ -66,13 +67,35 @@ struct DistancePrior {
 /// estimated by estimate_camera. A principal_distance is used as is, known
 /// to principal_distance_sigma (0: exact; e.g. the σ of a c shared by the
 /// images of one camera, joint_principal_distance); a distance_prior is
-/// fused with the vanishing points.
+/// fused with the vanishing points. A `distortion` (κ of the division model
+/// over the image's half-diagonal, camera.hpp) is used as exact; without
+/// one κ is estimated from the lines (distortion.hpp) unless
+/// estimate_distortion is false (a pinhole: κ = 0).
 struct CameraPrior {
   std::optional<Eigen::Vector2d> principal_point;
   std::optional<double> principal_distance;
   std::optional<DistancePrior> distance_prior;
   double principal_distance_sigma = 0;
+  std::optional<double> distortion;
+  bool estimate_distortion = true;
 };
+
+/// Where the distortion κ of a CameraEstimate came from (the JSON's
+/// distortion_source; `calibration` is the record's, for segments
+/// undistorted by an OpenCV calibration before the estimate).
+enum class DistortionSource { given, estimated, none };
+
+inline const char* to_string(DistortionSource s) {
+  switch (s) {
+    case DistortionSource::given:
+      return "given";
+    case DistortionSource::estimated:
+      return "estimated";
+    case DistortionSource::none:
+      return "none";
+  }
+  return "unknown";
+}
 
 /// The first guess of c, as a multiple of the larger image side (a normal
 /// lens: about 53° across the larger side). The iteration of
@@ -103,6 +126,14 @@ struct BasicCameraEstimate {
   /// source. estimate.covariance includes its effect on the rotation.
   S principal_distance_sigma = 0;
   std::string principal_distance_note;  ///< how c was found, or why it was not
+  /// κ is io.distortion: given, estimated (applied when significant, else 0
+  /// with the σ of the test), or none (a pinhole assumed).
+  DistortionSource distortion_source = DistortionSource::none;
+  /// Standard deviation of κ: 0 when given or none. estimate.covariance
+  /// includes its effect on the rotation.
+  S distortion_sigma = 0;
+  /// What the lines told of κ (DistortionSource::estimated only).
+  BasicDistortionEstimate<S> distortion;
   /// The Atlanta estimate grown from `estimate` at io (atlanta.hpp): its
   /// model says which of the two the evidence prefers, its horizon is the
   /// image's (from every horizontal direction, with c's σ).
@@ -112,37 +143,51 @@ using CameraEstimate = BasicCameraEstimate<double>;
 
 namespace detail {
 
-/// The scale of the first guess of c: the larger image side, or without a
-/// size the larger side of the box the segments span.
+/// The box the segments span, and the scale of the first guess of c: the
+/// larger image side, or without a size the larger side of that box.
 template <typename S = double>
-S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegment<S>>& segments) {
-  if (size) return S(std::max(size->width, size->height));
+Eigen::AlignedBox<S, 2> segments_box(const std::vector<BasicSegment<S>>& segments) {
   Eigen::AlignedBox<S, 2> box;
   for (const BasicSegment<S>& s : segments) {
     box.extend(s.start);
     box.extend(s.end);
   }
+  return box;
+}
+
+template <typename S = double>
+S image_scale(const std::optional<ImageSize>& size, const std::vector<BasicSegment<S>>& segments) {
+  if (size) return S(std::max(size->width, size->height));
+  const Eigen::AlignedBox<S, 2> box = segments_box(segments);
   return box.isEmpty() ? S(1) : std::max(S(1), box.sizes().maxCoeff());
 }
 
-/// Adds c's uncertainty to the rotation's covariance
-/// (principal_distance_covariance, detail/frame_fit.hpp), the rotations at
-/// c ± h refined from the estimate's.
+/// Adds the uncertainty σ of one parameter of the interior orientation
+/// (`member`: c or κ) to the rotation's covariance (parameter_covariance,
+/// detail/frame_fit.hpp), the rotations at the parameter ± h refined from
+/// the estimate's.
 template <typename S = double>
-void add_principal_distance_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
-                                        const BasicInteriorOrientation<S>& io, detail::NonDeduced<S> sigma,
-                                        const RefinementOptions& options, double min_length) {
+void add_parameter_uncertainty(BasicManhattanEstimate<S>& e, const std::vector<BasicSegment<S>>& segments,
+                               const BasicInteriorOrientation<S>& io, S BasicInteriorOrientation<S>::*member,
+                               detail::NonDeduced<S> h, detail::NonDeduced<S> sigma,
+                               const RefinementOptions& options, double min_length) {
   if (!e.has_rotation() || !(sigma > 0)) return;
   const NoiseModel<S> model(options);
-  const S h = principal_distance_step(io.principal_distance, S(sigma));
-  auto refined_at = [&](S c) {
-    const BasicInteriorOrientation<S> shifted{io.principal_point, c};
+  auto refined_at = [&](S value) {
+    BasicInteriorOrientation<S> shifted = io;
+    shifted.*member = value;
     const std::vector<Observation<S>> obs =
         prepare(segments, shifted, S(min_length), "legoland::estimate_camera");
     return Rotation<S>::from_matrix(refine(obs, e.rotation.as_matrix(), model, options).r);
   };
-  const Rotation<S> plus = refined_at(io.principal_distance + h), minus = refined_at(io.principal_distance - h);
-  e.covariance += principal_distance_covariance(plus, minus, h, S(sigma));
+  const Rotation<S> plus = refined_at(io.*member + h), minus = refined_at(io.*member - h);
+  e.covariance += parameter_covariance(plus, minus, S(h), S(sigma));
+}
+
+/// The step of the central differences in κ: σ_κ, within the model's range.
+template <typename S>
+S distortion_step(S kappa, S sigma) {
+  return std::min<S>(sigma, S(0.5) * (S(kMaxDistortion) - std::abs(kappa)));
 }
 
 /// The principal point of a camera estimate: the prior's, else the centre
@@ -201,7 +246,8 @@ void settle_principal_distance(BasicCameraEstimate<S>& result, const PrincipalDi
                                         number_text(q.sigma) + " px";
     }
   } else {
-    const BasicInteriorOrientation<S> at_prior{result.io.principal_point, S(q.value)};
+    BasicInteriorOrientation<S> at_prior = result.io;
+    at_prior.principal_distance = S(q.value);
     BasicManhattanEstimate<S> e = estimator(segments, at_prior);
     if (total_support(e) > total_support(result.estimate)) {
       result.estimate = std::move(e);
@@ -227,11 +273,72 @@ void settle_principal_distance(BasicCameraEstimate<S>& result, const PrincipalDi
 template <typename S, class Estimator>
 void finish_camera(BasicCameraEstimate<S>& result, const std::vector<BasicSegment<S>>& segments,
                    const std::optional<ImageSize>& size, const Estimator& estimator) {
-  add_principal_distance_uncertainty(result.estimate, segments, result.io, result.principal_distance_sigma,
-                                     estimator.refinement(), estimator.min_length());
+  const BasicInteriorOrientation<S>& io = result.io;
+  add_parameter_uncertainty(result.estimate, segments, io, &BasicInteriorOrientation<S>::principal_distance,
+                            principal_distance_step(io.principal_distance, result.principal_distance_sigma),
+                            result.principal_distance_sigma, estimator.refinement(), estimator.min_length());
+  add_parameter_uncertainty(result.estimate, segments, io, &BasicInteriorOrientation<S>::distortion,
+                            distortion_step(io.distortion, result.distortion_sigma), result.distortion_sigma,
+                            estimator.refinement(), estimator.min_length());
   const S width = size ? S(size->width) : 2 * result.io.principal_point.x() + 1;
   result.atlanta = atlanta_from(result.estimate, segments, result.io, estimator.refinement(), width,
                                 result.principal_distance_sigma, S(estimator.min_length()));
+}
+
+/// c from the vanishing points at result.io's principal point and κ,
+/// settled with the prior `p` or the assumed c (settle_principal_distance):
+/// result.estimate, io.principal_distance and its source, σ and note.
+template <typename S, class Estimator>
+void find_principal_distance(BasicCameraEstimate<S>& result, const std::vector<BasicSegment<S>>& segments,
+                             const std::optional<ImageSize>& size, const std::optional<DistancePrior>& p,
+                             Estimator& estimator, const SelfCalibrationOptions& calibration) {
+  // c from the vanishing points alone, from the same start with a prior or
+  // without (so that a wrong prior cannot lead the iteration astray, and
+  // the two are independent when fused).
+  const S scale = S(kInitialDistanceRatio) * image_scale(size, segments);
+  result.io.principal_distance = scale;
+  PrincipalDistanceEstimate info;
+  result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
+  result.principal_distance_note = info.message;
+  if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
+                          info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
+    // The vanishing points tell c no better than the assumption would (e.g.
+    // one finite point and two nearly at infinity): they do not tell it.
+    info.estimated = false;
+    result.principal_distance_note = "the vanishing points give c " + number_text(info.value) + " ± " +
+                                     number_text(info.sigma) + " px, no better than an assumed c";
+  }
+  // Without a prior, the assumption (a normal lens) is one, only weaker.
+  const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
+  settle_principal_distance(result, info, p ? *p : weak, bool(p), segments, estimator);
+}
+
+/// r₀ and κ of a camera estimate: r₀ the half-diagonal of an image of
+/// `size`, or of the segments' box; κ the prior's (given) or 0.
+template <typename S>
+void set_distortion(BasicCameraEstimate<S>& result, const CameraPrior& prior, const std::optional<ImageSize>& size,
+                    const std::vector<BasicSegment<S>>& segments, const char* where) {
+  if (size) {
+    result.io.distortion_radius = S(half_diagonal(*size));
+  } else {
+    const Eigen::AlignedBox<S, 2> box = segments_box(segments);
+    result.io.distortion_radius = box.isEmpty() ? S(1) : std::max(S(1), S(0.5) * box.sizes().norm());
+  }
+  if (!prior.distortion) return;
+  if (!(std::abs(*prior.distortion) < kMaxDistortion)) {
+    throw invalid_input(std::string(where) + ": the distortion κ must be finite with |κ| < 1, got " +
+                        number_text(*prior.distortion));
+  }
+  result.io.distortion = S(*prior.distortion);
+  result.distortion_source = DistortionSource::given;
+}
+
+/// The distortion estimate's κ and σ as the camera estimate's (io.distortion
+/// is already the κ applied).
+template <typename S>
+void take_distortion(BasicCameraEstimate<S>& result) {
+  result.distortion_source = DistortionSource::estimated;
+  result.distortion_sigma = result.distortion.estimated ? result.distortion.sigma : S(0);
 }
 
 }  // namespace detail
@@ -245,28 +352,43 @@ void finish_camera(BasicCameraEstimate<S>& result, const std::vector<BasicSegmen
 /// exceeds kAssumedDistanceRelativeSigma × c does not count) and fused with
 /// prior.distance_prior, or without one with the assumed c (the larger
 /// side, σ kAssumedDistanceRelativeSigma: a weak prior of a normal lens);
-/// see DistanceSource and kDistanceConsistencySigmas. The rotation's covariance includes c's
-/// uncertainty (none for a c given as exact). Throws invalid_input when
-/// neither a principal point nor a size is given, for a size that is not
-/// positive, and for a bad principal point or distance. The estimator
-/// (a ManhattanEstimator, or any type like it) owns the noise model and the
-/// minimum length that the self-calibration and c's uncertainty use;
-/// `calibration` holds the self-calibration's own options.
+/// see DistanceSource and kDistanceConsistencySigmas. The distortion κ
+/// (over r₀ = the image's half-diagonal, or that of the segments' box
+/// without a size) is prior.distortion (exact), else estimated from the
+/// lines at the principal distance found (estimate_with_distortion; when
+/// it is significant, c is estimated again at it), or 0 when
+/// prior.estimate_distortion is false. The rotation's covariance includes
+/// c's and κ's uncertainty (none for values given as exact). Throws
+/// invalid_input when neither a principal point nor a size is given, for a
+/// size that is not positive, and for a bad principal point, distance or
+/// distortion. The estimator (a ManhattanEstimator, or any type like it)
+/// owns the noise model and the minimum length that the self-calibration
+/// and c's uncertainty use; `calibration` holds the self-calibration's own
+/// options, `lens` the distortion estimate's.
 template <typename S, class Estimator>
 BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& segments, const std::optional<ImageSize>& size,
                                     const CameraPrior& prior, Estimator&& estimator,
-                                    const SelfCalibrationOptions& calibration = SelfCalibrationOptions()) {
+                                    const SelfCalibrationOptions& calibration = SelfCalibrationOptions(),
+                                    const DistortionOptions& lens = DistortionOptions()) {
   const char* where = "legoland::estimate_camera";
+  lens.validate(where);
   BasicCameraEstimate<S> result;
   detail::set_principal_point(result, prior, size, where);
+  detail::set_distortion(result, prior, size, segments, where);
+  const bool estimate_kappa = !prior.distortion && prior.estimate_distortion;
   if (prior.principal_distance) {
     result.io.principal_distance = S(*prior.principal_distance);
     detail::check_interior_orientation(result.io, where);
     if (!(prior.principal_distance_sigma >= 0) || !std::isfinite(prior.principal_distance_sigma)) {
       throw invalid_input(std::string(where) + ": the σ of a given principal distance must be finite and ≥ 0");
     }
-    result.estimate = estimator(segments, result.io);
     result.principal_distance_sigma = S(prior.principal_distance_sigma);
+    if (estimate_kappa) {
+      result.estimate = estimate_with_distortion(segments, result.io, estimator, result.distortion, lens);
+      detail::take_distortion(result);
+    } else {
+      result.estimate = estimator(segments, result.io);
+    }
     detail::finish_camera(result, segments, size, estimator);
     return result;
   }
@@ -274,25 +396,19 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
   if (p && (!(p->value > 0) || !std::isfinite(p->value) || !(p->sigma > 0) || !std::isfinite(p->sigma))) {
     throw invalid_input(std::string(where) + ": a principal-distance prior needs a positive value and σ");
   }
-  // c from the vanishing points alone, from the same start with a prior or
-  // without (so that a wrong prior cannot lead the iteration astray, and
-  // the two are independent when fused).
-  const S scale = S(kInitialDistanceRatio) * detail::image_scale(size, segments);
-  result.io.principal_distance = scale;
-  PrincipalDistanceEstimate info;
-  result.estimate = estimate_with_principal_distance(segments, result.io, estimator, info, calibration);
-  result.principal_distance_note = info.message;
-  if (info.estimated && !(info.sigma > 0 && std::isfinite(info.sigma) &&
-                          info.sigma <= kAssumedDistanceRelativeSigma * info.value)) {
-    // The vanishing points tell c no better than the assumption would (e.g.
-    // one finite point and two nearly at infinity): they do not tell it.
-    info.estimated = false;
-    result.principal_distance_note = "the vanishing points give c " + detail::number_text(info.value) + " ± " +
-                                     detail::number_text(info.sigma) + " px, no better than an assumed c";
+  detail::find_principal_distance(result, segments, size, p, estimator, calibration);
+  if (estimate_kappa) {
+    BasicInteriorOrientation<S> io = result.io;
+    // the estimate at κ is left to c's new search when κ is significant,
+    // and is result.estimate when it is not
+    estimate_with_distortion(segments, io, estimator, result.distortion, lens, &result.estimate);
+    detail::take_distortion(result);
+    if (result.distortion.significant) {
+      // c again, with the lens's bending undone
+      result.io.distortion = io.distortion;
+      detail::find_principal_distance(result, segments, size, p, estimator, calibration);
+    }
   }
-  // Without a prior, the assumption (a normal lens) is one, only weaker.
-  const DistancePrior weak{scale, kAssumedDistanceRelativeSigma * scale};
-  detail::settle_principal_distance(result, info, p ? *p : weak, bool(p), segments, estimator);
   detail::finish_camera(result, segments, size, estimator);
   return result;
 }

@@ -99,14 +99,20 @@ inline void undistort_into(ImageInput& input, const CameraCalibration& calibrati
 }
 
 /// The principal point and distance of a calibrated camera's pinhole camera
-/// in `given`, which must hold neither (invalid_input).
+/// in `given`, which must hold neither, nor a distortion (invalid_input): the
+/// calibration's lens model undistorts the segments, and no κ is estimated
+/// on top of it.
 inline CameraPrior calibrated_prior(CameraPrior given, const CameraCalibration& calibration, const char* where) {
   if (given.principal_point || given.principal_distance) {
     rotkit::detail::fail(where, "a calibration gives the principal distance and point: give neither with it");
   }
+  if (given.distortion) {
+    rotkit::detail::fail(where, "a calibration gives the lens's distortion: give no distortion κ with it");
+  }
   const InteriorOrientation io = calibration.interior_orientation();
   given.principal_point = io.principal_point;
   given.principal_distance = io.principal_distance;
+  given.estimate_distortion = false;
   return given;
 }
 
@@ -200,12 +206,11 @@ inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const 
   out["principal_distance_estimated"] = camera.principal_distance_source == DistanceSource::vanishing_points;
   out["principal_distance_note"] = camera.principal_distance_note;
   out["principal_distance_sigma"] = camera.principal_distance_sigma;
-  // κ of the division model is not estimated yet: the segments
-  // are a pinhole camera's, as the lens left them or as a calibration
-  // undistorted them (its own model; no κ)
-  out["distortion"] = input.undistorted ? json(nullptr) : json(0.0);
-  out["distortion_sigma"] = input.undistorted ? json(nullptr) : json(0.0);
-  out["distortion_source"] = input.undistorted ? "calibration" : "none";
+  // a calibration undistorted the segments by its own model (no κ); else
+  // κ of the division model, given, estimated or none
+  out["distortion"] = input.undistorted ? json(nullptr) : json(camera.io.distortion);
+  out["distortion_sigma"] = input.undistorted ? json(nullptr) : json(camera.distortion_sigma);
+  out["distortion_source"] = input.undistorted ? "calibration" : to_string(camera.distortion_source);
   if (input.exif && input.exif->has_exif) {
     const exif::Camera& x = *input.exif;
     auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };

@@ -323,22 +323,14 @@ inline std::vector<Segment> undistort_segments(const std::vector<Segment>& segme
     const std::size_t a = 10 * i, b = 10 * i + 5;
     t.start = at(a);
     t.end = at(b);
-    if (!s.covariance || !(t.length() > 0) || !(s.length() > 0)) continue;
-    const Eigen::Vector2d d = (s.end - s.start) / s.length(), nu(-d.y(), d.x());
-    const Eigen::Vector2d d2 = (t.end - t.start) / t.length(), nu2(-d2.y(), d2.x());
-    Eigen::Vector2d scale;
+    Eigen::Matrix2d jacobian[2];
     for (int e = 0; e < 2; ++e) {
       const std::size_t base = e == 0 ? a : b;
-      Eigen::Matrix2d jacobian;
-      jacobian.col(0) = (at(base + 1) - at(base + 2)) / (2 * h);
-      jacobian.col(1) = (at(base + 3) - at(base + 4)) / (2 * h);
-      scale(e) = nu2.dot(jacobian * nu);
+      jacobian[e].col(0) = (at(base + 1) - at(base + 2)) / (2 * h);
+      jacobian[e].col(1) = (at(base + 3) - at(base + 4)) / (2 * h);
     }
-    // diag(s) C diag(s), written out so that it stays exactly symmetric
-    const Eigen::Matrix2d& c = *s.covariance;
-    const double across = scale(0) * scale(1) * c(0, 1);
-    t.covariance = Eigen::Matrix2d{{scale(0) * scale(0) * c(0, 0), across}, {across, scale(1) * scale(1) * c(1, 1)}};
-    if (!t.covariance->allFinite()) t.covariance.reset();  // beyond the model's reach: no covariance
+    // beyond the model's reach (not finite): no covariance
+    t.covariance = detail::carried_covariance(s, t, jacobian[0], jacobian[1]);
   }
   return out;
 }
@@ -361,6 +353,30 @@ inline cv::Mat undistort_image(const cv::Mat& image, const CameraCalibration& ca
   return out;
 }
 
+/// The picture as io's pinhole camera would have taken it (the division
+/// model's bending undone, camera.hpp; the same size): each pixel u of the
+/// result looks at distort_point(u) of the input, bilinear, black where no
+/// input pixel falls. The picture itself for κ = 0. Throws invalid_input
+/// for a bad interior orientation or an empty image.
+inline cv::Mat undistort_image(const cv::Mat& image, const InteriorOrientation& io) {
+  const char* where = "legoland::undistort_image";
+  detail::check_interior_orientation(io, where);
+  if (image.empty()) rotkit::detail::fail(where, "the image is empty");
+  if (io.distortion == 0) return image;
+  cv::Mat map_x(image.size(), CV_32F), map_y(image.size(), CV_32F);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      Eigen::Vector2d p = detail::distort_unchecked<double>(Eigen::Vector2d(x, y), io);
+      if (!p.allFinite()) p = Eigen::Vector2d(-1, -1);  // outside: black
+      map_x.at<float>(y, x) = float(p.x());
+      map_y.at<float>(y, x) = float(p.y());
+    }
+  }
+  cv::Mat out;
+  cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  return out;
+}
+
 /// The input warped by an upright geometry (upright_homography), bilinear,
 /// black where no input pixel falls.
 inline cv::Mat upright_image(const cv::Mat& image, const Upright& upright) {
@@ -379,7 +395,8 @@ inline cv::Mat upright_image(const cv::Mat& image, const Upright& upright) {
 /// The upright picture of an image whose estimate is `estimate` at `io`
 /// (upright.hpp): the verticals vertical and the horizon level (`vertical`),
 /// or the horizon level only (`level`); with a calibration, the image is
-/// undistorted first (its estimate is of the pinhole camera that remains).
+/// undistorted first (its estimate is of the pinhole camera that remains),
+/// and so it is with io's distortion κ ≠ 0 (undistort_image).
 /// Throws invalid_input for an estimate that is not ok (an ambiguous one
 /// does not say which frame is upright), and as upright_homography.
 inline cv::Mat upright_image(const cv::Mat& image, const ManhattanEstimate& estimate, const InteriorOrientation& io,
@@ -391,7 +408,7 @@ inline cv::Mat upright_image(const cv::Mat& image, const ManhattanEstimate& esti
                                     ", so no frame says which way is up");
   }
   if (image.empty()) rotkit::detail::fail(where, "the image is empty");
-  const cv::Mat pinhole = calibration ? undistort_image(image, *calibration) : image;
+  const cv::Mat pinhole = calibration ? undistort_image(image, *calibration) : undistort_image(image, io);
   return upright_image(pinhole, upright_homography(estimate.rotation, io, ImageSize{image.cols, image.rows}, mode, crop));
 }
 

@@ -255,7 +255,8 @@ BasicManhattanEstimate<S> estimate_with_principal_distance(const std::vector<Bas
   int calls = 0;
   bool have_best = false;
   for (const double ratio : options.start_ratios) {
-    BasicInteriorOrientation<S> start{io.principal_point, S(ratio) * initial};
+    BasicInteriorOrientation<S> start = io;
+    start.principal_distance = S(ratio) * initial;
     PrincipalDistanceEstimate run;
     BasicManhattanEstimate<S> e = detail::calibrate_from(segments, start, estimator, run, options, initial, where);
     calls += run.iterations;

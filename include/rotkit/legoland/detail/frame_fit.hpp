@@ -466,12 +466,12 @@ S principal_distance_step(S c, S sigma) {
   return std::min<S>(sigma, S(0.5) * c);
 }
 
-/// c's share of a rotation's covariance, σ_c² J Jᵀ, with J = ∂δ/∂c (the
-/// left error per pixel of c) by central differences of the rotations fitted
-/// at c ± h. (A first-order propagation that treats c as known to σ_c,
-/// independent of the rotation's own errors.)
+/// A parameter's share of a rotation's covariance (c, the distortion κ):
+/// σ² J Jᵀ, with J = ∂δ/∂p (the left error per unit of p) by central
+/// differences of the rotations fitted at p ± h. (A first-order propagation
+/// that treats p as known to σ, independent of the rotation's own errors.)
 template <typename S>
-Matrix3<S> principal_distance_covariance(const Rotation<S>& plus, const Rotation<S>& minus, S h, S sigma) {
+Matrix3<S> parameter_covariance(const Rotation<S>& plus, const Rotation<S>& minus, S h, S sigma) {
   const Vector3<S> j = (plus * minus.inverse()).as_rotation_vector() / (2 * h);
   return sigma * sigma * j * j.transpose();
 }

@@ -50,13 +50,16 @@ struct Observation {
   // first, in one cache line.
   Vector3<S> n;  // unit normal of the interpretation plane
   S inv_m2;      // 1 / |a × b|²
-  S spread2;     // (|a|² + |b|²) / |a × b|²: bounds var r over all d (NoiseModel::variance_bound)
+  S spread2;     // (|a|² + |b|²) / |a × b|² (× the larger stretch²): bounds var r over all d (NoiseModel::variance_bound)
   S covariance_trace = 0;  // of cross_covariance
   /// The segment's own covariance (Segment::covariance) and its image
   /// normal ν, when it has one; else the isotropic endpoint σ applies.
   bool has_covariance = false;
   Vector3<S> a;  // ray of the start point (x − x0, y − y0, c)
   Vector3<S> b;  // ray of the end point
+  /// The isotropic endpoint σ's stretch² at the start and the end (1 for a
+  /// pinhole): the noise is the picture's, the rays the undistorted ones.
+  S start_stretch2 = 1, end_stretch2 = 1;
   Vector3<S> along_a;  // (n × a)/|a|: d·along_a is the sine from a to d about n
   Vector3<S> along_b;  // (b × n)/|b|: d·along_b is the sine from d to b about n
   S inv_m;       // 1 / |a × b|
@@ -68,23 +71,51 @@ struct Observation {
   Matrix2<S> cross_covariance = Matrix2<S>::Zero();
 };
 
-/// The usable segments (finite, at least `min_length` long), in input order.
-/// Throws for non-finite coordinates and a bad interior orientation.
+/// The usable segments (finite, at least `min_length` long in the picture as
+/// taken), in input order, undistorted by io's lens model (camera.hpp: their
+/// endpoints and covariances; a segment beyond the model's reach is left
+/// out). Throws for non-finite coordinates and a bad interior orientation.
 template <typename S = double>
 std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments, const BasicInteriorOrientation<S>& io,
                                         detail::NonDeduced<S> min_length, const char* where) {
   check_interior_orientation(io, where);
   std::vector<Observation<S>> obs;
   obs.reserve(segments.size());
+  BasicSegment<S> undistorted;
+  Vector2<S> stretch = Vector2<S>::Ones();
   for (std::size_t i = 0; i < segments.size(); ++i) {
-    const BasicSegment<S>& s = segments[i];
-    if (!s.start.allFinite() || !s.end.allFinite()) {
+    const BasicSegment<S>& detected = segments[i];
+    if (!detected.start.allFinite() || !detected.end.allFinite()) {
       std::ostringstream out;
       out << "segment " << i << " has a non-finite coordinate";
       rotkit::detail::fail(where, out.str());
     }
+    // the minimum length is the detector's, in the picture as taken
+    if (!(detected.length() >= min_length) || detected.length() == 0) continue;
+    if (detected.covariance) {
+      const Matrix2<S>& c = *detected.covariance;
+      // |c01|² ≤ c00 c11 up to the rounding of a covariance computed in double
+      constexpr S roundoff = 8 * std::numeric_limits<S>::epsilon();
+      if (!c.allFinite() || !(c(0, 0) >= 0) || !(c(1, 1) >= 0) || c(0, 1) != c(1, 0) ||
+          c(0, 1) * c(0, 1) > c(0, 0) * c(1, 1) * (1 + roundoff)) {
+        std::ostringstream out;
+        out << "segment " << i << " has a covariance that is not symmetric positive semi-definite";
+        rotkit::detail::fail(where, out.str());
+      }
+    }
+    if (io.distortion != 0) {
+      // the segment of the pinhole camera (camera.hpp, undistort_segment)
+      Matrix2<S> js, je;
+      undistorted.start = undistort_point_with_jacobian<S>(detected.start, io, &js);
+      undistorted.end = undistort_point_with_jacobian<S>(detected.end, io, &je);
+      if (!undistorted.start.allFinite() || !undistorted.end.allFinite()) continue;  // beyond the lens model
+      undistorted.covariance = carried_covariance(detected, undistorted, js, je);
+      stretch = across_stretch(detected, undistorted, js, je);
+      if (!stretch.allFinite()) continue;
+    }
+    const BasicSegment<S>& s = io.distortion != 0 ? undistorted : detected;
     const S length = s.length();
-    if (!(length >= min_length) || length == 0) continue;
+    if (!(length > 0)) continue;
     Observation<S> o;
     o.a = ray(s.start, io);
     o.b = ray(s.end, io);
@@ -96,7 +127,9 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
     o.along_b = o.b.cross(o.n) / o.b.norm();
     o.inv_m2 = 1 / m2;
     o.inv_m = std::sqrt(o.inv_m2);
-    o.spread2 = (o.a.squaredNorm() + o.b.squaredNorm()) * o.inv_m2;
+    o.start_stretch2 = stretch.x() * stretch.x();
+    o.end_stretch2 = stretch.y() * stretch.y();
+    o.spread2 = (o.a.squaredNorm() + o.b.squaredNorm()) * o.inv_m2 * std::max(o.start_stretch2, o.end_stretch2);
     const Vector2<S> t = (o.b - o.a).template head<2>().normalized();
     o.turn_nu = Vector2<S>(-t.y(), t.x());
     // |ν·(d × a)_xy| ≤ |a| and |ν·(b × d)_xy| ≤ |b| in turn_slope
@@ -104,20 +137,11 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
     o.length = length;
     o.index = int(i);
     if (s.covariance) {
-      const Matrix2<S>& c = *s.covariance;
-      // |c01|² ≤ c00 c11 up to the rounding of a covariance computed in double
-      constexpr S roundoff = 8 * std::numeric_limits<S>::epsilon();
-      if (!c.allFinite() || !(c(0, 0) >= 0) || !(c(1, 1) >= 0) || c(0, 1) != c(1, 0) ||
-          c(0, 1) * c(0, 1) > c(0, 0) * c(1, 1) * (1 + roundoff)) {
-        std::ostringstream out;
-        out << "segment " << i << " has a covariance that is not symmetric positive semi-definite";
-        rotkit::detail::fail(where, out.str());
-      }
-      const Vector2<S> t = (s.end - s.start) / length;
+      const Vector2<S> along = (s.end - s.start) / length;
       o.has_covariance = true;
-      o.nu = Vector2<S>(-t.y(), t.x());
-      o.cross_covariance = c;
-      o.covariance_trace = c.trace();
+      o.nu = Vector2<S>(-along.y(), along.x());
+      o.cross_covariance = *s.covariance;
+      o.covariance_trace = s.covariance->trace();
     }
     obs.push_back(o);
   }
@@ -173,7 +197,7 @@ struct NoiseModel {
       const Matrix2<S>& c = o.cross_covariance;
       var = covariance_scale * (us * us * c(0, 0) + 2 * us * ue * c(0, 1) + ue * ue * c(1, 1)) * o.inv_m2 + floor2;
     } else {
-      var = sigma2 * (bx * bx + by * by + ax * ax + ay * ay) * o.inv_m2 + floor2;
+      var = sigma2 * (o.start_stretch2 * (bx * bx + by * by) + o.end_stretch2 * (ax * ax + ay * ay)) * o.inv_m2 + floor2;
     }
   }
   S z2(const Observation<S>& o, const Vector3<S>& d) const {
