@@ -29,6 +29,18 @@
 // percentile, the largest, and the confident flips: pairs both ok that move
 // by more than 1° with a NEES of the difference (δᵀ (Σ₁ + ΔR Σ₀ ΔRᵀ)⁻¹ δ)
 // above 16.3, χ²₃'s 99.9 % quantile.
+//
+// --lens K1,K2,... needs no ground truth either: each image's central
+// 512×384 window, and the same window seen through a division-model lens
+// of κ = K (over the window's half-diagonal: each pixel x looks at the
+// undistorted position x0 + d / (1 + κ|d|²/r₀²) of the picture, d = x − x0),
+// are estimated as rotkit-legoland does with the dataset's c and principal
+// point and no distortion given (κ estimated from the lines). The camera's
+// own distortion is in both windows, so the lens's κ is the difference of
+// the two κ found. Per κ and method: that difference's median error and
+// its median |error|/σ (0.67 when σ is honest), how often κ was applied,
+// and how far the lens window's rotation is from the plain window's, with
+// κ estimated and with --no-distortion.
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -474,6 +486,77 @@ std::vector<Row> evaluate(const std::string& input, const std::vector<Image>& im
   return rows;
 }
 
+/// What a division-model lens of κ over the window's half-diagonal sees of
+/// the picture's `window` (the header comment's --lens).
+cv::Mat through_lens(const cv::Mat& picture, const cv::Rect& window, const InteriorOrientation& wio) {
+  cv::Mat map_x(window.size(), CV_32F), map_y(window.size(), CV_32F);
+  for (int y = 0; y < window.height; ++y) {
+    for (int x = 0; x < window.width; ++x) {
+      const Eigen::Vector2d u = undistort_point(Eigen::Vector2d(x, y), wio);
+      map_x.at<float>(y, x) = float(u.x() + window.x);
+      map_y.at<float>(y, x) = float(u.y() + window.y);
+    }
+  }
+  cv::Mat out;
+  cv::remap(picture, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  return out;
+}
+
+/// The --lens check of the header comment, for both methods.
+void lens_windows(const std::vector<Image>& images, const InteriorOrientation& io, const Settings& settings,
+                  const std::vector<double>& kappas) {
+  const auto& octahedral = rotkit::FiniteGroup<double>::octahedral();
+  const int width = 512, height = 384;
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(v.begin(), v.end());
+    return v[std::size_t(q * double(v.size() - 1))];
+  };
+  for (const double kappa : kappas) {
+    for (const char* method : {"grouping", "sphere"}) {
+      const ManhattanEstimator run{method_from_string(method), settings.grouping, settings.sphere};
+      std::vector<double> errors, z, moves, pinhole_moves;
+      int applied = 0, pairs = 0;
+      for (const Image& im : images) {
+        const cv::Rect window((im.image.cols - width) / 2, (im.image.rows - height) / 2, width, height);
+        CameraPrior prior;
+        prior.principal_point = io.principal_point - Eigen::Vector2d(window.x, window.y);
+        prior.principal_distance = io.principal_distance;
+        const ImageSize size{width, height};
+        InteriorOrientation lens{*prior.principal_point, io.principal_distance, kappa, half_diagonal(size)};
+        const std::vector<Segment> plain_segments = detect_segments(im.image(window).clone(), settings.detector);
+        const std::vector<Segment> lens_segments = detect_segments(through_lens(im.image, window, lens), settings.detector);
+        const CameraEstimate plain = estimate_camera_with(plain_segments, size, prior, run);
+        const CameraEstimate bent = estimate_camera_with(lens_segments, size, prior, run);
+        prior.estimate_distortion = false;
+        const CameraEstimate pinhole = estimate_camera_with(lens_segments, size, prior, run);
+        if (!plain.estimate.has_rotation() || !bent.estimate.has_rotation()) continue;
+        ++pairs;
+        applied += bent.distortion.significant ? 1 : 0;
+        moves.push_back(octahedral.distance(bent.estimate.rotation, plain.estimate.rotation) / kDegree);
+        if (pinhole.estimate.has_rotation()) {
+          pinhole_moves.push_back(octahedral.distance(pinhole.estimate.rotation, plain.estimate.rotation) / kDegree);
+        }
+        if (plain.distortion.estimated && bent.distortion.estimated) {
+          // the lens's κ: the difference of the two windows' (each has the camera's own)
+          const double error = (bent.distortion.value - plain.distortion.value) - kappa;
+          errors.push_back(std::abs(error));
+          z.push_back(std::abs(error) / std::hypot(bent.distortion.sigma, plain.distortion.sigma));
+        }
+        if (settings.per_image) {
+          std::fprintf(stderr, "%s %s kappa %+.3f: found %+.4f ± %.4f (plain %+.4f ± %.4f)%s, moved %.2f deg (pinhole %.2f)\n",
+                       im.name.c_str(), method, kappa, bent.distortion.value, bent.distortion.sigma,
+                       plain.distortion.value, plain.distortion.sigma, bent.distortion.significant ? " applied" : "",
+                       moves.back(), pinhole_moves.empty() ? std::numeric_limits<double>::quiet_NaN() : pinhole_moves.back());
+        }
+      }
+      std::printf("| %+.3f | %s | %d | %d | %.4f | %.2f | %.2f° | %.2f° | %.2f° | %.2f° |\n", kappa, method, pairs,
+                  applied, quantile(errors, 0.5), quantile(z, 0.5), quantile(moves, 0.5), quantile(moves, 0.9),
+                  quantile(pinhole_moves, 0.5), quantile(pinhole_moves, 0.9));
+    }
+  }
+}
+
 /// The turned-camera check of the header comment, for both methods.
 void turned_camera(const std::vector<Image>& images, const InteriorOrientation& io, const Settings& settings,
                    int turns) {
@@ -570,6 +653,9 @@ int main(int argc, char** argv) {
   app.add_flag("--centre-principal-point", settings.centre_principal_point,
                "with --self-calibrate: the image centre as the principal point, not the dataset's");
   int turns = 0;
+  std::vector<double> lens_kappas;
+  app.add_option("--lens", lens_kappas, "instead of the tables: central 512×384 windows through lenses of these κ")
+      ->delimiter(',');
   app.add_option("--turned-camera", turns,
                  "instead of the tables: this many turned cameras per image (central 512×384 windows, LSD)");
   CLI11_PARSE(app, argc, argv);
@@ -589,6 +675,14 @@ int main(int argc, char** argv) {
 
   const InteriorOrientation io = read_camera(settings.root);
   const std::vector<Image> images = read_images(settings.root);
+  if (!lens_kappas.empty()) {
+    std::printf("York Urban Database, %zu images, central 512×384 windows through division-model lenses (%s ≥ %.0f px):\n\n"
+                "| κ | method | pairs | κ applied | median κ error | median |error|/σ | median move | 90th percentile | "
+                "as a pinhole: median | 90th percentile |\n|---|---|---|---|---|---|---|---|---|---|\n",
+                images.size(), settings.detector.detector == Detector::lsd ? "LSD" : "EDLines", min_length);
+    lens_windows(images, io, settings, lens_kappas);
+    return 0;
+  }
   if (turns > 0) {
     std::printf("York Urban Database, %zu images, %d turned cameras each (1–3°, central 512×384 windows, %s ≥ %.0f px):\n\n"
                 "| method | pairs | both ok | median move | 90th percentile | largest | confident flips | ambiguous |\n"

@@ -138,9 +138,22 @@ def test_a_calibration_file_is_the_command_lines_and_excludes_c_given(photograph
     assert without_timings(ours) == without_timings(theirs)
     assert ours["distortion_source"] == "calibration" and ours["distortion"] is None
     assert ours["principal_distance"] == 600.0 and ours["principal_distance_source"] == "given"
-    given = legoland.estimate_image(photographs[0], principal_distance=600.0, principal_point=(319.5, 239.5), exif=False)
-    assert given.as_dict()["distortion_source"] == "none"
+    given = legoland.estimate_image(photographs[0], principal_distance=600.0, principal_point=(319.5, 239.5), exif=False,
+                                    estimate_distortion=False)
+    assert given.as_dict()["distortion_source"] == "none" and given.as_dict()["distortion"] == 0
     assert np.allclose(given.as_dict()["rotation"], ours["rotation"], atol=1e-9)
+    # without either, kappa is estimated from the lines, as the command line does
+    found = legoland.estimate_image(photographs[0], principal_distance=600.0, principal_point=(319.5, 239.5), exif=False)
+    assert without_timings(found.as_dict()) == without_timings(
+        cli_record(photographs[0], "--principal-distance", "600", "--principal-point", "319.5,239.5", "--no-exif"))
+    assert found.as_dict()["distortion_source"] == "estimated" and found.as_dict()["distortion_sigma"] > 0
+    kappa = legoland.estimate_image(photographs[0], principal_distance=600.0, principal_point=(319.5, 239.5), exif=False,
+                                    distortion=-0.05).as_dict()
+    assert kappa["distortion_source"] == "given" and kappa["distortion"] == -0.05
+    with pytest.raises(ValueError, match="give one of them"):
+        legoland.estimate_image(photographs[0], distortion=-0.05, estimate_distortion=False)
+    with pytest.raises(ValueError, match="gives the lens's distortion"):
+        legoland.estimate_image(photographs[0], calibration=calibration, distortion=-0.05)
     with pytest.raises(ValueError, match="gives the principal distance"):
         legoland.estimate_image(photographs[0], calibration=calibration, principal_distance=600.0)
     with pytest.raises(ValueError, match="fisheye"):

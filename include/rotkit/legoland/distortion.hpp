@@ -374,11 +374,11 @@ BasicManhattanEstimate<S> estimate_with_distortion(const std::vector<BasicSegmen
   }
   if (!info.significant) return pinhole;
   io.distortion = info.value;
-  // the frames the pinhole search found, and the one refined at κ, as the
-  // hypotheses of the estimate at κ (a search of its own would find them again)
-  std::vector<Matrix3<S>> frames{r, r0};
-  for (const BasicAlternative<S>& a : pinhole.alternatives) frames.push_back(a.rotation.as_matrix());
-  BasicManhattanEstimate<S> e = detail::estimate_from_frames(segments, io, frames, min_length, refinement, where);
+  // a search of its own at κ: where the lens bent the lines, the pinhole's
+  // search may have found another frame (finishing its frames at κ instead
+  // left 2.9° at the 90th percentile of the York Urban windows through a
+  // κ = −0.135 lens, against 0.9°)
+  BasicManhattanEstimate<S> e = estimator(segments, io);
   if (e.has_rotation()) return e;
   io.distortion = 0;
   info.significant = false;

@@ -504,24 +504,6 @@ BasicManhattanEstimate<S> search_manhattan_frame(const std::vector<BasicSegment<
   return finish_search(hypotheses.modes, scoring, obs, model, refinement, segments.size(), io);
 }
 
-/// The search's end from known frames instead of a search's hypotheses
-/// (the frames of an estimate at a nearby interior orientation): each frame
-/// refined on every usable segment and the modes finished as a search's
-/// (finish_search: ranked, weighed against each other, checked against
-/// chance).
-template <typename S>
-BasicManhattanEstimate<S> estimate_from_frames(const std::vector<BasicSegment<S>>& segments,
-                                               const BasicInteriorOrientation<S>& io,
-                                               const std::vector<Matrix3<S>>& frames, detail::NonDeduced<S> min_length,
-                                               const RefinementOptions& refinement, const char* where) {
-  const std::vector<Observation<S>> obs = prepare(segments, io, min_length, where);
-  if (auto few = too_few_segments(obs, min_length, segments.size())) return *few;
-  const NoiseModel<S> model(refinement);
-  std::vector<Mode<S>> modes;
-  for (const Matrix3<S>& r : frames) modes.push_back(refined_mode(obs, r, model, refinement));
-  return finish_search(modes, obs, obs, model, refinement, segments.size(), io);
-}
-
 }  // namespace detail
 }  // namespace legoland
 }  // namespace rotkit
