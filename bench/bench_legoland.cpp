@@ -1,6 +1,9 @@
 // Legoland: grouping over segment counts; the accumulator's filling,
 // smoothing and peak search separately over grid sizes; the whole sphere
-// estimate. Scenes: 20 % of the segments along each of the three directions,
+// estimate; the division model's undistortion of segments with their
+// covariances, and the camera estimate with κ estimated from the lines
+// against the same estimate of a pinhole (BM_estimate_no_distortion) on a
+// 640 × 480 scene seen through a κ = −0.135 lens. Scenes: 20 % of the segments along each of the three directions,
 // 40 % background, 0.7 px endpoint noise (synthetic/scene.hpp).
 // Counters: success (share of the scenes within 2°, modulo the octahedral
 // group) and median_err_deg over the scenes cycled.
@@ -146,8 +149,57 @@ void BM_sphere_estimate(benchmark::State& state) { sphere_estimate(state, Refine
 /// The same without weighing competing frames: the weighing's cost.
 void BM_sphere_estimate_unweighed(benchmark::State& state) { sphere_estimate(state, 0); }
 
+/// Segments through a κ = −0.135 lens, each with a covariance, and the lens.
+const rotkit_synthetic::Scene& lens_scene() {
+  static const rotkit_synthetic::Scene scene = [] {
+    std::mt19937_64 rng(135);
+    rotkit_synthetic::SceneOptions o;
+    o.distortion = -0.135;
+    o.segments_per_direction = 25;
+    o.background_segments = 30;
+    rotkit_synthetic::Scene s = rotkit_synthetic::make_scene(rng, o);
+    for (Segment& seg : s.segments) seg.covariance = Eigen::Matrix2d{{0.04, 0.01}, {0.01, 0.04}};
+    return s;
+  }();
+  return scene;
+}
+
+void BM_undistort_segments(benchmark::State& state) {
+  const rotkit_synthetic::Scene& scene = lens_scene();
+  std::vector<Segment> segments;
+  while (segments.size() < std::size_t(state.range(0))) {
+    segments.push_back(scene.segments[segments.size() % scene.segments.size()]);
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(undistort_segments(segments, scene.io));
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+/// estimate_camera with c and the principal point given, κ estimated
+/// (the shipped default) or not: their ratio is what estimating κ costs.
+void camera_estimate(benchmark::State& state, bool estimate_distortion) {
+  const rotkit_synthetic::Scene& scene = lens_scene();
+  CameraPrior prior;
+  prior.principal_point = scene.io.principal_point;
+  prior.principal_distance = scene.io.principal_distance;
+  prior.estimate_distortion = estimate_distortion;
+  const ImageSize size{640, 480};
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_camera(scene.segments, size, prior));
+  const CameraEstimate e = estimate_camera(scene.segments, size, prior);
+  state.counters["kappa"] = e.io.distortion;
+  state.counters["err_deg"] = e.estimate.has_rotation()
+                                  ? rotkit::FiniteGroup<double>::octahedral().distance(e.estimate.rotation, scene.rotation) / kDegree
+                                  : 180.0;
+  state.counters["segments"] = double(scene.segments.size());
+}
+
+void BM_estimate_distortion(benchmark::State& state) { camera_estimate(state, true); }
+void BM_estimate_no_distortion(benchmark::State& state) { camera_estimate(state, false); }
+
 }  // namespace
 
+BENCHMARK(BM_undistort_segments)->Arg(1000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_estimate_distortion)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_estimate_no_distortion)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_grouping)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_grouping_unweighed)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_accumulator_fill_bresenham)
