@@ -420,7 +420,14 @@ void write_overlay(const std::string& path, const Job& job, const Result& r) {
   options.principal_distance_sigma = r.camera.principal_distance_sigma;
   options.caption = overlay_caption(r.camera, job.width);
   if (r.camera.atlanta.has_rotation()) options.drawn_horizon = r.camera.atlanta.horizon;  // the JSON's and the caption's
-  draw_overlay(canvas, job.segments, r.camera.estimate, r.camera.io, options);
+  // with a κ found or given: drawn on the undistorted picture, where the
+  // vanishing points and the horizon are, with the segments undistorted
+  InteriorOrientation pinhole = r.camera.io;
+  pinhole.distortion = 0;
+  const bool bent = r.camera.io.distortion != 0;
+  if (bent && !job.image.empty()) canvas = undistort_image(canvas, r.camera.io);
+  draw_overlay(canvas, bent ? undistort_segments(job.segments, r.camera.io) : job.segments, r.camera.estimate, pinhole,
+               options);
   bool written = false;
   try {
     written = cv::imwrite(path, canvas);
