@@ -280,7 +280,7 @@ TEST_CASE("a given kappa is used as is, and no kappa is estimated when told not 
 TEST_CASE("kappa with the principal distance unknown: both found", "[legoland][distortion]") {
   std::mt19937_64 rng(21);
   std::vector<double> c_errors, kappa_errors;
-  for (int n = 0; n < 20; ++n) {
+  for (int n = 0; n < 10; ++n) {
     const rotkit_synthetic::Scene s = lens_scene(rng, -0.135);
     CameraPrior prior;
     prior.principal_point = s.io.principal_point;

@@ -98,6 +98,28 @@ TEST_CASE("the camera estimate in float estimates c as double does", "[legoland]
   CHECK(compared >= 4);
 }
 
+TEST_CASE("the lens's kappa in float is double's", "[legoland][float][distortion]") {
+  std::mt19937_64 rng(135);
+  SceneOptions o;
+  o.distortion = -0.135;
+  o.segments_per_direction = 25;
+  for (int trial = 0; trial < 4; ++trial) {
+    const Scene scene = make_scene(rng, o);
+    CameraPrior prior;
+    prior.principal_point = scene.io.principal_point;
+    prior.principal_distance = scene.io.principal_distance;
+    const CameraEstimate d = estimate_camera(scene.segments, ImageSize{o.width, o.height}, prior);
+    const BasicCameraEstimate<float> f = estimate_camera(as_float(scene.segments), ImageSize{o.width, o.height}, prior);
+    REQUIRE(d.distortion.significant);
+    REQUIRE(f.distortion.significant);
+    CHECK(std::abs(double(f.io.distortion) - d.io.distortion) < 0.1 * d.distortion_sigma);
+    CHECK(std::abs(double(f.distortion_sigma) / d.distortion_sigma - 1) < 0.02);
+    CHECK(rotkit::FiniteGroup<double>::octahedral().distance(
+              rotkit::orthonormalize<double>(Eigen::Matrix3d(f.estimate.rotation.as_matrix().cast<double>())), d.estimate.rotation) <
+          0.01 * rotkit::kDegree);
+  }
+}
+
 TEST_CASE("legoland's tolerances keep double's values and are within float's reach", "[legoland][float]") {
   using D = Tolerances<double>;
   using F = Tolerances<float>;
