@@ -191,14 +191,12 @@ Vector2<S> across_stretch(const BasicSegment<S>& from, const BasicSegment<S>& to
 }
 
 /// A segment's covariance (of its endpoints' displacements across it,
-/// Segment::covariance) carried through a point map onto the mapped segment
-/// `to` (across_stretch). Empty when the source has none or the result is
-/// not finite.
+/// Segment::covariance) carried through a point map that stretches those
+/// displacements by `stretch` (across_stretch). Empty when the source has
+/// none or the result is not finite.
 template <typename S>
-std::optional<Matrix2<S>> carried_covariance(const BasicSegment<S>& from, const BasicSegment<S>& to,
-                                             const Matrix2<S>& js, const Matrix2<S>& je) {
+std::optional<Matrix2<S>> carried_covariance(const BasicSegment<S>& from, const Vector2<S>& stretch) {
   if (!from.covariance) return std::nullopt;
-  const Vector2<S> stretch = across_stretch(from, to, js, je);
   const S s0 = stretch.x(), s1 = stretch.y();
   // diag(s) C diag(s), written out so that it stays exactly symmetric
   const Matrix2<S>& c = *from.covariance;
@@ -206,6 +204,26 @@ std::optional<Matrix2<S>> carried_covariance(const BasicSegment<S>& from, const 
   Matrix2<S> out;
   out << s0 * s0 * c(0, 0), across, across, s1 * s1 * c(1, 1);
   if (!out.allFinite()) return std::nullopt;
+  return out;
+}
+
+/// The segment undistorted by io's division model (κ ≠ 0, io checked by
+/// the caller): its endpoints, its covariance carried, and in `stretch` how
+/// displacements across it stretch at its two ends. NaN endpoints beyond
+/// the model's reach.
+template <typename S>
+BasicSegment<S> undistort_unchecked(const BasicSegment<S>& segment, const BasicInteriorOrientation<S>& io,
+                                    Vector2<S>& stretch) {
+  BasicSegment<S> out;
+  Matrix2<S> js, je;
+  out.start = undistort_point_with_jacobian<S>(segment.start, io, &js);
+  out.end = undistort_point_with_jacobian<S>(segment.end, io, &je);
+  if (!out.start.allFinite() || !out.end.allFinite()) {
+    stretch.setConstant(std::numeric_limits<S>::quiet_NaN());
+    return out;
+  }
+  stretch = across_stretch(segment, out, js, je);
+  out.covariance = carried_covariance(segment, stretch);
   return out;
 }
 
@@ -252,14 +270,11 @@ BasicSegment<S> undistort_segment(const BasicSegment<S>& segment, const BasicInt
   rotkit::detail::require_finite(segment.end, where, "segment end");
   detail::check_interior_orientation(io, where);
   if (io.distortion == 0) return segment;
-  BasicSegment<S> out;
-  Matrix2<S> js, je;
-  out.start = detail::undistort_point_with_jacobian<S>(segment.start, io, &js);
-  out.end = detail::undistort_point_with_jacobian<S>(segment.end, io, &je);
+  Vector2<S> stretch;
+  const BasicSegment<S> out = detail::undistort_unchecked(segment, io, stretch);
   if (!out.start.allFinite() || !out.end.allFinite()) {
     rotkit::detail::fail(where, "the segment reaches beyond the distortion model (1 + κ|d|²/r₀² ≤ 0)");
   }
-  out.covariance = detail::carried_covariance(segment, out, js, je);
   return out;
 }
 

@@ -14,8 +14,8 @@
 // with the labels of the frame fixed; the segments are undistorted at each κ
 // (endpoints and covariances). J is a χ² with Σ_k (n_k − 2) − 1 degrees of
 // freedom, so σ_κ² = 2 σ̂0² / J''(κ̂), σ̂0² its variance factor (at least 1).
-// The labels then come from the estimator at κ̂ and κ is estimated again,
-// until it settles (estimate_with_distortion). A lens that bends nothing
+// The labels then come from the frame refined at κ̂ and κ is estimated
+// again, until it settles (estimate_with_distortion). A lens that bends nothing
 // gives κ̂ ≈ 0 within σ_κ; κ is applied only when it differs from 0
 // significantly, so that the estimate of a pinhole image is unchanged.
 
@@ -90,6 +90,15 @@ struct BasicDistortionEstimate {
 using DistortionEstimate = BasicDistortionEstimate<double>;
 
 namespace detail {
+
+/// Throws invalid_input unless io's distortion radius r₀ is finite and
+/// positive (an estimate of κ needs it even where io's κ is 0).
+template <typename S>
+void require_distortion_radius(const BasicInteriorOrientation<S>& io, const char* where) {
+  if (!(io.distortion_radius > 0 && std::isfinite(io.distortion_radius))) {
+    rotkit::detail::fail(where, "the distortion radius r₀ (the image's half-diagonal) must be finite and positive");
+  }
+}
 
 /// J(κ): the concurrency misclosure of the labelled groups (per input
 /// segment, 0 background, k = 1..3 the frame's column k) undistorted at κ,
@@ -182,10 +191,18 @@ BasicDistortionEstimate<S> distortion_from_labels(const std::vector<BasicSegment
                                                   BasicInteriorOrientation<S> at, const NoiseModel<S>& model,
                                                   S min_length, S start, S limit, bool grid) {
   BasicDistortionEstimate<S> out;
+  // only the labelled segments enter J: they are undistorted again at each κ
+  std::vector<BasicSegment<S>> labelled;
+  std::vector<int> labelled_labels;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (labels[i] <= 0) continue;
+    labelled.push_back(segments[i]);
+    labelled_labels.push_back(labels[i]);
+  }
   int used = 0, groups = 0;
   auto misclosure = [&](S kappa) {
     at.distortion = kappa;
-    return concurrency_misclosure(segments, labels, at, r, model, min_length, used, groups);
+    return concurrency_misclosure(labelled, labelled_labels, at, r, model, min_length, used, groups);
   };
   S best = std::clamp(start, -limit, limit), best_j = misclosure(best);
   if (grid) {
@@ -285,9 +302,7 @@ BasicDistortionEstimate<S> estimate_distortion(const std::vector<BasicSegment<S>
   BasicInteriorOrientation<S> at = io;
   at.distortion = 0;
   detail::check_interior_orientation(at, where);
-  if (!(io.distortion_radius > 0 && std::isfinite(io.distortion_radius))) {
-    rotkit::detail::fail(where, "the distortion radius r₀ (the image's half-diagonal) must be finite and positive");
-  }
+  detail::require_distortion_radius(io, where);
   BasicDistortionEstimate<S> out;
   if (!e.has_rotation()) {
     out.message = "no frame to estimate the distortion with";
@@ -330,9 +345,7 @@ BasicManhattanEstimate<S> estimate_with_distortion(const std::vector<BasicSegmen
   options.validate(where);
   io.distortion = 0;
   detail::check_interior_orientation(io, where);
-  if (!(io.distortion_radius > 0 && std::isfinite(io.distortion_radius))) {
-    rotkit::detail::fail(where, "the distortion radius r₀ (the image's half-diagonal) must be finite and positive");
-  }
+  detail::require_distortion_radius(io, where);
   BasicManhattanEstimate<S> pinhole = at_pinhole ? *at_pinhole : estimator(segments, io);
   info = BasicDistortionEstimate<S>();
   if (!pinhole.has_rotation()) {

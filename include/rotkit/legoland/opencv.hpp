@@ -330,7 +330,7 @@ inline std::vector<Segment> undistort_segments(const std::vector<Segment>& segme
       jacobian[e].col(1) = (at(base + 3) - at(base + 4)) / (2 * h);
     }
     // beyond the model's reach (not finite): no covariance
-    t.covariance = detail::carried_covariance(s, t, jacobian[0], jacobian[1]);
+    t.covariance = detail::carried_covariance(s, detail::across_stretch(s, t, jacobian[0], jacobian[1]));
   }
   return out;
 }

@@ -91,7 +91,8 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
       rotkit::detail::fail(where, out.str());
     }
     // the minimum length is the detector's, in the picture as taken
-    if (!(detected.length() >= min_length) || detected.length() == 0) continue;
+    const S detected_length = detected.length();
+    if (!(detected_length >= min_length) || detected_length == 0) continue;
     if (detected.covariance) {
       const Matrix2<S>& c = *detected.covariance;
       // |c01|² ≤ c00 c11 up to the rounding of a covariance computed in double
@@ -105,16 +106,13 @@ std::vector<Observation<S>> prepare(const std::vector<BasicSegment<S>>& segments
     }
     if (io.distortion != 0) {
       // the segment of the pinhole camera (camera.hpp, undistort_segment)
-      Matrix2<S> js, je;
-      undistorted.start = undistort_point_with_jacobian<S>(detected.start, io, &js);
-      undistorted.end = undistort_point_with_jacobian<S>(detected.end, io, &je);
-      if (!undistorted.start.allFinite() || !undistorted.end.allFinite()) continue;  // beyond the lens model
-      undistorted.covariance = carried_covariance(detected, undistorted, js, je);
-      stretch = across_stretch(detected, undistorted, js, je);
-      if (!stretch.allFinite()) continue;
+      undistorted = undistort_unchecked(detected, io, stretch);
+      if (!undistorted.start.allFinite() || !undistorted.end.allFinite() || !stretch.allFinite()) {
+        continue;  // beyond the lens model
+      }
     }
     const BasicSegment<S>& s = io.distortion != 0 ? undistorted : detected;
-    const S length = s.length();
+    const S length = io.distortion != 0 ? s.length() : detected_length;
     if (!(length > 0)) continue;
     Observation<S> o;
     o.a = ray(s.start, io);
