@@ -876,6 +876,16 @@ TEST_CASE("with --calibration the segments are undistorted, and c and the princi
   require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --principal-distance 600"),
                       "--calibration gives the principal distance");
   require_usage_error(run_cli(quoted(image) + " --fisheye"), "--fisheye says which model");
+  // the lens's κ: given, refused, contradicted, or doubled by a calibration
+  const Outcome given = run_cli(quoted(image) + camera + " --distortion -0.1");
+  REQUIRE(given.code == 0);
+  CHECK(json::parse(given.out).at("distortion_source") == "given");
+  CHECK(json::parse(given.out).at("distortion").get<double>() == -0.1);
+  require_usage_error(run_cli(quoted(image) + " --distortion 1.5"), "--distortion must be a finite κ");
+  require_usage_error(run_cli(quoted(image) + " --distortion -0.1 --no-distortion"), "contradict");
+  require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --distortion -0.1"),
+                      "--calibration gives the lens's distortion");
+  require_usage_error(run_cli("--demo --calibration " + quoted(calibration)), "the demo renders its own pinhole camera");
   require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(scratch("no-such.yml"))), "is not a file");
   require_usage_error(run_cli(quoted(image) + " --calibration " + quoted(calibration) + " --fisheye"),
                       "fisheye model takes 4");
