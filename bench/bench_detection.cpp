@@ -18,6 +18,7 @@
 #include <string>
 
 #include <rotkit/legoland/demo_scene.hpp>
+#include <rotkit/legoland/tracker.hpp>
 
 namespace {
 
@@ -47,6 +48,74 @@ void detect_benchmark(benchmark::State& state, Detector detector) {
 
 void BM_detect_lsd(benchmark::State& state) { detect_benchmark(state, Detector::lsd); }
 void BM_detect_edlines(benchmark::State& state) { detect_benchmark(state, Detector::edlines); }
+
+/// A rendered sequence: the demo scene seen by a camera turning 6° over 30
+/// frames about a fixed axis, eased in and out.
+struct RenderedSequence {
+  std::vector<cv::Mat> images;
+  InteriorOrientation io;
+};
+
+const RenderedSequence& rendered_sequence(int width) {
+  static std::map<int, RenderedSequence> sequences;
+  auto it = sequences.find(width);
+  if (it != sequences.end()) return it->second;
+  RenderedSequence seq;
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1, 0.2).normalized();
+  constexpr int frames = 30;
+  for (int t = 0; t < frames; ++t) {
+    const double angle = 6 * rotkit::kDegree * 0.5 * (1 - std::cos(rotkit::kPi * t / (frames - 1)));
+    demo::DemoScene scene =
+        demo::render_demo_scene(width, width * 3 / 4, 7, rotkit::Rotationd::from_axis_angle(axis, angle));
+    seq.io = scene.io;
+    seq.images.push_back(std::move(scene.image));
+  }
+  return sequences.emplace(width, std::move(seq)).first->second;
+}
+
+DetectorOptions edlines_options() {
+  DetectorOptions options;
+  options.detector = Detector::edlines;
+  options.max_working_pixels = 1e9;
+  return options;
+}
+
+/// The tracker alone, per frame, on the EDLines segments (refitted) of the
+/// rendered sequence, played forwards again and again (the track reset at
+/// each start). Counter: the fraction of frames tracked.
+void BM_track_frame(benchmark::State& state) {
+  const RenderedSequence& seq = rendered_sequence(int(state.range(0)));
+  std::vector<std::vector<Segment>> frames;
+  for (const cv::Mat& image : seq.images) frames.push_back(detect_segments(image, edlines_options()));
+  Tracker tracker;
+  std::size_t t = 0, tracked = 0, count = 0;
+  for (auto _ : state) {
+    if (t == frames.size()) {
+      t = 0;
+      tracker.reset();
+    }
+    const TrackedEstimate e = tracker.track(frames[t++], seq.io);
+    tracked += e.status == TrackStatus::tracked ? 1 : 0;
+    ++count;
+    benchmark::DoNotOptimize(e.rotation);
+  }
+  state.counters["tracked"] = double(tracked) / double(std::max<std::size_t>(count, 1));
+}
+
+/// A frame end to end: EDLines with the refit, then the tracker.
+void BM_track_frame_end_to_end(benchmark::State& state) {
+  const RenderedSequence& seq = rendered_sequence(int(state.range(0)));
+  Tracker tracker;
+  std::size_t t = 0;
+  for (auto _ : state) {
+    if (t == seq.images.size()) {
+      t = 0;
+      tracker.reset();
+    }
+    const TrackedEstimate e = tracker.track(detect_segments(seq.images[t++], edlines_options()), seq.io);
+    benchmark::DoNotOptimize(e.rotation);
+  }
+}
 
 void BM_refine_segments(benchmark::State& state) {
   const cv::Mat& image = demo_image(int(state.range(0)));
@@ -134,6 +203,8 @@ void BM_read_image_whole(benchmark::State& state) { read_benchmark(state, true);
 BENCHMARK(BM_detect_lsd)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_detect_edlines)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_refine_segments)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_track_frame)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_track_frame_end_to_end)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_read_image)->Arg(4032)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_upright_image)->Arg(640)->Arg(4032)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_read_image_whole)->Arg(4032)->Unit(benchmark::kMillisecond);

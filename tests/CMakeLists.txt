@@ -76,6 +76,7 @@ rotkit_add_tests(rotkit_legoland_tests
     legoland/test_search.cpp
     legoland/test_upright.cpp
     legoland/test_distortion.cpp
+    legoland/test_tracker.cpp
   LIBRARIES ${ROTKIT_LEGOLAND_LINK}
   BATCH 8)
 

@@ -160,8 +160,11 @@ inline cv::Mat with_sensor_noise(const cv::Mat& image, std::uint64_t seed) {
 }  // namespace detail
 
 /// Renders the demo scene. World frame: x east, y north, z up; the camera
-/// stands at `eye`, turned by yaw about z, pitched and rolled a little.
-inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint64_t seed = 7) {
+/// stands at `eye`, turned by yaw about z, pitched and rolled a little, and
+/// then by `turn` (in its own frame: the scene's rotation becomes turn R,
+/// the picture a camera turned by `turn` takes; the tracker's sequences).
+inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint64_t seed = 7,
+                                   const rotkit::Rotationd& turn = rotkit::Rotationd::identity()) {
   using Eigen::Vector3d;
   DemoScene scene;
   scene.io = {Eigen::Vector2d((width - 1) / 2.0, (height - 1) / 2.0), 0.95 * width};
@@ -170,7 +173,7 @@ inline DemoScene render_demo_scene(int width = 640, int height = 480, std::uint6
   const rotkit::Rotationd look = rotkit::Rotationd::from_euler("ZXY", Vector3d(-18 * deg, 10 * deg, -3 * deg));
   const Eigen::Matrix3d world_from_camera_base = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
   const Eigen::Matrix3d world_from_camera = look.as_matrix() * world_from_camera_base;
-  const Eigen::Matrix3d camera_from_world = world_from_camera.transpose();
+  const Eigen::Matrix3d camera_from_world = turn.as_matrix() * world_from_camera.transpose();
   scene.rotation = rotkit::Rotationd::from_matrix(camera_from_world);
   const Vector3d eye(-2, -40, 1.7);
 

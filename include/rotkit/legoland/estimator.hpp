@@ -54,6 +54,11 @@ struct ManhattanEstimator {
   }
   /// Segments shorter than this (pixels) are not used by the method.
   double min_length() const { return method == Method::sphere ? sphere.min_length : grouping.min_length; }
+  /// The longest segments that rank a search's candidates and judge its
+  /// estimate against chance (the false-alarm control).
+  int scoring_count() const {
+    return method == Method::sphere ? sphere.max_scoring_segments : grouping.max_scoring_segments;
+  }
   /// Throws invalid_input when the method's options are out of range.
   void validate(const char* where) const {
     if (method == Method::sphere) {
