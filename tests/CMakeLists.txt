@@ -94,7 +94,7 @@ endif()
 if(ROTKIT_HAVE_OPENCV)
   set(opencv_test_sources legoland/test_opencv.cpp legoland/test_calibration.cpp legoland/test_line_refit.cpp
                            legoland/test_segment_joining.cpp
-                           legoland/test_demo_scene.cpp)
+                           legoland/test_demo_scene.cpp legoland/test_tracker_rendered.cpp)
   set(opencv_test_libraries rotkit::opencv ${ROTKIT_LEGOLAND_LINK})
   if(ROTKIT_HAVE_IMAGE_RECORD)
     list(APPEND opencv_test_sources legoland/test_exif.cpp legoland/test_image_record.cpp)

@@ -26,3 +26,12 @@ TEST_CASE("the demo scene's camera is a rotation and a centred interior orientat
   CHECK(scene.io.principal_distance > 300);
   CHECK(scene.io.principal_distance < 1300);
 }
+
+TEST_CASE("the demo scene seen by a turned camera: its truth is the turn times the scene's rotation", "[legoland][demo]") {
+  const rotkit::Rotationd turn = rotkit::Rotationd::from_rotation_vector(Eigen::Vector3d(0.01, -0.02, 0.005));
+  const auto base = render_demo_scene(320, 240, 11), turned = render_demo_scene(320, 240, 11, turn);
+  CHECK(turned.rotation.angle_to(turn * base.rotation) < 1e-12);
+  CHECK(cv::norm(base.image, turned.image, cv::NORM_L1) > 0);
+  // no turn: the picture of the plain call
+  CHECK(cv::norm(base.image, render_demo_scene(320, 240, 11, rotkit::Rotationd::identity()).image, cv::NORM_INF) == 0);
+}

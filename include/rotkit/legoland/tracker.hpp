@@ -22,7 +22,15 @@
 //     works, which is most of the speed.
 //  3. Gate: the measurement's difference ν from R⁻ is tested against both
 //     covariances, χ² = νᵀ (P⁻ + C)⁻¹ ν ≤ gate_chi2 (3 dof). Passed, the
-//     Kalman update fuses it: `tracked`.
+//     Kalman update fuses it: `tracked`. A frame's covariance C is not all
+//     its own: the building's departure from orthogonality (σ_direction of
+//     the noise model, RefinementOptions) is the same in every image of
+//     it. The update takes the segments' share (the joint estimate's
+//     σ̂0² N⁻¹, Refined::statistical_covariance) as the frame's own
+//     noise, and the rest, C minus it, is reported in the covariance
+//     without being averaged away; without it the filter, taking σ_direction
+//     for noise, smoothed far more than the frames needed and lagged behind
+//     a turning camera (the rendered demo: 0.10° median error against 0.05°).
 //  4. Otherwise (a vague prediction, no structure found near it, or a frame
 //     that contradicts it) the frame is estimated from scratch by the
 //     single-image estimator. When that estimate (or one of its
@@ -274,6 +282,7 @@ class BasicTracker {
   void reset() {
     started_ = false;
     pending_.reset();
+    common_.setZero();
     frames_ = 0;
     predicted_ = 0;
   }
@@ -295,6 +304,14 @@ class BasicTracker {
 
   S deg() const { return S(kDegree); }
 
+  /// c − own, the share of a frame's covariance c that is not its own,
+  /// clipped to be positive semi-definite.
+  static Matrix3<S> common_share(const Matrix3<S>& c, const Matrix3<S>& own) {
+    Eigen::SelfAdjointEigenSolver<Matrix3<S>> eig(Matrix3<S>(S(0.5) * ((c - own) + (c - own).transpose())));
+    const Vector3<S> values = eig.eigenvalues().cwiseMax(S(0));
+    return eig.eigenvectors() * values.asDiagonal() * eig.eigenvectors().transpose();
+  }
+
   /// The state starts again at rotation r (covariance c), the rate unknown.
   void restart(const Rotation<S>& r, const Matrix3<S>& c) {
     started_ = true;
@@ -304,6 +321,7 @@ class BasicTracker {
     rate_.setZero();
     covariance_.setZero();
     covariance_.template topLeftCorner<3, 3>() = c;
+    common_.setZero();
     const S rate_sigma = S(options_.initial_rate_sigma_deg) * deg();
     if (options_.constant_rate) covariance_.template bottomRightCorner<3, 3>() = rate_sigma * rate_sigma * Matrix3<S>::Identity();
   }
@@ -372,9 +390,11 @@ class BasicTracker {
   }
 
   /// Step 3's Kalman update by a measurement ν (relative to R⁻) of
-  /// covariance c.
-  void update(const Vector3<S>& nu, const Matrix3<S>& c) {
-    const Matrix3<S> s = Matrix3<S>(covariance_.template topLeftCorner<3, 3>()) + c;
+  /// covariance c, of which `own` is the frame's own (the segments' noise);
+  /// the rest, common to all frames, becomes common_.
+  void update(const Vector3<S>& nu, const Matrix3<S>& c, const Matrix3<S>& own) {
+    common_ = common_share(c, own);
+    const Matrix3<S> s = Matrix3<S>(covariance_.template topLeftCorner<3, 3>()) + own;
     const Eigen::Matrix<S, 6, 3> gain = covariance_.template leftCols<3>() * s.inverse();
     const Eigen::Matrix<S, 6, 1> x = gain * nu;
     rotation_ = Rotation<S>::from_rotation_vector(Vector3<S>(x.template head<3>())) * rotation_;
@@ -408,7 +428,8 @@ class BasicTracker {
         modes.push_back(detail::refined_mode(obs, start.as_matrix(), model, refinement));
       }
     }
-    BasicManhattanEstimate<S> e = detail::finish(detail::combine_modes(modes, obs, model), obs, segment_count, io);
+    const detail::Refined<S> combined = detail::combine_modes(modes, obs, model);
+    BasicManhattanEstimate<S> e = detail::finish(combined, obs, segment_count, io);
     detail::check_against_chance(e, scoring, model, refinement, io);
     out.frame = std::move(e);
     if (!out.frame.ok()) return false;
@@ -416,7 +437,8 @@ class BasicTracker {
     Vector3<S> nu;
     out.chi2 = gate(out.frame.rotation, out.frame.covariance, near, nu);
     if (!(out.chi2 <= S(options_.gate_chi2))) return false;
-    update(nu, out.frame.covariance);
+    // (the covariance of the left error is the same for all 24 relabellings)
+    update(nu, out.frame.covariance, combined.statistical_covariance);
     out.status = TrackStatus::tracked;
     out.message = "near the prediction: " + out.frame.message;
     return true;
@@ -463,7 +485,7 @@ class BasicTracker {
     std::ostringstream message;
     message.precision(3);
     if (best_chi2 <= S(options_.gate_chi2)) {
-      update(best_nu, best_covariance);
+      update(best_nu, best_covariance, best_covariance);
       out.status = TrackStatus::tracked;
       message << "searched from scratch: " << out.frame.message;
       out.message = message.str();
@@ -502,7 +524,7 @@ class BasicTracker {
       return;
     }
     out.rotation = rotation_;
-    out.covariance = covariance_.template topLeftCorner<3, 3>();
+    out.covariance = Matrix3<S>(covariance_.template topLeftCorner<3, 3>()) + common_;
     out.rate = rate_;
     out.labels = out.frame.has_rotation() && out.status != TrackStatus::predicted && out.status != TrackStatus::lost
                      ? detail::labels_in_columns_of(out.frame.labels, out.frame.rotation, rotation_)
@@ -523,7 +545,13 @@ class BasicTracker {
   int predicted_ = 0;
   Rotation<S> rotation_;
   Vector3<S> rate_ = Vector3<S>::Zero();
+  /// The filter's covariance, of the frames' independent errors ...
   StateCovariance covariance_ = StateCovariance::Zero();
+  /// ... and the share of the last frame's covariance common to all frames
+  /// (the same edges, the building's own departure from orthogonality),
+  /// which no number of frames averages away: the reported covariance is
+  /// the sum.
+  Matrix3<S> common_ = Matrix3<S>::Zero();
 };
 using Tracker = BasicTracker<double>;
 

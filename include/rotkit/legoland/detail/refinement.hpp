@@ -161,6 +161,11 @@ struct Refined {
   std::vector<int> labels;
   S cost = 0;  // truncated quadratic Σ min(z², t²) at the result
   Matrix3<S> covariance = Matrix3<S>::Zero();
+  /// The share of `covariance` that the segments' own noise makes, the
+  /// joint estimate's σ̂0² (Σ w J Jᵀ)⁻¹: without the directions' departure
+  /// from orthogonality (σ_direction, fuse_directions), which a building
+  /// keeps from one image of it to the next (tracker.hpp).
+  Matrix3<S> statistical_covariance = Matrix3<S>::Zero();
   S sigma0 = 1;
   std::array<int, 3> support{{0, 0, 0}};
   bool ok = false;
@@ -415,6 +420,7 @@ Refined<S> refine(const std::vector<Observation<S>>& obs, const detail::NonDeduc
   out.sigma0 = inliers > 3 ? std::sqrt(weighted_ss / (S(inliers - 3) * model.truncation)) : S(1);
   out.covariance = out.ok ? Matrix3<S>(out.sigma0 * out.sigma0 * normal.inverse())
                           : Matrix3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
+  out.statistical_covariance = out.covariance;
   if (out.ok && options.direction_sigma_deg > 0) {
     fuse_directions(obs, out.labels, model, out.sigma0, S(options.direction_sigma_deg),
                     options.test_orthogonality, out.r, out.covariance);

@@ -138,6 +138,7 @@ Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Ob
     spread += weights[k] * d * d.transpose();
   }
   out.covariance += spread / total;
+  out.statistical_covariance += spread / total;
   return out;
 }
 
