@@ -86,6 +86,7 @@ struct Settings {
   std::optional<CameraCalibration> calibration;  // --calibration: segments undistorted, K's c and principal point
   std::optional<double> distortion;              // --distortion K (κ given)
   bool estimate_distortion = true;               // false: --no-distortion (a pinhole)
+  std::optional<rotkit::legoland::Gravity> gravity;  // --gravity: the vertical in the camera frame
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -100,6 +101,7 @@ struct OptionText {
   bool fisheye = false;
   double distortion = 0;
   bool distortion_given = false, no_distortion = false;
+  std::string gravity;
   std::string upright_mode = "vertical", upright_crop = "whole";
   unsigned jobs = 0;
   bool jobs_given = false;  // else every core
@@ -171,6 +173,24 @@ Eigen::Vector2d parse_point(const std::string& text) {
   if (comma == std::string::npos) throw UsageError("--principal-point '" + text + "' is not X,Y");
   return {parse_number(text.substr(0, comma), "--principal-point x"),
           parse_number(text.substr(comma + 1), "--principal-point y")};
+}
+
+/// --gravity GX,GY,GZ[,SIGMA_DEG]: a non-zero vector, σ 1° by default.
+rotkit::legoland::Gravity parse_gravity(const std::string& text) {
+  std::vector<double> v;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', from);
+    v.push_back(parse_number(text.substr(from, comma == std::string::npos ? std::string::npos : comma - from),
+                             "--gravity component"));
+    if (comma == std::string::npos) break;
+    from = comma + 1;
+  }
+  if (v.size() != 3 && v.size() != 4) throw UsageError("--gravity '" + text + "' is not GX,GY,GZ or GX,GY,GZ,SIGMA_DEG");
+  rotkit::legoland::Gravity g{Eigen::Vector3d(v[0], v[1], v[2]), v.size() == 4 ? v[3] : 1.0};
+  if (!(g.direction.norm() > 0)) throw UsageError("--gravity '" + text + "' is the zero vector: it has no direction");
+  if (!(g.sigma_deg > 0)) throw UsageError("--gravity's SIGMA_DEG must be positive, got '" + text + "'");
+  return g;
 }
 
 /// Checks a path before OpenCV sees it, for a reason better than "empty".
@@ -275,6 +295,7 @@ Result estimate(const Job& job, const Settings& settings) {
   given.principal_distance = settings.principal_distance;
   given.distortion = settings.distortion;
   given.estimate_distortion = settings.estimate_distortion && !settings.calibration;
+  given.gravity = settings.gravity;
   CameraPrior prior = prior_with_exif(job, given);
   if (job.shared && !settings.principal_distance) {
     // the c of the run's camera, from all its images, with that c's uncertainty
@@ -387,6 +408,11 @@ std::string summary(const Job& job, const Result& r, const Settings& settings) {
   if (r.camera.principal_distance_sigma > 0) out.printf(", σ %.1f px", r.camera.principal_distance_sigma);
   out.printf("\n");
   out.printf("  distortion          %s\n", distortion_text(job, r.camera).c_str());
+  if (r.camera.gravity) {
+    const rotkit::legoland::GravityFit& g = *r.camera.gravity;
+    out.printf("  gravity             column %d, %.2f deg from it, chi2 %.2f: %s\n", g.column + 1, g.angle_deg, g.chi2,
+               g.applied ? "fused" : "not used (beyond 13.8, the 99.9 % quantile)");
+  }
   if (job.focal) {
     out.printf("  EXIF prior          %.1f px (%s), σ %.0f %%\n", job.focal->principal_distance, job.focal->tag.c_str(),
                100 * rotkit::legoland::exif::kRelativeSigma);
@@ -789,6 +815,7 @@ void complete_settings(Settings& s, const OptionText& text) {
   }
   if (!text.size.empty()) s.size = parse_size(text.size);
   if (!text.principal_point.empty()) s.principal_point = parse_point(text.principal_point);
+  if (!text.gravity.empty()) s.gravity = parse_gravity(text.gravity);
   s.images = expand_folders(s.images);
   if (!s.segments_path.empty() && s.images.size() > 1) {
     throw UsageError("--segments goes with at most one image (it replaces that image's detected segments)");
@@ -861,6 +888,9 @@ int main(int argc, char** argv) {
                      "the lens's radial distortion: kappa of the division model over the image's half-diagonal "
                      "(negative: barrel; default: estimated from the lines, applied when significant)");
   app.add_flag("--no-distortion", text.no_distortion, "a pinhole camera: no distortion estimated (kappa = 0)");
+  app.add_option("--gravity", text.gravity,
+                 "GX,GY,GZ[,SIGMA_DEG]: the vertical in the camera frame (x right, y down, z forward; either sign), "
+                 "as a phone's accelerometer gives it, with its sigma in degrees (default 1); fused with the estimate");
   app.add_option("--method", text.method, "grouping (default) or sphere");
   app.add_option("--min-length", settings.detector.min_length, "the detector's minimum segment length in pixels (default 20)");
   app.add_option("--detector", text.detector, "lsd (default) or edlines");

@@ -916,3 +916,38 @@ TEST_CASE("with --upright the upright picture is written and its homography is i
   require_usage_error(run_cli("--segments " + quoted(scratch("none.txt")) + " --size 640x480 --upright " + quoted(out)),
                       "--upright needs an image");
 }
+
+TEST_CASE("the gravity option is fused with the estimate's vertical and said in the JSON and the summary, a bad vector is a usage error",
+          "[cli][gravity]") {
+  const rotkit_synthetic::Scene scene = scene_with_seed(41, 4, 10);
+  const std::string file = write_scene(scene, "gravity.csv");
+  const std::string base = "--segments " + quoted(file) + " --size " + size_of(scene) + camera_args(scene, true);
+  // gravity along the truth's second column, exactly, at 0.5°
+  const Eigen::Vector3d up = scene.rotation.as_matrix().col(1);
+  char vector[128];
+  std::snprintf(vector, sizeof vector, " --gravity %.12f,%.12f,%.12f,0.5", -up.x(), -up.y(), -up.z());
+  const Outcome lines = run_cli(base + " --json"), fused = run_cli(base + vector + " --json");
+  REQUIRE(lines.code == 0);
+  REQUIRE(fused.code == 0);
+  const json a = json::parse(lines.out), b = json::parse(fused.out);
+  CHECK(a.at("gravity").is_null());
+  const json& g = b.at("gravity");
+  CHECK(g.at("applied") == true);
+  CHECK(g.at("chi2").get<double>() < 13.8);
+  const int column = g.at("column").get<int>();
+  REQUIRE(column >= 1);
+  REQUIRE(column <= 3);
+  auto vertical_error = [&](const json& j) {
+    const Eigen::Vector3d v = rotation_of(j.at("rotation")).as_matrix().col(column - 1);
+    return std::acos(std::min(1.0, std::abs(v.dot(up))));
+  };
+  CHECK(vertical_error(b) < vertical_error(a));
+  CHECK(vertical_error(b) < 0.5 * rotkit::kDegree);
+  const Outcome text = run_cli(base + vector);
+  REQUIRE(text.code == 0);
+  CHECK(text.out.find("  gravity             column ") != std::string::npos);
+  require_usage_error(run_cli(base + " --gravity 0,0,0"), "zero vector");
+  require_usage_error(run_cli(base + " --gravity 0,1"), "is not GX,GY,GZ");
+  require_usage_error(run_cli(base + " --gravity 0,1,0,-2"), "SIGMA_DEG must be positive");
+  require_usage_error(run_cli(base + " --gravity 0,nan,1"), "--gravity component");
+}

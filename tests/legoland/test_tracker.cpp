@@ -5,6 +5,7 @@
 // turn reacquired, a gyroscope and gravity fused, bad input refused.
 
 #include <rotkit/errors.hpp>
+#include <rotkit/legoland/camera_estimate.hpp>
 #include <rotkit/legoland/grouping.hpp>
 #include <rotkit/legoland/gravity.hpp>
 #include <rotkit/legoland/tracker.hpp>
@@ -382,4 +383,35 @@ TEST_CASE("Tracker: bad priors and options are refused with their reasons, and t
   Rotationd r;
   Eigen::Matrix3d c = Eigen::Matrix3d::Identity();
   CHECK_THROWS_AS(fuse_gravity(r, c, Gravity{Eigen::Vector3d(std::nan(""), 0, 1), 1.0}), rotkit::invalid_input);
+}
+
+TEST_CASE("estimate_camera with CameraPrior::gravity: the vertical fused, the vanishing points moved with it, a bad vector refused") {
+  rotkit_synthetic::SceneOptions so;
+  so.segments_per_direction = 4;
+  so.background_segments = 10;
+  std::mt19937_64 rng(91);
+  const rotkit_synthetic::Scene s = rotkit_synthetic::make_scene(rng, so);
+  CameraPrior prior;
+  prior.principal_point = s.io.principal_point;
+  prior.principal_distance = s.io.principal_distance;
+  prior.estimate_distortion = false;
+  const CameraEstimate lines = estimate_camera(s.segments, ImageSize{640, 480}, prior);
+  REQUIRE(lines.estimate.ok());
+  CHECK_FALSE(lines.gravity);
+  const Eigen::Vector3d up = s.rotation.as_matrix().col(2);
+  prior.gravity = Gravity{up, 0.2};
+  const CameraEstimate fused = estimate_camera(s.segments, ImageSize{640, 480}, prior);
+  REQUIRE(fused.gravity);
+  CHECK(fused.gravity->applied);
+  const int k = fused.gravity->column;
+  auto vertical_error = [&](const ManhattanEstimate& e) {
+    return std::acos(std::min(1.0, std::abs(Eigen::Vector3d(e.rotation.as_matrix().col(k)).dot(up))));
+  };
+  CHECK(vertical_error(fused.estimate) < vertical_error(lines.estimate));
+  CHECK(vertical_error(fused.estimate) < 0.25 * kDegree);
+  const auto vp = vanishing_points_of(fused.estimate.rotation, fused.io);
+  for (int j = 0; j < 3; ++j) CHECK((vp[std::size_t(j)] - fused.estimate.vanishing_points[std::size_t(j)]).norm() < 1e-9);
+  CHECK(fused.estimate.covariance.determinant() < lines.estimate.covariance.determinant());
+  prior.gravity = Gravity{Eigen::Vector3d::Zero(), 1.0};
+  CHECK_THROWS_WITH(estimate_camera(s.segments, ImageSize{640, 480}, prior), Catch::Contains("gravity direction"));
 }

@@ -38,7 +38,7 @@ double rendered_median(std::vector<double> v) {
 
 }  // namespace
 
-TEST_CASE("Tracker on a rendered video: every frame within 0.5 degrees after the first frame's error, 0.1 in median, better than each frame alone; sky frames predicted within their covariance; NEES honest", "[legoland][tracker]") {
+TEST_CASE("Tracker on a rendered video: every frame within 0.5 degrees after the first frame's error, 0.1 in median, better than each frame alone, sky frames predicted within their covariance, NEES honest", "[legoland][tracker]") {
   constexpr int frames = 30;
   const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1, 0.2).normalized();
   TrackerOptions options;

@@ -22,6 +22,7 @@
 #include "rotkit/legoland/distortion.hpp"
 #include "rotkit/legoland/estimate.hpp"
 #include "rotkit/legoland/estimator.hpp"
+#include "rotkit/legoland/gravity.hpp"
 #include "rotkit/legoland/detail/search.hpp"
 #include "rotkit/legoland/grouping.hpp"
 #include "rotkit/legoland/detail/noise_model.hpp"
@@ -78,6 +79,9 @@ struct CameraPrior {
   double principal_distance_sigma = 0;
   std::optional<double> distortion;
   bool estimate_distortion = true;
+  /// The vertical in the camera frame from a device's accelerometer, with
+  /// its σ (gravity.hpp): fused with the estimate's vertical column.
+  std::optional<Gravity> gravity;
 };
 
 /// Where the distortion κ of a CameraEstimate came from (the JSON's
@@ -138,6 +142,9 @@ struct BasicCameraEstimate {
   /// model says which of the two the evidence prefers, its horizon is the
   /// image's (from every horizontal direction, with c's σ).
   BasicAtlantaEstimate<S> atlanta;
+  /// What CameraPrior::gravity did to `estimate` (fuse_gravity), when given
+  /// and the estimate has a rotation. The Atlanta estimate is the lines'.
+  std::optional<BasicGravityFit<S>> gravity;
 };
 using CameraEstimate = BasicCameraEstimate<double>;
 
@@ -285,6 +292,16 @@ void finish_camera(BasicCameraEstimate<S>& result, const std::vector<BasicSegmen
                                 result.principal_distance_sigma, S(estimator.min_length()));
 }
 
+/// CameraPrior::gravity fused with the estimate's rotation (its covariance
+/// with c's and κ's shares), and its vanishing points moved with it.
+template <typename S>
+void fuse_camera_gravity(BasicCameraEstimate<S>& result, const CameraPrior& prior) {
+  if (!prior.gravity || !result.estimate.has_rotation()) return;
+  const BasicGravity<S> g{prior.gravity->direction.template cast<S>(), S(prior.gravity->sigma_deg)};
+  result.gravity = fuse_gravity(result.estimate.rotation, result.estimate.covariance, g);
+  if (result.gravity->applied) result.estimate.vanishing_points = vanishing_points_of(result.estimate.rotation, result.io);
+}
+
 /// c from the vanishing points at result.io's principal point and κ,
 /// settled with the prior `p` or the assumed c (settle_principal_distance):
 /// result.estimate, io.principal_distance and its source, σ and note.
@@ -361,7 +378,9 @@ void take_distortion(BasicCameraEstimate<S>& result) {
 /// c's and κ's uncertainty (none for values given as exact). Throws
 /// invalid_input when neither a principal point nor a size is given, for a
 /// size that is not positive, and for a bad principal point, distance or
-/// distortion. The estimator (a ManhattanEstimator, or any type like it)
+/// distortion, and for a bad gravity vector. prior.gravity, when given, is
+/// fused with the estimate's vertical column at the end (fuse_gravity;
+/// BasicCameraEstimate::gravity). The estimator (a ManhattanEstimator, or any type like it)
 /// owns the noise model and the minimum length that the self-calibration
 /// and c's uncertainty use; `calibration` holds the self-calibration's own
 /// options, `lens` the distortion estimate's.
@@ -372,6 +391,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
                                     const DistortionOptions& lens = DistortionOptions()) {
   const char* where = "legoland::estimate_camera";
   lens.validate(where);
+  if (prior.gravity) prior.gravity->validate(where);
   BasicCameraEstimate<S> result;
   detail::set_principal_point(result, prior, size, where);
   detail::set_distortion(result, prior, size, segments, where);
@@ -390,6 +410,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
       result.estimate = estimator(segments, result.io);
     }
     detail::finish_camera(result, segments, size, estimator);
+    detail::fuse_camera_gravity(result, prior);
     return result;
   }
   const std::optional<DistancePrior>& p = prior.distance_prior;
@@ -410,6 +431,7 @@ BasicCameraEstimate<S> estimate_camera_with(const std::vector<BasicSegment<S>>& 
     }
   }
   detail::finish_camera(result, segments, size, estimator);
+  detail::fuse_camera_gravity(result, prior);
   return result;
 }
 

@@ -211,6 +211,17 @@ inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const 
   out["distortion"] = input.undistorted ? json(nullptr) : json(camera.io.distortion);
   out["distortion_sigma"] = input.undistorted ? json(nullptr) : json(camera.distortion_sigma);
   out["distortion_source"] = input.undistorted ? "calibration" : to_string(camera.distortion_source);
+  // the gravity prior (CameraPrior::gravity): the rotation's column it was
+  // taken for (1-based, as the labels), its χ² and whether it was fused
+  if (camera.gravity) {
+    const GravityFit& g = *camera.gravity;
+    out["gravity"] = {{"column", g.column + 1},
+                      {"chi2", std::isfinite(g.chi2) ? json(g.chi2) : json(nullptr)},
+                      {"angle_deg", g.angle_deg},
+                      {"applied", g.applied}};
+  } else {
+    out["gravity"] = nullptr;
+  }
   if (input.exif && input.exif->has_exif) {
     const exif::Camera& x = *input.exif;
     auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
