@@ -12,8 +12,11 @@ if(ROTKIT_HAVE_OPENCV)
 endif()
 if(ROTKIT_HAVE_OPENCV AND CLI11_FOUND AND ROTKIT_HAVE_IMAGE_RECORD)
 
+  # --sequence reads videos (OpenCV's videoio, with its built-in AVI/MJPEG)
+  find_package(OpenCV REQUIRED COMPONENTS videoio)
   add_executable(rotkit-legoland rotkit_legoland.cpp)
-  target_link_libraries(rotkit-legoland PRIVATE rotkit::image_record ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11 Threads::Threads)
+  target_link_libraries(rotkit-legoland PRIVATE rotkit::image_record ${ROTKIT_LEGOLAND_LINK} CLI11::CLI11 Threads::Threads
+                                                opencv_videoio)
   rotkit_project_target(rotkit-legoland)
   if(ROTKIT_INSTALL)
     install(TARGETS rotkit-legoland RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

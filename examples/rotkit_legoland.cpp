@@ -23,6 +23,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/videoio.hpp>
 #include <rotkit/constants.hpp>
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
@@ -42,6 +44,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -87,6 +90,8 @@ struct Settings {
   std::optional<double> distortion;              // --distortion K (κ given)
   bool estimate_distortion = true;               // false: --no-distortion (a pinhole)
   std::optional<rotkit::legoland::Gravity> gravity;  // --gravity: the vertical in the camera frame
+  std::string sequence;                              // --sequence VIDEO|FOLDER: track through its frames
+  std::string imu;                                   // --imu FILE: per-frame gyro and gravity
 };
 
 /// The options that are checked or parsed before they become Settings, as
@@ -708,7 +713,183 @@ void share_principal_distances(std::vector<Job>& jobs, const Settings& settings)
   for (Job& job : jobs) job.shared = shared;
 }
 
+std::vector<std::string> expand_folders(const std::vector<std::string>& inputs);
+
+/// --imu FILE: per line `frame, gx, gy, gz, ax, ay, az[, gyro_sigma_deg,
+/// gravity_sigma_deg]` (frame 0-based; the gyro's rotation vector since the
+/// previous frame in radians, the camera's own turn as integrating its
+/// rates gives it; the gravity direction; either triple may be left empty;
+/// σ defaults 0.05° per frame and 1°), `#` comments and a header line.
+std::map<int, rotkit::legoland::FramePrior> read_imu(const std::string& path) {
+  check_readable_file(path, "--imu file");
+  std::ifstream in(path);
+  std::map<int, rotkit::legoland::FramePrior> priors;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string trimmed = rotkit::legoland::segments_file::trim(line.substr(0, line.find('#')));
+    if (trimmed.empty()) continue;
+    std::vector<std::string> fields;
+    std::size_t from = 0;
+    for (;;) {
+      const std::size_t comma = trimmed.find(',', from);
+      fields.push_back(rotkit::legoland::segments_file::trim(
+          trimmed.substr(from, comma == std::string::npos ? std::string::npos : comma - from)));
+      if (comma == std::string::npos) break;
+      from = comma + 1;
+    }
+    const std::string where = "--imu file '" + path + "', line " + std::to_string(number);
+    double frame = 0;
+    if (!rotkit::legoland::segments_file::number(fields[0], frame)) {
+      if (number == 1 && priors.empty()) continue;  // a header
+      throw UsageError(where + ": the frame '" + fields[0] + "' is not a number");
+    }
+    if (fields.size() != 7 && fields.size() != 9) {
+      throw UsageError(where + ": needs frame, gx, gy, gz, ax, ay, az[, gyro_sigma_deg, gravity_sigma_deg], got " +
+                       std::to_string(fields.size()) + " fields");
+    }
+    if (frame != std::floor(frame) || frame < 0) throw UsageError(where + ": the frame must be a whole number ≥ 0");
+    auto triple = [&](std::size_t first, const char* what) -> std::optional<Eigen::Vector3d> {
+      if (fields[first].empty() && fields[first + 1].empty() && fields[first + 2].empty()) return std::nullopt;
+      Eigen::Vector3d v;
+      for (int k = 0; k < 3; ++k) v(k) = parse_number(fields[first + std::size_t(k)], where + ": " + what);
+      return v;
+    };
+    const double gyro_sigma = fields.size() == 9 && !fields[7].empty() ? parse_number(fields[7], where + ": gyro_sigma_deg") : 0.05;
+    const double gravity_sigma = fields.size() == 9 && !fields[8].empty() ? parse_number(fields[8], where + ": gravity_sigma_deg") : 1.0;
+    if (!(gyro_sigma > 0) || !(gravity_sigma > 0)) throw UsageError(where + ": the σ must be positive");
+    // filled in place (a line for a frame already given replaces it)
+    rotkit::legoland::FramePrior& prior = priors[int(frame)];
+    prior.gyro.reset();
+    prior.gyro_covariance.setZero();
+    prior.gravity.reset();
+    if (const auto gyro = triple(1, "the gyro's rotation vector")) {
+      prior.gyro = rotkit::Rotationd::from_rotation_vector(*gyro);
+      const double sigma = gyro_sigma * rotkit::kDegree;
+      prior.gyro_covariance = sigma * sigma * Eigen::Matrix3d::Identity();
+    }
+    if (const auto gravity = triple(4, "the gravity vector")) {
+      if (!(gravity->norm() > 0)) throw UsageError(where + ": the gravity vector is zero");
+      prior.gravity = rotkit::legoland::Gravity{*gravity, gravity_sigma};
+    }
+  }
+  return priors;
+}
+
+/// The frames of --sequence: the images of a folder in name order, or the
+/// frames of a video file OpenCV reads.
+class FrameSource {
+ public:
+  explicit FrameSource(const std::string& path) : path_(path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw UsageError("--sequence '" + path + "' does not exist");
+    if (std::filesystem::is_directory(path, ec)) {
+      files_ = expand_folders({path});
+    } else {
+      {
+        // the backends that cannot read it say so on stderr, line after line:
+        // the one reason below is the user's
+        const cv::utils::logging::LogLevel level = cv::utils::logging::getLogLevel();
+        cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+        video_.open(path);
+        cv::utils::logging::setLogLevel(level);
+      }
+      if (!video_.isOpened()) throw UsageError("--sequence '" + path + "' is neither a folder nor a video OpenCV can read");
+    }
+  }
+  /// The next frame into `job` (its name, image and size); false at the end.
+  bool next(Job& job, const Settings& settings) {
+    if (video_.isOpened()) {
+      cv::Mat frame;
+      if (!video_.read(frame) || frame.empty()) return false;
+      job.name = path_ + "#" + std::to_string(index_++);
+      job.width = frame.cols;
+      job.height = frame.rows;
+      job.image = frame;
+      detect_into(job, frame, settings.detector);
+      undistort(job, settings);
+      return true;
+    }
+    if (index_ >= files_.size()) return false;
+    job.name = files_[index_++];
+    load(job, settings);
+    return true;
+  }
+
+ private:
+  std::string path_;
+  std::vector<std::string> files_;
+  cv::VideoCapture video_;
+  std::size_t index_ = 0;
+};
+
+/// --sequence: the camera of the first frame (its c and κ found as for one
+/// image, or given), the frames tracked through (tracker.hpp), one record
+/// per frame: the single-image record of the frame with the track's
+/// rotation, covariance, labels and vanishing points (the first frame's
+/// columns), `frame`, and `track`.
+int run_sequence(const Settings& settings) {
+  if (!settings.images.empty() || !settings.segments_path.empty()) {
+    throw UsageError("--sequence takes its frames from its video or folder: give no IMAGE and no --segments");
+  }
+  if (!settings.overlay.empty() || !settings.upright.empty()) {
+    throw UsageError("--overlay and --upright do not go with --sequence (yet)");
+  }
+  const std::map<int, FramePrior> imu = settings.imu.empty() ? std::map<int, FramePrior>() : read_imu(settings.imu);
+  FrameSource source(settings.sequence);
+  TrackerOptions options;
+  options.estimator.method = settings.method;
+  Tracker tracker(options);
+  std::optional<CameraEstimate> camera;
+  int frame = 0, with_rotation = 0;
+  for (Job job; source.next(job, settings); ++frame, job = Job()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!camera) camera = estimate(job, settings).camera;  // the camera's interior orientation, once
+    const auto found = imu.find(frame);
+    FramePrior prior = found != imu.end() ? found->second : FramePrior();
+    if (!prior.gravity && settings.gravity) prior.gravity = settings.gravity;
+    const TrackedEstimate t = tracker.track(job.segments, camera->io, prior);
+    const double ms = milliseconds_since(t0);
+    CameraEstimate c = *camera;
+    c.estimate = t.frame;
+    c.atlanta = AtlantaEstimate();
+    c.gravity = t.gravity;
+    if (t.has_rotation()) {
+      c.estimate.rotation = t.rotation;
+      c.estimate.covariance = t.covariance;
+      c.estimate.labels = t.labels;
+      c.estimate.vanishing_points = vanishing_points_of(t.rotation, c.io);
+      ++with_rotation;
+    }
+    const Eigen::Vector3d rate = t.rate / rotkit::kDegree;
+    if (settings.json) {
+      json record = estimate_record(job, c, settings.method, ms);
+      record["frame"] = frame;
+      record["track"] = {{"status", to_string(t.status)},
+                         {"message", t.message},
+                         {"chi2", std::isfinite(t.chi2) ? json(t.chi2) : json(nullptr)},
+                         {"frame_status", to_string(t.frame.status)},
+                         {"predicted_in_a_row", t.predicted_in_a_row},
+                         {"rate_deg", {rate.x(), rate.y(), rate.z()}}};
+      std::printf("%s\n", record.dump().c_str());
+    } else {
+      const Eigen::Vector3d angles = t.rotation.as_rotation_vector() / rotkit::kDegree;
+      const double sigma = std::sqrt(std::max(0.0, t.covariance.trace() / 3)) / rotkit::kDegree;
+      std::printf("frame %d  %-10s rotation vector [% .4f % .4f % .4f] deg  sigma %.3f deg  %zu segments  %.1f ms\n",
+                  frame, to_string(t.status), angles.x(), angles.y(), angles.z(), t.has_rotation() ? sigma : NAN,
+                  job.segments.size(), job.detection_ms + ms);
+    }
+    std::fflush(stdout);
+  }
+  if (frame == 0) throw UsageError("--sequence '" + settings.sequence + "' has no frames");
+  if (with_rotation == 0) {
+    std::fprintf(stderr, "%s: no frame of %s gave an estimate\n", kProgram, settings.sequence.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 int run(const Settings& settings) {
+  if (!settings.sequence.empty()) return run_sequence(settings);
   if (settings.demo || (settings.images.empty() && settings.segments_path.empty())) return run_demo(settings);
   std::vector<Job> jobs = read_jobs(settings);
   share_principal_distances(jobs, settings);
@@ -888,6 +1069,12 @@ int main(int argc, char** argv) {
                      "the lens's radial distortion: kappa of the division model over the image's half-diagonal "
                      "(negative: barrel; default: estimated from the lines, applied when significant)");
   app.add_flag("--no-distortion", text.no_distortion, "a pinhole camera: no distortion estimated (kappa = 0)");
+  app.add_option("--sequence", settings.sequence,
+                 "VIDEO|FOLDER: track the camera through the frames of a video file or the images of a folder "
+                 "(name order), one record per frame (JSON Lines with --json), the first frame's columns kept");
+  app.add_option("--imu", settings.imu,
+                 "with --sequence, a CSV of frame, gx, gy, gz (the gyro's rotation vector since the last frame, rad), "
+                 "ax, ay, az (gravity)[, gyro_sigma_deg, gravity_sigma_deg]");
   app.add_option("--gravity", text.gravity,
                  "GX,GY,GZ[,SIGMA_DEG]: the vertical in the camera frame (x right, y down, z forward; either sign), "
                  "as a phone's accelerometer gives it, with its sigma in degrees (default 1); fused with the estimate");

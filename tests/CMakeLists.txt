@@ -102,6 +102,7 @@ if(ROTKIT_HAVE_OPENCV)
   endif()
   if(TARGET rotkit-legoland)
     list(APPEND opencv_test_sources cli/test_cli.cpp)
+    list(APPEND opencv_test_libraries opencv_videoio)  # the CLI's test writes a video
   endif()
   rotkit_add_tests(rotkit_opencv_tests SOURCES ${opencv_test_sources} LIBRARIES ${opencv_test_libraries}
     BATCH 4 PROPERTIES TIMEOUT 300)

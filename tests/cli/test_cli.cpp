@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <spawn.h>
 #include <sys/resource.h>
@@ -950,4 +951,93 @@ TEST_CASE("the gravity option is fused with the estimate's vertical and said in 
   require_usage_error(run_cli(base + " --gravity 0,1"), "is not GX,GY,GZ");
   require_usage_error(run_cli(base + " --gravity 0,1,0,-2"), "SIGMA_DEG must be positive");
   require_usage_error(run_cli(base + " --gravity 0,nan,1"), "--gravity component");
+}
+
+namespace {
+
+/// The demo scene seen by a camera turning 2° over `frames` frames about a
+/// fixed axis, and each frame's truth.
+std::vector<rotkit::legoland::demo::DemoScene> turning_demo(int frames) {
+  std::vector<rotkit::legoland::demo::DemoScene> out;
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 1, 0.1).normalized();
+  for (int t = 0; t < frames; ++t) {
+    const double angle = 2 * rotkit::kDegree * t / (frames - 1);
+    out.push_back(rotkit::legoland::demo::render_demo_scene(640, 480, 7, rotkit::Rotationd::from_axis_angle(axis, angle)));
+  }
+  return out;
+}
+
+/// Each line of a sequence's JSON Lines output against its frame's truth,
+/// in the first frame's columns (no modulo: a relabelled frame fails).
+void check_sequence_records(const std::string& out, const std::vector<rotkit::legoland::demo::DemoScene>& truth) {
+  const std::vector<std::string> lines = lines_of(out);
+  REQUIRE(lines.size() == truth.size());
+  rotkit::Rotationd columns;
+  for (std::size_t t = 0; t < lines.size(); ++t) {
+    INFO("frame " << t);
+    const json j = json::parse(lines[t]);
+    CHECK(j.at("frame").get<std::size_t>() == t);
+    const std::string status = j.at("track").at("status");
+    CHECK(status == (t == 0 ? "reacquired" : "tracked"));
+    CHECK(j.at("track").at("rate_deg").size() == 3);
+    const rotkit::Rotationd r = rotation_of(j.at("rotation"));
+    if (t == 0) {
+      const Eigen::Matrix3d m = (truth[0].rotation.inverse() * r).as_matrix();
+      columns = rotkit::Rotationd::from_matrix(m.array().round().matrix());
+    }
+    CHECK((truth[t].rotation * columns).angle_to(r) < 0.5 * rotkit::kDegree);
+    CHECK(j.at("labels").size() == j.at("segments").size());
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the sequence option tracks a video file and a folder of frames, one JSON line per frame in the first frame's columns",
+          "[cli][sequence]") {
+  const auto frames = turning_demo(8);
+  const std::string c = " --principal-distance " + std::to_string(frames[0].io.principal_distance);
+  // a video OpenCV writes itself (its built-in MJPEG in AVI)
+  const std::string video = scratch("turning.avi");
+  {
+    cv::VideoWriter writer(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(640, 480));
+    REQUIRE(writer.isOpened());
+    for (const auto& f : frames) writer.write(f.image);
+  }
+  const Outcome from_video = run_cli("--sequence " + quoted(video) + c + " --json");
+  INFO(from_video.err);
+  REQUIRE(from_video.code == 0);
+  check_sequence_records(from_video.out, frames);
+  // a folder, in name order, with gravity for every frame from an IMU file
+  const std::string folder = scratch("turning_frames");
+  std::filesystem::create_directories(folder);
+  std::string imu = "frame,gx,gy,gz,ax,ay,az\n";
+  for (std::size_t t = 0; t < frames.size(); ++t) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%03zu.png", t);
+    REQUIRE(cv::imwrite(folder + name, frames[t].image));
+    const Eigen::Vector3d up = frames[t].rotation.as_matrix().col(2);  // the world's up, in the camera
+    char line[160];
+    std::snprintf(line, sizeof line, "%zu,,,,%.9f,%.9f,%.9f\n", t, -up.x(), -up.y(), -up.z());
+    imu += line;
+  }
+  const std::string imu_file = scratch("turning_imu.csv");
+  write_file(imu_file, imu);
+  const Outcome from_folder = run_cli("--sequence " + quoted(folder) + c + " --imu " + quoted(imu_file) + " --json");
+  INFO(from_folder.err);
+  REQUIRE(from_folder.code == 0);
+  check_sequence_records(from_folder.out, frames);
+  for (const std::string& line : lines_of(from_folder.out)) CHECK(json::parse(line).at("gravity").at("applied") == true);
+  // the text: one line per frame
+  const Outcome text = run_cli("--sequence " + quoted(folder) + c);
+  REQUIRE(text.code == 0);
+  CHECK(lines_of(text.out).size() == frames.size());
+  CHECK(text.out.find("frame 7  tracked") != std::string::npos);
+  // bad input: exit 2 with the reason
+  require_usage_error(run_cli("--sequence " + quoted(scratch("no_such_video.avi"))), "does not exist");
+  require_usage_error(run_cli("--sequence " + quoted(folder) + " " + quoted(demo_image())), "give no IMAGE");
+  write_file(scratch("bad_imu.csv"), "0,1,2\n");
+  require_usage_error(run_cli("--sequence " + quoted(folder) + " --imu " + quoted(scratch("bad_imu.csv"))),
+                      "needs frame, gx, gy, gz, ax, ay, az");
+  write_file(scratch("not_a_video.avi"), "not a video at all");
+  require_usage_error(run_cli("--sequence " + quoted(scratch("not_a_video.avi"))), "neither a folder nor a video");
 }
