@@ -28,7 +28,8 @@ from . import _core
 from ._core import demo_scene, detect_segments
 from ._rotation import Rotation
 
-__all__ = ["Estimate", "demo_scene", "detect_segments", "estimate", "estimate_image", "read_image", "upright"]
+__all__ = ["Estimate", "TrackedEstimate", "Tracker", "demo_scene", "detect_segments", "estimate", "estimate_image",
+           "read_image", "upright"]
 
 
 class Estimate:
@@ -328,3 +329,136 @@ def _pair(value: Any, name: str) -> Tuple[float, float]:
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be two numbers, got {value!r}") from None
     return a, b
+
+
+class TrackedEstimate:
+    """One frame's answer of a ``Tracker``: ``status`` (tracked, reacquired,
+    predicted or lost), ``rotation`` (the camera's against the first frame's
+    Manhattan frame, keeping its columns; None while lost), ``covariance``
+    (3, 3) of its left error, ``rate_deg`` (the rotation vector per frame),
+    ``labels`` (per segment, 0 or the rotation's column 1..3), ``chi2`` of
+    the frame against the prediction, ``frame_status`` and
+    ``frame_rotation`` (the frame's own single-image estimate), ``gravity``,
+    ``message``. ``as_dict()`` is the record."""
+
+    __slots__ = ("_record",)
+
+    def __init__(self, record: dict[str, Any]):
+        self._record = record
+
+    def as_dict(self) -> dict[str, Any]:
+        return copy.deepcopy(self._record)
+
+    @property
+    def status(self) -> str:
+        return self._record["status"]
+
+    @property
+    def has_rotation(self) -> bool:
+        return self._record["rotation"] is not None
+
+    @property
+    def rotation(self) -> Optional[Rotation]:
+        r = self._record["rotation"]
+        return None if r is None else Rotation.from_matrix(np.array(r))
+
+    @property
+    def covariance(self) -> np.ndarray:
+        c = self._record["rotation_covariance"]
+        return np.full((3, 3), np.nan) if c is None else np.array(c)
+
+    @property
+    def rate_deg(self) -> np.ndarray:
+        return np.array(self._record["rate_deg"])
+
+    @property
+    def labels(self) -> np.ndarray:
+        return np.array(self._record["labels"], dtype=int)
+
+    @property
+    def chi2(self) -> float:
+        c = self._record["chi2"]
+        return float("nan") if c is None else c
+
+    @property
+    def frame_status(self) -> str:
+        return self._record["frame_status"]
+
+    @property
+    def frame_rotation(self) -> Optional[Rotation]:
+        r = self._record["frame_rotation"]
+        return None if r is None else Rotation.from_matrix(np.array(r))
+
+    @property
+    def frame_index(self) -> int:
+        return self._record["frame_index"]
+
+    @property
+    def gravity(self) -> Optional[dict[str, Any]]:
+        return copy.deepcopy(self._record["gravity"])
+
+    @property
+    def message(self) -> str:
+        return self._record["message"]
+
+    def __repr__(self) -> str:
+        return f"TrackedEstimate(frame {self.frame_index}: {self.status})"
+
+
+class Tracker:
+    """The camera's rotation through the frames of a video (the C++
+    ``rotkit::legoland::Tracker``, tracker.hpp): a Kalman filter on the
+    rotation with a constant-rate model (``constant_rate``), whose process
+    noise is ``process_noise_deg`` per frame on the rotation and
+    ``rate_noise_deg`` per frame on the rate; the first frame's columns are
+    kept; a frame without structure is predicted, and after
+    ``max_predicted`` in a row the track is lost. One per sequence; call
+    ``track`` for each frame in order::
+
+        tracker = rotkit.legoland.Tracker()
+        for image in frames:
+            t = tracker.track(rotkit.legoland.detect_segments(image), image.shape, principal_distance=c)
+            print(t.status, t.rotation.as_matrix())
+    """
+
+    def __init__(self, method: str = "grouping", process_noise_deg: float = 0.02, rate_noise_deg: float = 0.05,
+                 constant_rate: bool = True, max_predicted: int = 15, gate_chi2: float = 16.266):
+        self._tracker = _core._Tracker(method, float(process_noise_deg), float(rate_noise_deg), bool(constant_rate),
+                                       int(max_predicted), float(gate_chi2))
+
+    def track(self, segments: Any, image_shape: Optional[Sequence[int]], principal_distance: float,
+              principal_point: Optional[Sequence[float]] = None, distortion: float = 0.0,
+              segment_covariances: Any = None, gyro: Optional[Sequence[float]] = None, gyro_sigma_deg: float = 0.05,
+              gravity: Optional[Sequence[float]] = None, gravity_sigma_deg: float = 1.0) -> TrackedEstimate:
+        """The next frame's segments (N, 4) of an image of numpy shape
+        ``image_shape`` (or None with a ``principal_point``), at principal
+        distance ``principal_distance`` (pixels) and the lens's
+        ``distortion`` kappa. ``gyro``: the camera's rotation vector since the
+        last frame (radians, camera frame x right, y down, z forward: as
+        integrating a gyroscope's rates gives it) with ``gyro_sigma_deg`` per
+        axis; ``gravity``: the gravity direction in the camera frame (either
+        sign) with ``gravity_sigma_deg``. Bad input is a ValueError."""
+        size = None
+        if image_shape is not None:
+            shape = tuple(image_shape)
+            if len(shape) not in (2, 3):
+                raise ValueError(f"image_shape must be numpy's (height, width) or (height, width, channels), got {shape!r}")
+            height, width = _pair(shape[:2], "image_shape")
+            size = (width, height)
+        point = None if principal_point is None else _pair(principal_point, "principal_point")
+        g = None if gyro is None else _triple(gyro, "gyro")
+        v = None if gravity is None else _triple(gravity, "gravity")
+        text = self._tracker.track(segments, size, float(principal_distance), point, float(distortion),
+                                   segment_covariances, g, float(gyro_sigma_deg), v, float(gravity_sigma_deg))
+        return TrackedEstimate(json.loads(text))
+
+    def reset(self) -> None:
+        """Forgets the track: the next frame starts a new one."""
+        self._tracker.reset()
+
+
+def _triple(values: Any, name: str) -> Tuple[float, float, float]:
+    v = np.asarray(values, dtype=float).reshape(-1)
+    if v.shape != (3,):
+        raise ValueError(f"{name} must have 3 components, got {np.asarray(values).shape}")
+    return (float(v[0]), float(v[1]), float(v[2]))

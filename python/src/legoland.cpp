@@ -2,6 +2,7 @@
 // segments or of an image file as the command line computes it, returned as the command line's
 // JSON record (legoland/image_record.hpp) for Python to parse, image reading, and the demo scene.
 
+#include <nanobind/stl/array.h>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
@@ -11,6 +12,7 @@
 #include <rotkit/legoland/demo_scene.hpp>
 #include <rotkit/legoland/image_record.hpp>
 #include <rotkit/legoland/opencv.hpp>
+#include <rotkit/legoland/tracker.hpp>
 #include <rotkit/orthonormalize.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -193,6 +195,88 @@ std::vector<ll::Segment> segments_of(nb::handle segments, nb::handle covariances
   return out;
 }
 
+/// The tracker of rotkit.legoland.Tracker (tracker.hpp): one per sequence,
+/// each frame's answer as JSON text.
+class PyTracker {
+ public:
+  PyTracker(const std::string& method, double process_noise_deg, double rate_noise_deg, bool constant_rate,
+            int max_predicted, double gate_chi2)
+      : tracker_(options(method, process_noise_deg, rate_noise_deg, constant_rate, max_predicted, gate_chi2)) {}
+
+  std::string track(nb::handle segments, std::optional<std::pair<double, double>> image_size, double principal_distance,
+                    std::optional<std::pair<double, double>> principal_point, double distortion,
+                    nb::handle segment_covariances, std::optional<std::array<double, 3>> gyro, double gyro_sigma_deg,
+                    std::optional<std::array<double, 3>> gravity, double gravity_sigma_deg) {
+    const std::vector<ll::Segment> s = segments_of(segments, segment_covariances);
+    ll::InteriorOrientation io{Eigen::Vector2d::Zero(), principal_distance};
+    if (principal_point) {
+      io.principal_point = Eigen::Vector2d(principal_point->first, principal_point->second);
+    } else if (image_size) {
+      io.principal_point = Eigen::Vector2d((image_size->first - 1) / 2, (image_size->second - 1) / 2);
+    } else {
+      throw nb::value_error("Tracker.track needs the image shape or the principal point");
+    }
+    if (distortion != 0) {
+      if (!image_size) throw nb::value_error("a distortion needs the image shape (its radius is the half-diagonal)");
+      io.distortion = distortion;
+      io.distortion_radius = 0.5 * std::hypot(image_size->first, image_size->second);
+    }
+    ll::FramePrior prior;
+    if (gyro) {
+      if (!(gyro_sigma_deg > 0)) throw nb::value_error("gyro_sigma_deg must be positive");
+      prior.gyro = rotkit::Rotationd::from_rotation_vector(Eigen::Vector3d((*gyro)[0], (*gyro)[1], (*gyro)[2]));
+      const double sigma = gyro_sigma_deg * rotkit::kDegree;
+      prior.gyro_covariance = sigma * sigma * Eigen::Matrix3d::Identity();
+    }
+    if (gravity) prior.gravity = ll::Gravity{Eigen::Vector3d((*gravity)[0], (*gravity)[1], (*gravity)[2]), gravity_sigma_deg};
+    ll::TrackedEstimate t;
+    {
+      nb::gil_scoped_release release;
+      t = tracker_.track(s, io, prior);
+    }
+    using nlohmann::json;
+    json out;
+    out["status"] = to_string(t.status);
+    out["message"] = t.message;
+    out["frame_index"] = t.frame_index;
+    out["rotation"] = t.has_rotation() ? ll::detail::matrix_json(t.rotation.as_matrix()) : json(nullptr);
+    out["rotation_covariance"] = t.has_rotation() ? ll::detail::matrix_json(t.covariance) : json(nullptr);
+    const Eigen::Vector3d rate = t.rate / rotkit::kDegree;
+    out["rate_deg"] = {rate.x(), rate.y(), rate.z()};
+    out["labels"] = t.labels;
+    out["chi2"] = std::isfinite(t.chi2) ? json(t.chi2) : json(nullptr);
+    out["predicted_in_a_row"] = t.predicted_in_a_row;
+    out["frame_status"] = to_string(t.frame.status);
+    out["frame_rotation"] = t.frame.has_rotation() ? ll::detail::matrix_json(t.frame.rotation.as_matrix()) : json(nullptr);
+    if (t.gravity) {
+      out["gravity"] = {{"column", t.gravity->column + 1},
+                        {"chi2", std::isfinite(t.gravity->chi2) ? json(t.gravity->chi2) : json(nullptr)},
+                        {"angle_deg", t.gravity->angle_deg},
+                        {"applied", t.gravity->applied}};
+    } else {
+      out["gravity"] = nullptr;
+    }
+    return out.dump();
+  }
+
+  void reset() { tracker_.reset(); }
+
+ private:
+  static ll::TrackerOptions options(const std::string& method, double process_noise_deg, double rate_noise_deg,
+                                    bool constant_rate, int max_predicted, double gate_chi2) {
+    ll::TrackerOptions o;
+    o.estimator.method = ll::method_from_string(method);
+    o.process_noise_deg = process_noise_deg;
+    o.rate_noise_deg = rate_noise_deg;
+    o.constant_rate = constant_rate;
+    o.max_predicted = max_predicted;
+    o.gate_chi2 = gate_chi2;
+    return o;
+  }
+
+  ll::Tracker tracker_;
+};
+
 /// The record of an estimate of segments given as arrays (estimate_record;
 /// "input" is `name`), as JSON text.
 std::string estimate(nb::handle segments, std::optional<std::pair<double, double>> image_size,
@@ -336,6 +420,13 @@ void bind_legoland(nb::module_& m) {
                 arg("estimate_distortion"));
   ll_module.def("_legoland_upright", &upright, arg("image"), arg("rotation"), arg("principal_point"),
                 arg("principal_distance"), arg("distortion"), arg("mode"), arg("crop"));
+  nb::class_<PyTracker>(ll_module, "_Tracker")
+      .def(nb::init<const std::string&, double, double, bool, int, double>(), arg("method"), arg("process_noise_deg"),
+           arg("rate_noise_deg"), arg("constant_rate"), arg("max_predicted"), arg("gate_chi2"))
+      .def("track", &PyTracker::track, arg("segments"), arg("image_size").none(), arg("principal_distance"),
+           arg("principal_point").none(), arg("distortion"), arg("segment_covariances").none(), arg("gyro").none(),
+           arg("gyro_sigma_deg"), arg("gravity").none(), arg("gravity_sigma_deg"))
+      .def("reset", &PyTracker::reset);
   ll_module.def("demo_scene", &demo_scene, arg("width") = 640, arg("height") = 480, arg("seed") = 7,
                 "The rotkit-legoland demo: a rendered Manhattan scene as a dict with 'image' (RGB),\n"
                 "'rotation' (the truth), 'principal_point' and 'principal_distance'.");

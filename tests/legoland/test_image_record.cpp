@@ -44,7 +44,7 @@ const std::set<std::string>& record_keys() {
       "directions_found", "support", "sigma0", "log10_nfa", "direction_log10_nfa", "other_directions", "alternatives", "image_size",
       "principal_point", "principal_point_source", "principal_distance", "principal_distance_source",
       "principal_distance_estimated", "principal_distance_note", "principal_distance_sigma", "distortion",
-      "distortion_sigma", "distortion_source", "exif", "model",
+      "distortion_sigma", "distortion_source", "gravity", "exif", "model",
       "vertical", "horizontal", "atlanta_labels", "horizon",
       "horizon_sigma", "labels", "segments", "segment_covariances", "segment_counts", "segments_source",
       "timings_ms", "notes"};
