@@ -20,6 +20,12 @@
 // the images' EXIF focal length as a prior, and adds c's error (every image,
 // whatever the source of its c) and the sources.
 //
+// --video N needs no ground truth either: each image's central 448×336
+// window seen by a camera turning 6° about a random axis over N frames
+// (eased in and out; K ΔR(t) K⁻¹ warps), tracked (tracker.hpp) and, as the
+// baseline, estimated frame by frame and relabelled to the previous frame;
+// each frame against ΔR(t) R̄, R̄ the video's best fit (videos()).
+//
 // --turned-camera N needs no ground truth: each image's central 512×384
 // window, and the same window of the image warped by K ΔR K⁻¹ (what a camera
 // turned by ΔR sees: ΔR a random axis and an angle uniform in 1–3°, N turns
@@ -49,6 +55,7 @@
 #include <rotkit/legoland.hpp>
 #include <rotkit/legoland/opencv.hpp>
 #include <rotkit/legoland/self_calibration.hpp>
+#include <rotkit/means.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -57,6 +64,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -614,6 +622,112 @@ void turned_camera(const std::vector<Image>& images, const InteriorOrientation& 
   }
 }
 
+
+/// The sequences of the header comment (--video N): each image's central
+/// 448×336 window seen by a camera turning 6° about a random axis over N
+/// frames (eased in and out), K ΔR(t) K⁻¹ warps of the image, so that the
+/// truth of frame t is ΔR(t) R̄ for the frame R̄ of the first camera. The
+/// tracker, and each frame's single-image estimate relabelled frame to
+/// frame to the nearest of the 24 (the baseline), against ΔR(t) R̄ with R̄
+/// the rotation that fits the whole video best (the chordal mean of
+/// ΔR(t)⁻¹ R_t): a tracker that refines its frame as it sees more is not
+/// penalised, a relabelled or flipped frame is (no modulo).
+void videos(const std::vector<Image>& images, const InteriorOrientation& io, const Settings& settings, int frames) {
+  const int width = 448, height = 336;
+  std::mt19937_64 rng(2027);
+  std::normal_distribution<double> normal(0, 1);
+  Eigen::Matrix3d k;
+  k << io.principal_distance, 0, io.principal_point.x(), 0, io.principal_distance, io.principal_point.y(), 0, 0, 1;
+  struct Way {
+    explicit Way(const char* n) : name(n) {}
+    const char* name;
+    std::vector<double> errors;
+    int videos = 0, videos_beyond = 0, first_beyond = 0, lost = 0, not_tracked = 0, flips = 0;
+    std::vector<double> nees;
+  };
+  Way tracked("tracker"), single("single images, relabelled frame to frame");
+  for (const Image& im : images) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+    const cv::Rect window((im.image.cols - width) / 2, (im.image.rows - height) / 2, width, height);
+    const InteriorOrientation wio{io.principal_point - Eigen::Vector2d(window.x, window.y), io.principal_distance};
+    TrackerOptions options;
+    options.estimator = ManhattanEstimator{Method::grouping, settings.grouping, settings.sphere};
+    Tracker tracker(options);
+    const std::size_t count = std::size_t(frames);
+    std::vector<std::optional<rotkit::Rotationd>> track_r(count), single_r(count);
+    std::vector<Eigen::Matrix3d> track_c(count);
+    std::vector<rotkit::Rotationd> turns;
+    for (int t = 0; t < frames; ++t) {
+      const double angle = 6 * kDegree * 0.5 * (1 - std::cos(rotkit::kPi * t / (frames - 1)));
+      const rotkit::Rotationd turn = rotkit::Rotationd::from_axis_angle(axis, angle);
+      turns.push_back(turn);
+      const Eigen::Matrix3d h = k * turn.as_matrix() * k.inverse();
+      cv::Mat hm(3, 3, CV_64F);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
+      cv::Mat warped;
+      cv::warpPerspective(im.image, warped, hm, im.image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      const std::vector<Segment> segments = detect_segments(warped(window).clone(), settings.detector);
+      const TrackedEstimate e = tracker.track(segments, wio);
+      if (e.status == TrackStatus::lost) ++tracked.lost;
+      if (t > 0 && e.status != TrackStatus::tracked) ++tracked.not_tracked;
+      if (e.has_rotation()) {
+        track_r[std::size_t(t)] = e.rotation;
+        track_c[std::size_t(t)] = e.covariance;
+      }
+      const ManhattanEstimate s = options.estimator(segments, wio);
+      if (s.has_rotation()) {
+        // relabelled to the previous frame's (turned by the known turn of
+        // one frame: the best a frame-to-frame relabelling can do)
+        std::optional<rotkit::Rotationd> previous;
+        for (int p = t - 1; p >= 0 && !previous; --p) previous = single_r[std::size_t(p)];
+        single_r[std::size_t(t)] = previous ? rotkit::legoland::detail::nearest_relabelling(*previous, s.rotation) : s.rotation;
+      } else {
+        ++single.lost;
+      }
+      if (t > 0 && s.status != Status::ok) ++single.not_tracked;
+    }
+    for (Way* way : {&tracked, &single}) {
+      const auto& r = way == &tracked ? track_r : single_r;
+      std::vector<rotkit::Rotationd> relative;
+      for (int t = 0; t < frames; ++t) {
+        if (r[std::size_t(t)]) relative.push_back(turns[std::size_t(t)].inverse() * *r[std::size_t(t)]);
+      }
+      if (relative.empty()) continue;
+      ++way->videos;
+      const rotkit::Rotationd best = rotkit::mean_chordal(relative).mean;
+      std::optional<rotkit::Rotationd> first;
+      for (int t = 0; t < frames && !first; ++t) first = r[std::size_t(t)];
+      if (first->angle_to(best) > 1 * kDegree) ++way->first_beyond;
+      bool beyond = false;
+      for (int t = 0; t < frames; ++t) {
+        if (!r[std::size_t(t)]) continue;
+        const rotkit::Rotationd expected = turns[std::size_t(t)] * best;
+        const Eigen::Vector3d d = (expected * r[std::size_t(t)]->inverse()).as_rotation_vector();
+        const double error = d.norm() / kDegree;
+        way->errors.push_back(error);
+        beyond = beyond || error > 0.5;
+        if (error > 5) ++way->flips;
+        if (way == &tracked) way->nees.push_back(d.dot(track_c[std::size_t(t)].ldlt().solve(d)));
+        if (settings.per_image && error > 0.5) {
+          std::fprintf(stderr, "%s %s frame %d: %.2f deg from the video's best frame\n", im.name.c_str(), way->name, t, error);
+        }
+      }
+      if (beyond) ++way->videos_beyond;
+    }
+  }
+  for (const Way* way : {&tracked, &single}) {
+    std::vector<double> e = way->errors;
+    std::sort(e.begin(), e.end());
+    auto at = [&](double q) { return e.empty() ? std::numeric_limits<double>::quiet_NaN() : e[std::size_t(q * double(e.size() - 1))]; };
+    std::vector<double> n = way->nees;
+    std::sort(n.begin(), n.end());
+    const double nees = n.empty() ? std::numeric_limits<double>::quiet_NaN() : n[n.size() / 2];
+    std::printf("| %s | %d | %zu | %.3f° | %.3f° | %.2f° | %d | %d | %d | %d | %d | %.2f |\n", way->name, way->videos,
+                way->errors.size(), at(0.5), at(0.9), at(1.0), way->videos_beyond, way->first_beyond, way->flips,
+                way->lost, way->not_tracked, nees);
+  }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -656,6 +770,10 @@ int main(int argc, char** argv) {
   std::vector<double> lens_kappas;
   app.add_option("--lens", lens_kappas, "instead of the tables: central 512×384 windows through lenses of these κ")
       ->delimiter(',');
+  int video_frames = 0;
+  app.add_option("--video", video_frames,
+                 "instead of the tables: each image as a video of this many frames (central 448×336 windows turned "
+                 "6° about a random axis), the tracker against single images");
   app.add_option("--turned-camera", turns,
                  "instead of the tables: this many turned cameras per image (central 512×384 windows, LSD)");
   CLI11_PARSE(app, argc, argv);
@@ -681,6 +799,16 @@ int main(int argc, char** argv) {
                 "as a pinhole: median | 90th percentile |\n|---|---|---|---|---|---|---|---|---|---|\n",
                 images.size(), settings.detector.detector == Detector::lsd ? "LSD" : "EDLines", min_length);
     lens_windows(images, io, settings, lens_kappas);
+    return 0;
+  }
+  if (video_frames > 1) {
+    std::printf("York Urban Database, %zu images as videos of %d frames (central 448×336 windows, a 6° turn about a "
+                "random axis, eased; %s ≥ %.0f px), each frame against ΔR(t) R̄, R̄ the video's best fit:\n\n"
+                "| estimates | videos | frames | median | 90th percentile | largest | videos with a frame beyond 0.5° | "
+                "first frame beyond 1° of R̄ | frames beyond 5° | lost | not tracked (or not ok) | median NEES |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+                images.size(), video_frames, settings.detector.detector == Detector::lsd ? "LSD" : "EDLines", min_length);
+    videos(images, io, settings, video_frames);
     return 0;
   }
   if (turns > 0) {
