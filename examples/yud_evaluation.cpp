@@ -565,6 +565,19 @@ void lens_windows(const std::vector<Image>& images, const InteriorOrientation& i
   }
 }
 
+/// The picture that a camera of calibration matrix k turned by `turn` takes
+/// of what `image` shows: a pixel x of the first camera is seen at
+/// K ΔR K⁻¹ x by the turned one (the border repeated).
+cv::Mat seen_turned(const cv::Mat& image, const Eigen::Matrix3d& k, const rotkit::Rotationd& turn) {
+  const Eigen::Matrix3d h = k * turn.as_matrix() * k.inverse();
+  cv::Mat hm(3, 3, CV_64F);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
+  cv::Mat warped;
+  cv::warpPerspective(image, warped, hm, image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  return warped;
+}
+
 /// The turned-camera check of the header comment, for both methods.
 void turned_camera(const std::vector<Image>& images, const InteriorOrientation& io, const Settings& settings,
                    int turns) {
@@ -587,13 +600,7 @@ void turned_camera(const std::vector<Image>& images, const InteriorOrientation& 
       for (int t = 0; t < turns; ++t) {
         const Eigen::Vector3d axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
         const rotkit::Rotationd turn = rotkit::Rotationd::from_axis_angle(axis, angle(rng) * kDegree);
-        // a pixel x of the first camera is seen at K ΔR K⁻¹ x by the turned one
-        const Eigen::Matrix3d h = k * turn.as_matrix() * k.inverse();
-        cv::Mat hm(3, 3, CV_64F);
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
-        cv::Mat warped;
-        cv::warpPerspective(im.image, warped, hm, im.image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        const cv::Mat warped = seen_turned(im.image, k, turn);
         const ManhattanEstimate second = run(detect_segments(warped(window).clone(), settings.detector), wio);
         ++pairs;
         ambiguous += (first.status == Status::ambiguous) + (second.status == Status::ambiguous);
@@ -661,12 +668,7 @@ void videos(const std::vector<Image>& images, const InteriorOrientation& io, con
       const double angle = 6 * kDegree * 0.5 * (1 - std::cos(rotkit::kPi * t / (frames - 1)));
       const rotkit::Rotationd turn = rotkit::Rotationd::from_axis_angle(axis, angle);
       turns.push_back(turn);
-      const Eigen::Matrix3d h = k * turn.as_matrix() * k.inverse();
-      cv::Mat hm(3, 3, CV_64F);
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
-      cv::Mat warped;
-      cv::warpPerspective(im.image, warped, hm, im.image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      const cv::Mat warped = seen_turned(im.image, k, turn);
       const std::vector<Segment> segments = detect_segments(warped(window).clone(), settings.detector);
       const TrackedEstimate e = tracker.track(segments, wio);
       if (e.status == TrackStatus::lost) ++tracked.lost;

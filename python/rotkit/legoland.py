@@ -254,13 +254,7 @@ def estimate(
     say which. Bad input is a ValueError; an image that holds no estimate is
     not an error: see ``status``.
     """
-    size = None
-    if image_shape is not None:
-        shape = tuple(image_shape)
-        if len(shape) not in (2, 3):
-            raise ValueError(f"image_shape must be numpy's (height, width) or (height, width, channels), got {shape!r}")
-        height, width = _pair(shape[:2], "image_shape")
-        size = (width, height)
+    size = _image_size(image_shape)
     point = None if principal_point is None else _pair(principal_point, "principal_point")
     prior = None if principal_distance_prior is None else _pair(principal_distance_prior, "principal_distance_prior")
     text = _core._legoland_estimate(segments, size, principal_distance, point, prior, method, segment_covariances, "",
@@ -321,6 +315,17 @@ def upright(image: np.ndarray, estimate: Estimate, mode: str = "vertical", crop:
     kappa = float(record.get("distortion") or 0.0)
     return _core._legoland_upright(np.ascontiguousarray(image), rotation, point, float(record["principal_distance"]),
                                    kappa, mode, crop)
+
+
+def _image_size(image_shape: Optional[Sequence[int]]) -> Optional[Tuple[float, float]]:
+    """(width, height) of numpy's (height, width[, channels]), or None."""
+    if image_shape is None:
+        return None
+    shape = tuple(image_shape)
+    if len(shape) not in (2, 3):
+        raise ValueError(f"image_shape must be numpy's (height, width) or (height, width, channels), got {shape!r}")
+    height, width = _pair(shape[:2], "image_shape")
+    return (width, height)
 
 
 def _pair(value: Any, name: str) -> Tuple[float, float]:
@@ -438,13 +443,7 @@ class Tracker:
         integrating a gyroscope's rates gives it) with ``gyro_sigma_deg`` per
         axis; ``gravity``: the gravity direction in the camera frame (either
         sign) with ``gravity_sigma_deg``. Bad input is a ValueError."""
-        size = None
-        if image_shape is not None:
-            shape = tuple(image_shape)
-            if len(shape) not in (2, 3):
-                raise ValueError(f"image_shape must be numpy's (height, width) or (height, width, channels), got {shape!r}")
-            height, width = _pair(shape[:2], "image_shape")
-            size = (width, height)
+        size = _image_size(image_shape)
         point = None if principal_point is None else _pair(principal_point, "principal_point")
         g = None if gyro is None else _triple(gyro, "gyro")
         v = None if gravity is None else _triple(gravity, "gravity")
