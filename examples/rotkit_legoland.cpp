@@ -786,14 +786,20 @@ class FrameSource {
       files_ = expand_folders({path});
     } else {
       {
-        // the backends that cannot read it say so on stderr, line after line:
-        // the one reason below is the user's
+        // FFmpeg, else OpenCV's own MJPEG reader; not every backend OpenCV
+        // has (GStreamer's plugins probe USB devices for a file and leak
+        // doing so). Those that cannot read it say so on stderr, line after
+        // line: the one reason below is the user's.
         const cv::utils::logging::LogLevel level = cv::utils::logging::getLogLevel();
         cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-        video_.open(path);
+        for (const int backend : {int(cv::CAP_FFMPEG), int(cv::CAP_OPENCV_MJPEG)}) {
+          if (video_.open(path, backend)) break;
+        }
         cv::utils::logging::setLogLevel(level);
       }
-      if (!video_.isOpened()) throw UsageError("--sequence '" + path + "' is neither a folder nor a video OpenCV can read");
+      if (!video_.isOpened()) {
+        throw UsageError("--sequence '" + path + "' is neither a folder nor a video FFmpeg (OpenCV's videoio) can read");
+      }
     }
   }
   /// The next frame into `job` (its name, image and size); false at the end.

@@ -1039,5 +1039,5 @@ TEST_CASE("the sequence option tracks a video file and a folder of frames, one J
   require_usage_error(run_cli("--sequence " + quoted(folder) + " --imu " + quoted(scratch("bad_imu.csv"))),
                       "needs frame, gx, gy, gz, ax, ay, az");
   write_file(scratch("not_a_video.avi"), "not a video at all");
-  require_usage_error(run_cli("--sequence " + quoted(scratch("not_a_video.avi"))), "neither a folder nor a video");
+  require_usage_error(run_cli("--sequence " + quoted(scratch("not_a_video.avi"))), "neither a folder nor a video FFmpeg");
 }
