@@ -183,13 +183,8 @@ Eigen::Vector2d parse_point(const std::string& text) {
 /// --gravity GX,GY,GZ[,SIGMA_DEG]: a non-zero vector, σ 1° by default.
 rotkit::legoland::Gravity parse_gravity(const std::string& text) {
   std::vector<double> v;
-  std::size_t from = 0;
-  for (;;) {
-    const std::size_t comma = text.find(',', from);
-    v.push_back(parse_number(text.substr(from, comma == std::string::npos ? std::string::npos : comma - from),
-                             "--gravity component"));
-    if (comma == std::string::npos) break;
-    from = comma + 1;
+  for (const std::string& field : rotkit::legoland::segments_file::detail::split(text)) {
+    v.push_back(parse_number(field, "--gravity component"));
   }
   if (v.size() != 3 && v.size() != 4) throw UsageError("--gravity '" + text + "' is not GX,GY,GZ or GX,GY,GZ,SIGMA_DEG");
   rotkit::legoland::Gravity g{Eigen::Vector3d(v[0], v[1], v[2]), v.size() == 4 ? v[3] : 1.0};
@@ -728,15 +723,7 @@ std::map<int, rotkit::legoland::FramePrior> read_imu(const std::string& path) {
   for (int number = 1; std::getline(in, line); ++number) {
     const std::string trimmed = rotkit::legoland::segments_file::trim(line.substr(0, line.find('#')));
     if (trimmed.empty()) continue;
-    std::vector<std::string> fields;
-    std::size_t from = 0;
-    for (;;) {
-      const std::size_t comma = trimmed.find(',', from);
-      fields.push_back(rotkit::legoland::segments_file::trim(
-          trimmed.substr(from, comma == std::string::npos ? std::string::npos : comma - from)));
-      if (comma == std::string::npos) break;
-      from = comma + 1;
-    }
+    const std::vector<std::string> fields = rotkit::legoland::segments_file::detail::split(trimmed);
     const std::string where = "--imu file '" + path + "', line " + std::to_string(number);
     double frame = 0;
     if (!rotkit::legoland::segments_file::number(fields[0], frame)) {

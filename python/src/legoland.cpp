@@ -248,14 +248,7 @@ class PyTracker {
     out["predicted_in_a_row"] = t.predicted_in_a_row;
     out["frame_status"] = to_string(t.frame.status);
     out["frame_rotation"] = t.frame.has_rotation() ? ll::detail::matrix_json(t.frame.rotation.as_matrix()) : json(nullptr);
-    if (t.gravity) {
-      out["gravity"] = {{"column", t.gravity->column + 1},
-                        {"chi2", std::isfinite(t.gravity->chi2) ? json(t.gravity->chi2) : json(nullptr)},
-                        {"angle_deg", t.gravity->angle_deg},
-                        {"applied", t.gravity->applied}};
-    } else {
-      out["gravity"] = nullptr;
-    }
+    out["gravity"] = ll::detail::gravity_json(t.gravity);
     return out.dump();
   }
 

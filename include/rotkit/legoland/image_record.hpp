@@ -194,6 +194,18 @@ inline void add_manhattan_keys(nlohmann::json& out, const ManhattanEstimate& e) 
   out["alternatives"] = alternatives;
 }
 
+/// What a gravity prior did (CameraPrior::gravity, FramePrior::gravity):
+/// the rotation's column it was taken for (1-based, as the labels), its χ²,
+/// the angle before the fusion and whether it was fused; null without one.
+inline nlohmann::json gravity_json(const std::optional<GravityFit>& fit) {
+  using nlohmann::json;
+  if (!fit) return nullptr;
+  return {{"column", fit->column + 1},
+          {"chi2", std::isfinite(fit->chi2) ? json(fit->chi2) : json(nullptr)},
+          {"angle_deg", fit->angle_deg},
+          {"applied", fit->applied}};
+}
+
 /// The camera's keys: image size, principal point and distance with their
 /// sources, and the EXIF the distance's prior came from.
 inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const CameraEstimate& camera) {
@@ -211,17 +223,7 @@ inline void add_camera_keys(nlohmann::json& out, const ImageInput& input, const 
   out["distortion"] = input.undistorted ? json(nullptr) : json(camera.io.distortion);
   out["distortion_sigma"] = input.undistorted ? json(nullptr) : json(camera.distortion_sigma);
   out["distortion_source"] = input.undistorted ? "calibration" : to_string(camera.distortion_source);
-  // the gravity prior (CameraPrior::gravity): the rotation's column it was
-  // taken for (1-based, as the labels), its χ² and whether it was fused
-  if (camera.gravity) {
-    const GravityFit& g = *camera.gravity;
-    out["gravity"] = {{"column", g.column + 1},
-                      {"chi2", std::isfinite(g.chi2) ? json(g.chi2) : json(nullptr)},
-                      {"angle_deg", g.angle_deg},
-                      {"applied", g.applied}};
-  } else {
-    out["gravity"] = nullptr;
-  }
+  out["gravity"] = gravity_json(camera.gravity);
   if (input.exif && input.exif->has_exif) {
     const exif::Camera& x = *input.exif;
     auto optional_number = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };

@@ -54,6 +54,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -211,15 +212,9 @@ namespace detail {
 /// `from`).
 template <typename S>
 std::vector<int> labels_in_columns_of(const std::vector<int>& labels, const Rotation<S>& from, const Rotation<S>& to) {
-  const Matrix3<S> m = from.as_matrix().transpose() * to.as_matrix();
-  int renumber[4] = {0, 0, 0, 0};
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Index old;
-    m.col(j).cwiseAbs().maxCoeff(&old);
-    renumber[old + 1] = j + 1;
-  }
+  const std::array<int, 4> renumber = column_renumbering(Matrix3<S>(from.as_matrix().transpose() * to.as_matrix()));
   std::vector<int> out(labels.size());
-  for (std::size_t i = 0; i < labels.size(); ++i) out[i] = renumber[labels[i]];
+  for (std::size_t i = 0; i < labels.size(); ++i) out[i] = renumber[std::size_t(labels[i])];
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -142,6 +143,20 @@ Refined<S> combine_modes(const std::vector<Mode<S>>& modes, const std::vector<Ob
   return out;
 }
 
+/// The labels of a frame R in the columns of R G, G (≈ a signed permutation,
+/// e.g. Rᵀ R' for a relabelling R' of R): column j of R G is ±column π(j)
+/// of R, so old label π(j) becomes j; entry 0, the background, stays 0.
+template <typename S>
+std::array<int, 4> column_renumbering(const Matrix3<S>& g) {
+  std::array<int, 4> renumber{{0, 0, 0, 0}};
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Index old;
+    g.col(j).cwiseAbs().maxCoeff(&old);
+    renumber[std::size_t(old + 1)] = j + 1;
+  }
+  return renumber;
+}
+
 /// The estimate from a refinement: R reduced to the central cell of the
 /// octahedral group, labels renumbered to the reduced columns, vanishing
 /// points, status.
@@ -161,17 +176,11 @@ BasicManhattanEstimate<S> finish(const Refined<S>& refined, const std::vector<Ob
   }
   const auto reduction = FiniteGroup<S>::octahedral().reduce(Rotation<S>::from_matrix(refined.r));
   e.rotation = reduction.rotation;
-  // Column j of R G is ±column π(j) of R: old label π(j) becomes j.
-  const Matrix3<S> g = FiniteGroup<S>::octahedral().elements()[reduction.element].as_matrix();
-  int renumber[4] = {0, 0, 0, 0};
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Index old;
-    g.col(j).cwiseAbs().maxCoeff(&old);
-    renumber[old + 1] = j + 1;
-    e.support[std::size_t(j)] = refined.support[std::size_t(old)];
-  }
+  const std::array<int, 4> renumber =
+      column_renumbering(Matrix3<S>(FiniteGroup<S>::octahedral().elements()[reduction.element].as_matrix()));
+  for (std::size_t old = 0; old < 3; ++old) e.support[std::size_t(renumber[old + 1] - 1)] = refined.support[old];
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    e.labels[std::size_t(obs[i].index)] = renumber[refined.labels[i]];
+    e.labels[std::size_t(obs[i].index)] = renumber[std::size_t(refined.labels[i])];
   }
   e.covariance = refined.covariance;
   e.sigma0 = refined.sigma0;
